@@ -1,0 +1,25 @@
+# Synthetic stand-in for the paper's signalset 2: one amputee, 5 grips, 8 channels,
+# 1000 Hz, 60 windows of 1000 ms per class.
+_target_: ctxnet.data.SyntheticEMG
+name: synthetic_signalset2
+n_subjects: 1
+class_names: [precision grip, lateral grip, hook grip, spherical grip, cylindrical grip]
+n_generated_channels: 8
+sampling_rate: 1000
+force_levels: [low]
+n_trials: 60
+trial_seconds: 1.0
+n_muscles: 6
+separation: 0.55
+hard_subject: null
+noise: 0.05
+powerline: 0.0
+seed: 2
+forces: [low]
+window_ms: 1000
+# Selection and windowing (the same keys for every source; see ctxnet.data.source.Source).
+subjects: ${oc.select:subjects,null}   # top-level `subjects=[...]` selects subjects
+classes: null        # names or source codes; the i-th selected class becomes class i
+n_channels: 8        # keep the first k channels
+step_ms: null        # default: non-overlapping windows
+nonfinite: error     # error | drop (windows with NaN/inf) | zero

@@ -1,0 +1,29 @@
+"""Data layer: every source gives the same recordings and windows.
+
+Sources (each a Hydra config in ``conf/data/``): :class:`SyntheticEMG` (the embedded
+default), :class:`Signalset3`, :class:`AuthorsCSV`, :class:`ContractionIntensity` and
+:class:`FolderDataset`.
+"""
+
+from ctxnet.data.authors_csv import AuthorsCSV
+from ctxnet.data.contraction_intensity import ContractionIntensity
+from ctxnet.data.errors import DataError
+from ctxnet.data.folder import FolderDataset
+from ctxnet.data.recording import Recording, Windows, window_recordings
+from ctxnet.data.signalset3 import Signalset3, write_signalset3_layout
+from ctxnet.data.source import Source
+from ctxnet.data.synthetic import SyntheticEMG
+
+__all__ = [
+    "AuthorsCSV",
+    "ContractionIntensity",
+    "DataError",
+    "FolderDataset",
+    "Recording",
+    "Signalset3",
+    "Source",
+    "SyntheticEMG",
+    "Windows",
+    "window_recordings",
+    "write_signalset3_layout",
+]

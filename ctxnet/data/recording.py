@@ -1,0 +1,169 @@
+"""In-memory representation shared by every data source: recordings and windows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ctxnet.data.errors import DataError
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One continuous multichannel sEMG recording of a single class.
+
+    Parameters
+    ----------
+    signal : ndarray of shape (n_samples, n_channels)
+        The samples, float.
+    fs : float
+        Sampling rate in Hz.
+    code : int or str
+        The class as the source names it (e.g. ``2`` for ``C2``, ``"Th"`` for thumb flexion).
+    class_name : str
+        Human-readable class name.
+    subject : str
+        Subject identifier as the source names it (``"S1"``, ``"A3"``, ...).
+    force : str or None
+        Force level (``"low"``, ``"Light"``, ...) where the source has one.
+    trial : str
+        Trial / repetition identifier within (subject, class, force).
+    origin : str
+        Where the recording came from (file path or generator), used in error messages.
+    """
+
+    signal: np.ndarray
+    fs: float
+    code: int | str
+    class_name: str
+    subject: str
+    force: str | None = None
+    trial: str = "1"
+    origin: str = "<memory>"
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.signal.shape[0])
+
+    @property
+    def n_channels(self) -> int:
+        return int(self.signal.shape[1])
+
+
+@dataclass
+class Windows:
+    """Windowed signals with labels and group metadata, ready for features or networks.
+
+    Attributes
+    ----------
+    X : ndarray of shape (n_windows, n_samples, n_channels)
+    y : ndarray of shape (n_windows,), int
+        Class index ``0..n_classes-1`` (the i-th selected class is class i).
+    subject, force, trial : ndarray of shape (n_windows,), object
+        Group metadata per window; ``trial`` is unique per (subject, class, force, trial)
+        recording, so it can serve as a grouping variable for leave-trial-out splits.
+    class_names : list of str
+    fs : float
+    """
+
+    X: np.ndarray
+    y: np.ndarray
+    subject: np.ndarray
+    force: np.ndarray
+    trial: np.ndarray
+    class_names: list[str]
+    fs: float
+    dataset: str = ""
+    channel_names: list[str] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return int(self.y.shape[0])
+
+    @property
+    def subjects(self) -> list[str]:
+        """Subjects in order of first appearance."""
+        return list(dict.fromkeys(self.subject.tolist()))
+
+    def subset(self, mask: np.ndarray) -> Windows:
+        """Windows where ``mask`` (boolean or index array) holds."""
+        return replace(
+            self,
+            X=self.X[mask],
+            y=self.y[mask],
+            subject=self.subject[mask],
+            force=self.force[mask],
+            trial=self.trial[mask],
+        )
+
+    def for_subject(self, subject: str) -> Windows:
+        """The windows of one subject; error if the subject has none."""
+        mask = self.subject == str(subject)
+        if not mask.any():
+            raise DataError(
+                f"dataset {self.dataset!r}: unknown subject {subject!r}; "
+                f"available: {self.subjects}"
+            )
+        return self.subset(mask)
+
+    def counts(self) -> dict[str, int]:
+        """Number of windows per class name."""
+        counts = np.bincount(self.y, minlength=len(self.class_names))
+        return {name: int(n) for name, n in zip(self.class_names, counts)}
+
+
+def window_recordings(
+    recordings: list[Recording],
+    labels: list[int],
+    class_names: list[str],
+    window_samples: int | None,
+    step_samples: int | None = None,
+    dataset: str = "",
+    channel_names: list[str] | None = None,
+) -> Windows:
+    """Cut recordings into windows of ``window_samples`` (tail shorter than a window dropped).
+
+    ``window_samples=None`` treats every recording as exactly one window (pre-windowed sources);
+    they must then all have the same length. ``step_samples`` defaults to the window length
+    (non-overlapping windows, as in the paper).
+    """
+    if not recordings:
+        raise DataError(f"dataset {dataset!r}: no recordings to window")
+    fs = recordings[0].fs
+    if window_samples is None:
+        lengths = {r.n_samples for r in recordings}
+        if len(lengths) != 1:
+            raise DataError(
+                f"dataset {dataset!r}: pre-windowed recordings differ in length "
+                f"({sorted(lengths)[:5]}); set window_ms to cut them"
+            )
+        window_samples = lengths.pop()
+    step = step_samples or window_samples
+    if window_samples < 1 or step < 1:
+        raise DataError(f"dataset {dataset!r}: window and step must be positive samples")
+    parts, ys, subjects, forces, trials = [], [], [], [], []
+    for rec, label in zip(recordings, labels):
+        if rec.n_samples < window_samples:
+            raise DataError(
+                f"{rec.origin}: recording of {rec.n_samples} samples is shorter than one "
+                f"window ({window_samples} samples)"
+            )
+        n = 1 + (rec.n_samples - window_samples) // step
+        # A strided view avoids one copy per window; the final stack copies once.
+        view = np.lib.stride_tricks.sliding_window_view(rec.signal, window_samples, axis=0)
+        parts.append(view[::step][:n].transpose(0, 2, 1))
+        ys.append(np.full(n, label, dtype=np.int64))
+        subjects += [rec.subject] * n
+        forces += [rec.force] * n
+        trials += [f"{rec.subject}/{rec.code}/{rec.force}/{rec.trial}"] * n
+    return Windows(
+        X=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64),
+        y=np.concatenate(ys),
+        subject=np.asarray(subjects, dtype=object),
+        force=np.asarray(forces, dtype=object),
+        trial=np.asarray(trials, dtype=object),
+        class_names=list(class_names),
+        fs=float(fs),
+        dataset=dataset,
+        channel_names=list(channel_names or []),
+    )

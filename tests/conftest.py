@@ -1,0 +1,29 @@
+"""Shared fixtures: where the real recordings live, and small generated datasets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED_DATA = REPO.parent / "shared" / "data"
+CONF = REPO / "conf"
+
+
+def shared_path(*parts: str) -> Path:
+    """Path under ``../shared/data``, or skip the test with the reason."""
+    path = SHARED_DATA.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"real recordings not available: {path} is absent (CI has ../shared/data)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def contraction_root() -> Path:
+    return shared_path("contraction_intensity")
+
+
+@pytest.fixture(scope="session")
+def authors_root() -> Path:
+    return shared_path("authors_csv_sample")

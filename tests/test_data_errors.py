@@ -1,0 +1,120 @@
+"""Every bad input named in the data-layer issue gives a clear error naming the culprit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ctxnet.data import (
+    AuthorsCSV,
+    ContractionIntensity,
+    DataError,
+    FolderDataset,
+    Signalset3,
+    SyntheticEMG,
+)
+
+
+def make_folder(root, manifest="name: study\nsampling_rate: 1000\nclasses: {rest: Rest, fist: Fist}\n"):
+    (root / "dataset.yaml").write_text(manifest)
+    rng = np.random.default_rng(1)
+    for subject in ("P1", "P2"):
+        for cls in ("rest", "fist"):
+            (root / subject / cls).mkdir(parents=True)
+            np.save(root / subject / cls / "1.npy", rng.normal(size=(1200, 8)))
+    return root
+
+
+@pytest.mark.parametrize("source", [Signalset3, AuthorsCSV, ContractionIntensity, FolderDataset])
+def test_missing_root_says_where_data_comes_from(source, tmp_path):
+    with pytest.raises(DataError, match="data.root") as err:
+        source(root=None).windows()
+    assert "data=synthetic needs no files" in str(err.value)
+    with pytest.raises(DataError, match="does not exist"):
+        source(root=tmp_path / "nowhere").windows()
+
+
+def test_no_files_matched(tmp_path):
+    with pytest.raises(DataError, match="no files matched"):
+        Signalset3(root=tmp_path).windows()
+    with pytest.raises(DataError, match="no files matched"):
+        ContractionIntensity(root=tmp_path).windows()
+
+
+def test_malformed_csv_names_the_file(tmp_path):
+    (tmp_path / "1").mkdir()
+    (tmp_path / "1" / "1.csv").write_text("0,1;0,2\nabc;def\n")
+    with pytest.raises(DataError, match=r"1\.csv: malformed or unreadable CSV"):
+        AuthorsCSV(root=tmp_path, n_channels=None).windows()
+
+
+def test_unreadable_mat_names_the_file(tmp_path):
+    folder = tmp_path / "A1_Force Exp" / "Th_low"
+    folder.mkdir(parents=True)
+    (folder / "A1_Th_low_t1.mat").write_bytes(b"not a mat file")
+    with pytest.raises(DataError, match=r"A1_Th_low_t1\.mat: malformed or unreadable"):
+        Signalset3(root=tmp_path).windows()
+
+
+def test_channel_counts_differ(tmp_path):
+    make_folder(tmp_path)
+    np.save(tmp_path / "P2" / "fist" / "1.npy", np.zeros((1200, 6)))
+    with pytest.raises(DataError, match="channel counts differ.*6 channels in .*P2/fist/1.npy"):
+        FolderDataset(root=tmp_path, n_channels=None).windows()
+    with pytest.raises(DataError, match=r"P2/fist/1\.npy: 6 channels, fewer than"):
+        FolderDataset(root=tmp_path).windows()
+
+
+def test_recording_shorter_than_a_window(tmp_path):
+    make_folder(tmp_path)
+    np.save(tmp_path / "P1" / "rest" / "2.npy", np.zeros((300, 8)))
+    with pytest.raises(DataError, match=r"P1/rest/2\.npy: recording of 300 samples is shorter"):
+        FolderDataset(root=tmp_path).windows()
+
+
+def test_nonfinite_samples_error_by_default_and_configurable(tmp_path):
+    make_folder(tmp_path)
+    bad = np.random.default_rng(0).normal(size=(1200, 8))
+    bad[700, 3] = np.nan
+    bad[10, 0] = np.inf
+    np.save(tmp_path / "P1" / "fist" / "1.npy", bad)
+    with pytest.raises(DataError, match=r"P1/fist/1\.npy: 2 NaN or inf samples"):
+        FolderDataset(root=tmp_path).windows()
+    dropped = FolderDataset(root=tmp_path, nonfinite="drop").windows()
+    assert np.isfinite(dropped.X).all() and len(dropped) == 8 - 2
+    zeroed = FolderDataset(root=tmp_path, nonfinite="zero").windows()
+    assert np.isfinite(zeroed.X).all() and len(zeroed) == 8
+    with pytest.raises(DataError, match="data.nonfinite must be one of"):
+        FolderDataset(root=tmp_path, nonfinite="ignore")
+
+
+def test_unknown_class_and_subject():
+    with pytest.raises(DataError, match=r"unknown class 'wave' in data.classes; known classes: Th"):
+        SyntheticEMG(classes=["wave"]).windows()
+    with pytest.raises(DataError, match=r"unknown subject 'A42' in subjects; available: \['A1'"):
+        SyntheticEMG(subjects=["A42"]).windows()
+    with pytest.raises(DataError, match="selected twice"):
+        SyntheticEMG(classes=["Th", "thumb flexion"]).windows()
+
+
+@pytest.mark.parametrize(
+    "manifest, field",
+    [
+        ("sampling_rate: 1000\nclasses: [rest]\n", "name"),
+        ("name: s\nclasses: [rest]\n", "sampling_rate"),
+        ("name: s\nsampling_rate: 1000\n", "classes"),
+    ],
+)
+def test_manifest_missing_field(tmp_path, manifest, field):
+    make_folder(tmp_path, manifest)
+    with pytest.raises(DataError, match=rf"dataset\.yaml: field '{field}' missing"):
+        FolderDataset(root=tmp_path).windows()
+
+
+def test_manifest_wrong_type_and_unlisted_class(tmp_path):
+    make_folder(tmp_path, "name: s\nsampling_rate: fast\nclasses: [rest, fist]\n")
+    with pytest.raises(DataError, match="field 'sampling_rate' has the wrong type"):
+        FolderDataset(root=tmp_path).windows()
+    (tmp_path / "dataset.yaml").write_text("name: s\nsampling_rate: 1000\nclasses: [rest]\n")
+    with pytest.raises(DataError, match="class directory 'fist' is not listed"):
+        FolderDataset(root=tmp_path).windows()
