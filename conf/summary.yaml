@@ -1,0 +1,12 @@
+# Data + feature summary (python -m ctxnet.summary): the quickest check of a dataset.
+defaults:
+  - data: synthetic
+  - features: dwt
+  - _self_
+
+subjects: null
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .
