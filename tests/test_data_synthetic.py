@@ -75,3 +75,42 @@ def test_signalset_variants_shape():
                       class_names=[f"c{i}" for i in range(8)], forces=["low"],
                       force_levels=["low"], window_ms=1000).windows()
     assert s1.X.shape == (800, 1000, 8)
+
+
+@pytest.fixture(scope="module")
+def default_features():
+    from ctxnet.features import DWTFeatures
+
+    windows = SyntheticEMG().windows()
+    return {s: (DWTFeatures().fit_transform(windows.for_subject(s).X), windows.for_subject(s).y)
+            for s in windows.subjects}
+
+
+def test_difficulty_linear_svm_between_075_and_098(default_features):
+    from sklearn.model_selection import StratifiedKFold, cross_val_score
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    accuracy = {}
+    for subject, (F, y) in default_features.items():
+        model = make_pipeline(StandardScaler(), SVC(kernel="linear"))
+        cv = StratifiedKFold(10, shuffle=True, random_state=0)
+        accuracy[subject] = cross_val_score(model, F, y, cv=cv).mean()
+    assert all(0.75 <= a <= 0.98 for a in accuracy.values()), accuracy
+    # Subject 9 is the clearly harder one, as in the paper.
+    assert accuracy["A9"] == min(accuracy.values())
+    assert accuracy["A9"] < np.median(list(accuracy.values())) - 0.05
+
+
+def test_class_pairs_differ_in_confusability(default_features):
+    from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
+    from sklearn.model_selection import cross_val_score
+
+    F, y = default_features["A1"]
+    pair_accuracy = []
+    for a in range(6):
+        for b in range(a + 1, 6):
+            mask = np.isin(y, [a, b])
+            pair_accuracy.append(cross_val_score(LinearDiscriminantAnalysis(), F[mask][:, ::4], y[mask], cv=5).mean())
+    assert max(pair_accuracy) - min(pair_accuracy) > 0.1

@@ -10,7 +10,7 @@ force_levels: [low, med, high]
 n_trials: 5
 trial_seconds: 8.0
 n_muscles: 6
-separation: 0.55
+separation: 0.75
 hard_subject: 9
 noise: 0.05
 powerline: 0.0             # relative amplitude of 50 Hz interference (0: off)

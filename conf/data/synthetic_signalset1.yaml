@@ -12,7 +12,7 @@ force_levels: [low]
 n_trials: 100
 trial_seconds: 1.0
 n_muscles: 8
-separation: 0.55
+separation: 0.75
 hard_subject: null
 noise: 0.05
 powerline: 0.0

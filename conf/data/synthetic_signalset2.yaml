@@ -10,7 +10,7 @@ force_levels: [low]
 n_trials: 60
 trial_seconds: 1.0
 n_muscles: 6
-separation: 0.55
+separation: 0.75
 hard_subject: null
 noise: 0.05
 powerline: 0.0

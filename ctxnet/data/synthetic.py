@@ -93,7 +93,7 @@ class SyntheticEMG(Source):
         n_trials: int = 5,
         trial_seconds: float = 8.0,
         n_muscles: int = 6,
-        separation: float = 0.6,
+        separation: float = 0.75,
         hard_subject: int | None = 9,
         noise: float = 0.05,
         powerline: float = 0.0,
@@ -170,7 +170,7 @@ class SyntheticEMG(Source):
         hard = self.hard_subject is not None and s + 1 == int(self.hard_subject)
         base = self._dataset_params()["synergy"]
         # Subject-specific distinctness: pull synergies towards their mean.
-        sep = self.separation * (0.45 if hard else rng.uniform(0.7, 1.0))
+        sep = self.separation * (0.65 if hard else rng.uniform(0.7, 1.0))
         own = base * np.exp(rng.normal(0, 0.25, size=base.shape))
         own /= own.sum(axis=1, keepdims=True)
         synergy = own.mean(axis=0) + sep * (own - own.mean(axis=0))

@@ -1,0 +1,4 @@
+# Random forest, 20 trees (the paper's RF); scikit-learn defaults otherwise.
+_target_: ctxnet.recognizers.make_classifier
+name: rf
+random_state: 0

@@ -1,0 +1,129 @@
+"""The whole comparison behind ``evaluate.py``: every subject x classifier x method x fold.
+
+Results are kept per *cell* (subject, classifier, method, fold), one small JSON file each,
+written atomically (temporary file + rename), so an interrupted run loses no finished cell
+and a rerun with the same ``out_dir`` skips them. ``run.json`` records the settings that
+determine the numbers; resuming with other settings is refused rather than mixing results.
+At the end ``results.csv`` (tidy), ``tables.md``, ``tables.tex``, ``ranks.png`` and
+``structure.png`` are (re)written from all cells.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm.auto import tqdm
+
+from ctxnet.protocol.report import rank_plot, render_tables
+from ctxnet.protocol.runner import (
+    ProtocolConfig,
+    check_methods,
+    evaluate_subject,
+    known_recognizers,
+    sklearn_recognizer,
+)
+
+COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
+           "binding", "fit_seconds", "n_evaluations"]
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see either nothing or the whole file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class CellStore:
+    """Finished cells of one output folder."""
+
+    def __init__(self, out_dir: Path, settings: dict):
+        self.root = Path(out_dir) / "cells"
+        run_file = Path(out_dir) / "run.json"
+        text = json.dumps(settings, indent=2, sort_keys=True, default=str)
+        if run_file.exists() and run_file.read_text() != text:
+            raise ValueError(
+                f"{run_file}: this out_dir holds results of other settings; choose another "
+                "out_dir or delete it to start again"
+            )
+        atomic_write(run_file, text)
+
+    def path(self, subject: str, classifier: str, method: str, fold: int) -> Path:
+        return self.root / str(subject) / f"{classifier}__{method}__{fold:02d}.json"
+
+    def done(self, subject, classifier, method, fold) -> bool:
+        return self.path(subject, classifier, method, fold).exists()
+
+    def write(self, row: dict) -> None:
+        atomic_write(self.path(row["subject"], row["classifier"], row["method"], row["fold"]),
+                     json.dumps(row, sort_keys=True))
+
+    def collect(self) -> pd.DataFrame:
+        rows = [json.loads(p.read_text()) for p in sorted(self.root.glob("*/*.json"))]
+        return pd.DataFrame(rows, columns=COLUMNS)
+
+
+def run_experiment(source, structure, extractor, *, classifiers, methods, out_dir,
+                   protocol: ProtocolConfig, correction="holm", alpha=0.05, n_jobs=1,
+                   make_recognizer: Callable = sklearn_recognizer, known_classifiers=None,
+                   settings: dict | None = None, progress=True) -> pd.DataFrame:
+    """Run (or resume) the comparison and write every output; returns the results frame."""
+    check_methods(methods, classifiers, known_classifiers or known_recognizers())
+    windows = source.windows()
+    if len(windows.class_names) != structure.n_classes:
+        raise ValueError(
+            f"data and structure disagree: dataset {windows.dataset!r} has "
+            f"{len(windows.class_names)} classes {windows.class_names}, structure "
+            f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]"
+        )
+    out = Path(out_dir)
+    store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)})
+    plan = {s: [(c, m, f) for c in classifiers for m in methods for f in range(protocol.n_folds)
+                if not store.done(s, c, m, f)] for s in windows.subjects}
+    total = len(windows.subjects) * len(classifiers) * len(methods) * protocol.n_folds
+    bar = tqdm(total=total, desc="cells", unit="cell", disable=not progress)
+    bar.update(total - sum(len(todo) for todo in plan.values()))
+    for subject, todo in plan.items():
+        if not todo:
+            continue
+        part = windows.for_subject(subject)
+        X = {"features": extractor.fit(part.X).transform(part.X), "windows": part.X}
+        bar.set_postfix(subject=subject)
+
+        def persist(rows, subject=subject):
+            for row in rows:
+                store.write({"dataset": windows.dataset, "subject": subject, **row})
+            bar.update(len(rows))
+
+        evaluate_subject(structure, X, np.asarray(part.y), todo, protocol, make_recognizer,
+                         n_jobs=n_jobs, on_rows=persist)
+    bar.close()
+    results = store.collect()
+    write_outputs(results, structure, methods, out, correction, alpha, windows.dataset)
+    return results
+
+
+def write_outputs(results: pd.DataFrame, structure, methods, out: Path, correction, alpha,
+                  dataset: str) -> None:
+    """results.csv, tables.md, tables.tex, ranks.png and structure.png."""
+    ordered = results.sort_values(["subject", "classifier", "method", "fold"], kind="stable")
+    atomic_write(out / "results.csv", ordered.to_csv(index=False))
+    present = [m for m in methods if m in set(results.method)]
+    md, tex, ranks = render_tables(results, present, correction, alpha, dataset)
+    atomic_write(out / "tables.md", md)
+    atomic_write(out / "tables.tex", tex)
+    rank_plot(ranks, present, out / "ranks.png")
+    structure.plot(out / "structure.png")

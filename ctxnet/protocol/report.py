@@ -1,0 +1,153 @@
+"""Tables in the paper's format (Markdown and LaTeX) and the rank plot.
+
+Per subject: for each base classifier, mean +- std over folds of SqCov and ZO per method,
+with the numbers of the methods it is significantly better than (pairwise Wilcoxon over the
+folds, FWER-corrected) or a hyphen. Average ranks: per base classifier, ranks of the
+methods' means within each subject (M = best) averaged over subjects, significance from
+Wilcoxon tests over the subjects' means; "all" pools every (subject, classifier) block.
+Methods are numbered in the order given (1 Plain, 2 RCtx, 3 OCtx, as in the paper).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_marks  # noqa: E402
+
+CRITERIA = ("sqcov", "zo")
+LABELS = {"sqcov": "SqCov", "zo": "ZO", "plain": "Plain", "rctx": "RCtx", "octx": "OCtx",
+          "all": "All"}
+
+
+def paper_number(x: float) -> str:
+    """``.998`` style: three decimals, the leading zero dropped as in the paper."""
+    text = f"{x:.3f}"
+    return text[1:] if text.startswith("0") else text
+
+
+def _label(name: str) -> str:
+    return LABELS.get(name, name.upper() if len(name) <= 4 else name)
+
+
+def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05) -> pd.DataFrame:
+    """One row per (subject, classifier, criterion, method): mean, std, marks."""
+    rows = []
+    for (subject, clf), part in results.groupby(["subject", "classifier"], sort=False):
+        for crit in CRITERIA:
+            values = {m: part[part.method == m].sort_values("fold")[crit].to_numpy() for m in methods}
+            values = {m: v for m, v in values.items() if len(v)}
+            marks = significance_marks(list(values), pairwise_tests(values, correction, alpha))
+            for m, v in values.items():
+                rows.append({"subject": subject, "classifier": clf, "criterion": crit, "method": m,
+                             "mean": float(v.mean()), "std": float(v.std(ddof=0)), "marks": marks[m]})
+    return pd.DataFrame(rows)
+
+
+def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> pd.DataFrame:
+    """Average ranks over subjects per classifier, and over all blocks (``classifier='all'``)."""
+    rows = []
+    groups = [(clf, part) for clf, part in cells.groupby("classifier", sort=False)]
+    groups.append(("all", cells))
+    for clf, part in groups:
+        for crit in CRITERIA:
+            means = part[part.criterion == crit].pivot_table(
+                index=["subject", "classifier"], columns="method", values="mean", sort=False)
+            means = means[[m for m in methods if m in means.columns]]
+            ranks = block_ranks(means).mean()
+            tests = pairwise_tests({m: means[m].to_numpy() for m in means.columns}, correction, alpha)
+            marks = significance_marks(list(means.columns), tests)
+            for m in means.columns:
+                rows.append({"classifier": clf, "criterion": crit, "method": m,
+                             "rank": float(ranks[m]), "marks": marks[m], "n_blocks": len(means)})
+    return pd.DataFrame(rows)
+
+
+def _grid(frame: pd.DataFrame, methods, cell) -> tuple[list[str], list[list[str]]]:
+    header = ["classifier"] + [f"{i + 1} {_label(m)}" for _ in CRITERIA
+                               for i, m in enumerate(methods)]
+    body = []
+    for clf, part in frame.groupby("classifier", sort=False):
+        row = [_label(clf)]
+        for crit in CRITERIA:
+            for m in methods:
+                hit = part[(part.criterion == crit) & (part.method == m)]
+                row.append(cell(hit.iloc[0]) if len(hit) else "")
+        body.append(row)
+    return header, body
+
+
+def _markdown(title: str, header, body, methods) -> str:
+    n = len(methods)
+    top = "| | " + " | ".join([f"**{_label(c)}**" + " |" * (n - 1) for c in CRITERIA]) + " |"
+    lines = [f"**{title}**", "", top, "|" + "---|" * len(header),
+             "| " + " | ".join(header) + " |"]
+    lines += ["| " + " | ".join(r) + " |" for r in body]
+    return "\n".join(lines)
+
+
+def _latex(title: str, header, body, methods) -> str:
+    n = len(methods)
+    cols = "l" + "l" * (n * len(CRITERIA))
+    multi = " & ".join(rf"\multicolumn{{{n}}}{{c}}{{{_label(c)}}}" for c in CRITERIA)
+    lines = [r"\begin{table}[htb]", r"\centering", r"\footnotesize",
+             rf"\caption{{{title}}}", rf"\begin{{tabular}}{{{cols}}}",
+             rf" & {multi} \\", " & ".join(header) + r" \\", r"\hline"]
+    lines += [" & ".join(r) + r" \\" for r in body]
+    lines += [r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines)
+
+
+def render_tables(results: pd.DataFrame, methods, correction="holm", alpha=0.05,
+                  dataset: str = "") -> tuple[str, str, pd.DataFrame]:
+    """Markdown and LaTeX tables of a results frame, and the rank frame (for the plot)."""
+    cells = subject_cells(results, methods, correction, alpha)
+    ranks = rank_cells(cells, methods, correction, alpha)
+    md, tex = [], []
+    numbering = ", ".join(f"{i + 1} {_label(m)}" for i, m in enumerate(methods))
+    for subject, part in cells.groupby("subject", sort=False):
+        title = f"Classification quality for {dataset} subject {subject} (methods: {numbering})"
+        header, body = _grid(part, methods, lambda r: f"{paper_number(r['mean'])} ± "
+                             f"{paper_number(r['std'])}<sub>{r['marks']}</sub>")
+        md.append(_markdown(title, header, body, methods))
+        _, body_tex = _grid(part, methods, lambda r: f"${paper_number(r['mean'])} \\pm "
+                            f"{paper_number(r['std'])}_{{{r['marks']}}}$")
+        tex.append(_latex(title, header, body_tex, methods))
+    title = (f"Average ranks over {cells.subject.nunique()} subject(s) of {dataset} "
+             f"({len(methods)} = best; {correction} correction, alpha {alpha})")
+    header, body = _grid(ranks, methods, lambda r: f"{r['rank']:.2f}<sub>{r['marks']}</sub>")
+    md.append(_markdown(title, header, body, methods))
+    _, body_tex = _grid(ranks, methods, lambda r: f"${r['rank']:.2f}_{{{r['marks']}}}$")
+    tex.append(_latex(title, header, body_tex, methods))
+    return "\n\n".join(md) + "\n", "\n\n".join(tex) + "\n", ranks
+
+
+def rank_plot(ranks: pd.DataFrame, methods, path: str | Path) -> Path:
+    """Average rank per classifier and method, one panel per criterion (PNG)."""
+    fig, axes = plt.subplots(1, len(CRITERIA), figsize=(10, 3.8), sharey=True)
+    classifiers = list(dict.fromkeys(ranks.classifier))
+    x = np.arange(len(classifiers))
+    width = 0.8 / len(methods)
+    for ax, crit in zip(np.atleast_1d(axes), CRITERIA):
+        part = ranks[ranks.criterion == crit]
+        for i, m in enumerate(methods):
+            values = [part[(part.classifier == c) & (part.method == m)]["rank"].mean()
+                      for c in classifiers]
+            ax.bar(x + (i - (len(methods) - 1) / 2) * width, values, width, label=_label(m))
+        ax.set_xticks(x, [_label(c) for c in classifiers])
+        ax.set_title(f"average rank, {_label(crit)}")
+        ax.set_ylim(0, len(methods) + 0.3)
+        ax.axhline(len(methods), color="grey", lw=0.5)
+    np.atleast_1d(axes)[0].set_ylabel(f"rank ({len(methods)} = best)")
+    np.atleast_1d(axes)[-1].legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,0 +1,186 @@
+"""The paper's comparison for one subject: outer CV x base classifier x method.
+
+Stratified 10-fold outer cross-validation (seeded). In each fold every method is scored on
+the same draws of test objects (common random numbers, see
+:mod:`ctxnet.protocol.scoring`): Plain on the class sequences of RCtx's binding, as in the
+paper. RCtx draws its feasible binding once per subject from ``seed``, so all folds and
+base classifiers share it. One result row per (classifier, method, fold) *cell*.
+
+With ``reuse=True`` (the default) a fold's box classifiers are fitted once per class set
+and shared by Plain, RCtx and OCtx, and the scaler/selector fits are shared by all base
+classifiers; ``reuse=False`` refits for every binding. Both give identical rows.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.model_selection import StratifiedKFold
+from threadpoolctl import threadpool_limits
+
+from ctxnet.protocol.scoring import SequenceDraws, score_binding, score_plain
+from ctxnet.protocol.sequences import movement_sequences
+
+METHODS = ("plain", "rctx", "octx")
+
+
+@dataclass
+class ProtocolConfig:
+    """Settings of the protocol (defaults: the paper's)."""
+
+    n_folds: int = 10
+    n_repeats: int = 20
+    inner_folds: int = 3
+    seed: int = 0
+    selection_ratio: float = 0.5
+    standardize: bool = True
+    max_exhaustive: int = 5000
+    search_params: dict = field(default_factory=dict)
+    reuse: bool = True
+
+
+def check_methods(methods: Iterable[str], classifiers: Iterable[str], known_classifiers) -> None:
+    """Clear errors for unknown method or classifier names."""
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    for c in classifiers:
+        if c not in known_classifiers:
+            raise ValueError(f"unknown classifier {c!r}; choose from {', '.join(known_classifiers)}")
+
+
+def outer_folds(y: np.ndarray, cfg: ProtocolConfig) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The seeded stratified outer folds (error when a class is too small for them)."""
+    from ctxnet.recognizers.octx import check_folds
+
+    check_folds(y, cfg.n_folds, "outer cross-validation")
+    splitter = StratifiedKFold(cfg.n_folds, shuffle=True, random_state=cfg.seed)
+    return list(splitter.split(np.zeros(len(y)), y))
+
+
+def run_fold(structure, X, y, train, test, fold: int, cells: list[tuple[str, str]],
+             cfg: ProtocolConfig, make_recognizer: Callable) -> list[dict]:
+    """Score the requested (classifier, method) cells of one outer fold.
+
+    Runs with one BLAS/OpenMP thread: the models are small, so thread start-up costs more
+    than it saves (1-NN prediction is about 8x faster), and folds run in parallel instead.
+    """
+    with threadpool_limits(limits=1):
+        return _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer)
+
+
+def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer) -> list[dict]:
+    from ctxnet.recognizers import ClassifierBank, PlainRecognizer, PrefixCache
+
+    sequences = movement_sequences(structure)
+    draws = SequenceDraws(sequences, cfg.n_repeats, seed=[cfg.seed, fold])
+    rctx_binding = structure.sample_bindings(1, seed=cfg.seed)[0]
+    y_train, y_test = y[train], y[test]
+    cache = PrefixCache()
+    banks: dict[str, ClassifierBank] = {}
+    rows = []
+    for classifier, method in cells:
+        start = time.perf_counter()
+        recognizer = make_recognizer(classifier, method, structure, cfg, rctx_binding)
+        # Inputs by kind: features for the classical models, raw windows for networks.
+        inputs = X[getattr(recognizer, "input_kind", "features")] if isinstance(X, dict) else X
+        X_train, X_test = inputs[train], inputs[test]
+        if isinstance(recognizer, PlainRecognizer) and cfg.reuse:
+            # Plain, RCtx and OCtx of one classifier share the fold's box classifiers.
+            if classifier not in banks:
+                banks[classifier] = ClassifierBank(
+                    recognizer.base_estimator, X_train, y_train, prefix_cache=cache,
+                    **recognizer._pipeline_params())
+            recognizer.fit(X_train, y_train, bank=banks[classifier], prefix_cache=cache)
+        else:
+            recognizer.fit(X_train, y_train)
+        fit_seconds = time.perf_counter() - start
+        if method == "plain":
+            binding = rctx_binding
+            zo, sqcov = score_plain(structure, binding, draws, y_test, recognizer.predict(X_test))
+        else:
+            binding = recognizer.binding_
+            boxes = recognizer.box_predictions(X_test)
+            zo, sqcov = score_binding(structure, binding, draws, y_test, boxes.__getitem__)
+        choice = getattr(recognizer, "choice_", None)
+        rows.append({
+            "classifier": classifier, "method": method, "fold": fold,
+            "sqcov": sqcov, "zo": zo, "seed": cfg.seed,
+            "binding": "-".join(str(c) for c in binding),
+            "fit_seconds": fit_seconds,
+            "n_evaluations": choice.n_evaluations if choice is not None else 0,
+        })
+    return rows
+
+
+#: Recognizers beyond the scikit-learn ones, by the name used in ``classifiers=[...]``:
+#: ``factory(method, structure, cfg, rctx_binding) -> estimator`` (e.g. CtxNet).
+EXTRA_RECOGNIZERS: dict[str, Callable] = {}
+
+
+def register_recognizer(name: str, factory: Callable) -> None:
+    """Make ``name`` usable in ``classifiers=[...]`` beside the scikit-learn models.
+
+    The estimator ``factory(method, structure, cfg, rctx_binding)`` returns must offer
+    ``fit(X, y)`` and ``predict(X)``; for ``rctx``/``octx`` also ``binding_`` and
+    ``box_predictions(X)`` after fitting (``choice_.n_evaluations`` where it searched), and
+    ``input_kind`` (``"features"`` or ``"windows"``) says which input it takes.
+    """
+    EXTRA_RECOGNIZERS[name] = factory
+
+
+def known_recognizers() -> tuple[str, ...]:
+    from ctxnet.recognizers import CLASSIFIERS
+
+    return (*CLASSIFIERS, *EXTRA_RECOGNIZERS)
+
+
+def sklearn_recognizer(classifier, method, structure, cfg: ProtocolConfig, rctx_binding):
+    """The recognizer of a cell: Plain, RCtx or OCtx over a base classifier.
+
+    Registered names (:func:`register_recognizer`) go to their own factory.
+    """
+    from ctxnet.recognizers import ContextRecognizer, PlainRecognizer
+
+    if isinstance(classifier, str) and classifier in EXTRA_RECOGNIZERS:
+        return EXTRA_RECOGNIZERS[classifier](method, structure, cfg, rctx_binding)
+
+    common = {"base_estimator": classifier, "selection_ratio": cfg.selection_ratio,
+              "standardize": cfg.standardize, "random_state": cfg.seed}
+    if method == "plain":
+        return PlainRecognizer(**common)
+    binding = rctx_binding if method == "rctx" else "optimised"
+    return ContextRecognizer(structure, binding=binding, inner_folds=cfg.inner_folds,
+                             n_repeats=cfg.n_repeats, max_exhaustive=cfg.max_exhaustive,
+                             search_params=cfg.search_params or None, reuse_fits=cfg.reuse,
+                             **common)
+
+
+def evaluate_subject(structure, X, y, cells: list[tuple[str, str, int]], cfg: ProtocolConfig,
+                     make_recognizer: Callable = sklearn_recognizer, n_jobs: int = 1,
+                     on_rows: Callable[[list[dict]], None] | None = None) -> list[dict]:
+    """Run the requested (classifier, method, fold) cells of one subject.
+
+    ``X`` is the feature matrix, or a dict of inputs by kind (``{"features": F,
+    "windows": W}``) when some recognizer takes raw windows.
+
+    Folds run in parallel with ``n_jobs`` (results identical for any ``n_jobs``);
+    ``on_rows`` receives each fold's rows as soon as the fold is done, so that a caller can
+    persist finished cells before the next fold ends.
+    """
+    folds = outer_folds(y, cfg)
+    by_fold: dict[int, list[tuple[str, str]]] = {}
+    for classifier, method, fold in cells:
+        by_fold.setdefault(fold, []).append((classifier, method))
+    jobs = (delayed(run_fold)(structure, X, y, *folds[f], f, todo, cfg, make_recognizer)
+            for f, todo in sorted(by_fold.items()))
+    rows = []
+    for fold_rows in Parallel(n_jobs=n_jobs, return_as="generator")(jobs):
+        if on_rows is not None:
+            on_rows(fold_rows)
+        rows += fold_rows
+    return rows

@@ -1,0 +1,126 @@
+"""evaluate.py end to end with shrunken configs: outputs, rerun, resume, errors."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ctxnet.boxes import BoxStructure
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import DWTFeatures
+from ctxnet.protocol.experiment import COLUMNS, run_experiment
+from ctxnet.protocol.runner import ProtocolConfig, sklearn_recognizer
+from tests.conftest import CONF, REPO
+
+SMALL = ["data.n_subjects=2", "data.n_trials=3", "data.trial_seconds=4", "classifiers=[nb,svl]",
+         "protocol.n_folds=3", "protocol.n_repeats=5"]
+
+
+def evaluate(*overrides, check=True):
+    proc = subprocess.run([sys.executable, "evaluate.py", *overrides], cwd=REPO,
+                          capture_output=True, text=True, timeout=300)
+    if check and proc.returncode != 0:
+        raise AssertionError(proc.stderr[-3000:])
+    return proc
+
+
+def numbers(frame: pd.DataFrame) -> pd.DataFrame:
+    return frame.drop(columns=["fit_seconds"]).reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("evaluate") / "run"
+    evaluate(*SMALL, f"out_dir={out}")
+    return out
+
+
+def test_outputs_written(first_run):
+    for name in ("results.csv", "tables.md", "tables.tex", "ranks.png", "structure.png"):
+        assert (first_run / name).stat().st_size > 0
+    results = pd.read_csv(first_run / "results.csv")
+    assert list(results.columns) == COLUMNS
+    assert len(results) == 2 * 2 * 3 * 3
+    assert set(results.method) == {"plain", "rctx", "octx"}
+    assert results[["sqcov", "zo"]].apply(lambda c: c.between(0, 1).all()).all()
+    assert (results.zo <= results.sqcov + 1e-12).all()
+    # Plain is scored on RCtx's binding; OCtx searched all 160 bindings.
+    plain, rctx = (results[results.method == m].binding.tolist() for m in ("plain", "rctx"))
+    assert plain == rctx
+    assert (results[results.method == "octx"].n_evaluations == 160).all()
+    md = (first_run / "tables.md").read_text()
+    assert "Average ranks over 2 subject(s)" in md and "± " in md
+    assert "\\begin{tabular}" in (first_run / "tables.tex").read_text()
+
+
+def test_rerun_skips_finished_cells_and_gives_identical_results(first_run):
+    before = pd.read_csv(first_run / "results.csv")
+    stamp = {p: p.stat().st_mtime_ns for p in (first_run / "cells").rglob("*.json")}
+    evaluate(*SMALL, f"out_dir={first_run}")
+    assert {p: p.stat().st_mtime_ns for p in (first_run / "cells").rglob("*.json")} == stamp
+    pd.testing.assert_frame_equal(pd.read_csv(first_run / "results.csv"), before)
+
+
+def test_fresh_run_and_resume_give_identical_results(first_run, tmp_path):
+    expected = numbers(pd.read_csv(first_run / "results.csv"))
+    out = tmp_path / "again"
+    evaluate(*SMALL, f"out_dir={out}")
+    pd.testing.assert_frame_equal(numbers(pd.read_csv(out / "results.csv")), expected)
+    for cell in sorted((out / "cells").rglob("*.json"))[::3]:
+        cell.unlink()
+    evaluate(*SMALL, f"out_dir={out}")
+    pd.testing.assert_frame_equal(numbers(pd.read_csv(out / "results.csv")), expected)
+
+
+def test_interrupted_run_keeps_finished_cells(tmp_path):
+    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    kwargs = dict(classifiers=["nb"], methods=["plain", "rctx"], protocol=ProtocolConfig(n_folds=3, n_repeats=5),
+                  progress=False)
+
+    def failing(classifier, method, structure, cfg, binding):
+        if failing.calls == 4:  # the third fold's first cell
+            raise KeyboardInterrupt
+        failing.calls += 1
+        return sklearn_recognizer(classifier, method, structure, cfg, binding)
+
+    failing.calls = 0
+    with pytest.raises(KeyboardInterrupt):
+        run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut", make_recognizer=failing, **kwargs)
+    cells = sorted((tmp_path / "cut" / "cells").rglob("*.json"))
+    assert len(cells) == 4 and not list((tmp_path / "cut" / "cells").rglob("*.tmp"))
+    resumed = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut", **kwargs)
+    clean = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "clean", **kwargs)
+    pd.testing.assert_frame_equal(numbers(resumed), numbers(clean))
+
+
+def test_n_jobs_does_not_change_results(tmp_path):
+    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    kwargs = dict(classifiers=["nn"], methods=["rctx", "octx"], progress=False,
+                  protocol=ProtocolConfig(n_folds=3, n_repeats=5))
+    one = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "1", n_jobs=1, **kwargs)
+    two = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "2", n_jobs=2, **kwargs)
+    pd.testing.assert_frame_equal(numbers(one), numbers(two))
+    assert np.isfinite(one.sqcov).all()
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["structure=signalset2"], "data and structure disagree"),
+    (["classifiers=[svm]"], "unknown classifier 'svm'"),
+    (["methods=[best]"], "unknown method 'best'"),
+    (["protocol.n_folds=30"], "fewer windows than the 30 folds"),
+])
+def test_clear_errors(tmp_path, overrides, message):
+    proc = evaluate(*SMALL, *overrides, f"out_dir={tmp_path}", check=False)
+    assert proc.returncode != 0
+    assert message in proc.stderr
+
+
+def test_other_settings_refuse_to_resume(first_run):
+    proc = evaluate(*SMALL, "protocol.n_repeats=6", f"out_dir={first_run}", check=False)
+    assert proc.returncode != 0 and "holds results of other settings" in proc.stderr
