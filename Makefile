@@ -16,14 +16,22 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install -q -e ".[dev]"
 	touch $(STAMP)
 
+# The main job on the embedded synthetic default: data summary, then the paper's comparison
+# (Plain / RCtx / OCtx x 5 base classifiers x 10 folds) on two subjects (A9 the hard one).
+DEMO_OUT := outputs/demo
 demo: $(STAMP)
 	$(BIN)/python -m ctxnet.summary
+	$(BIN)/python evaluate.py subjects=[A1,A9] n_jobs=2 out_dir=$(DEMO_OUT)
+	@echo "tables: $(DEMO_OUT)/tables.md  (LaTeX $(DEMO_OUT)/tables.tex, plots $(DEMO_OUT)/*.png)"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/features.py
+	$(BIN)/python benchmarks/optimisers.py
+	$(BIN)/python benchmarks/selection.py
+	$(BIN)/python benchmarks/protocol.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check ctxnet tests benchmarks train.py evaluate.py

@@ -2,6 +2,7 @@
 defaults:
   - data: synthetic
   - features: dwt
+  - override hydra/job_logging: stdout
   - _self_
 
 subjects: null
