@@ -1,0 +1,183 @@
+"""Optimisation problem 1: each box on its own.
+
+The only constraint on box l is that its closing class j_l (the class of the opening
+movement) belongs to its class set, so the admissible family has ``binom(C-1, M_l-1)``
+members (eq. 15 of the paper), ``M_l`` counting the interior movements plus the closing one.
+
+A box of order 1 is opened by a primary movement, so j_l is known.  A box of order >= 2 is
+opened by an interior movement of its parent, whose class is only known once the parent's
+class set is chosen; the *nested extension* also chooses that opening class among the
+parent's interior classes (the parent's chosen set without its closing class), giving
+``(M_parent - 1) * binom(C-1, M_l-1)`` candidate pairs.  The paper states this cardinality as
+the product of ``|family|`` and ``M - 1``; we read the indices as the nested box's family
+(eq. 15) times the number of candidate opening classes, which is what the enumeration gives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from itertools import combinations
+from math import comb
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .structure import Box, BoxStructure
+
+BoxObjective = Callable[[int, tuple[int, ...]], float]
+
+
+@dataclass(frozen=True)
+class BoxSolution:
+    """Best class set of one box under problem 1.
+
+    Attributes
+    ----------
+    box : int
+        Box index.
+    closing_class : int
+        j_l: class of the opening (and closing) movement.
+    classes : tuple of int
+        Sorted best class set (contains ``closing_class``).
+    score : float
+        Objective value of ``classes``.
+    n_evaluations : int
+        Distinct class sets evaluated.
+    """
+
+    box: int
+    closing_class: int
+    classes: tuple[int, ...]
+    score: float
+    n_evaluations: int
+
+
+def _opening_class(structure: BoxStructure, box: Box, opening_class: int | None) -> int:
+    if opening_class is not None:
+        if not 0 <= opening_class < structure.n_classes:
+            raise ValueError(f"opening_class {opening_class} is not a class of {structure.name!r}")
+        return int(opening_class)
+    if box.order == 1:
+        return structure.class_of(box.opened_by)
+    raise ValueError(
+        f"box {box.name!r} has order {box.order}: its closing class is the class given to "
+        f"{box.opened_by!r} in box {structure.boxes[box.parent].name!r}; pass opening_class "
+        f"or use nested_admissible()"
+    )
+
+
+def admissible_class_sets(structure: BoxStructure, box: int | str,
+                          opening_class: int | None = None) -> list[tuple[int, ...]]:
+    """Family of admissible class sets of a box, in lexicographic order.
+
+    Parameters
+    ----------
+    structure : BoxStructure
+    box : int or str
+        Box index or name.  The initial box has the single set of all classes.
+    opening_class : int, optional
+        Closing class j_l; defaults to the primary class of the opening movement (order-1
+        boxes only).
+
+    Returns
+    -------
+    list of tuple of int
+        ``binom(C-1, M_l-1)`` sorted class sets, each containing j_l.
+    """
+    b = structure.box(box)
+    if b.parent is None:
+        return [tuple(range(structure.n_classes))]
+    j = _opening_class(structure, b, opening_class)
+    others = [c for c in range(structure.n_classes) if c != j]
+    return [tuple(sorted((j, *rest))) for rest in combinations(others, len(b.interior))]
+
+
+def nested_admissible(structure: BoxStructure, box: int | str, parent_classes: tuple[int, ...],
+                      parent_closing: int) -> list[tuple[int, tuple[int, ...]]]:
+    """Nested extension: pairs ``(opening class, class set)`` for a box of order >= 2.
+
+    Parameters
+    ----------
+    parent_classes : tuple of int
+        Class set chosen for the parent box.
+    parent_closing : int
+        The parent's closing class (it cannot open a nested box).
+    """
+    b = structure.box(box)
+    if b.order < 2:
+        raise ValueError(f"box {b.name!r} has order {b.order}: its opening class is known")
+    if parent_closing not in parent_classes:
+        raise ValueError(f"parent closing class {parent_closing} not in {parent_classes}")
+    return [(j, s) for j in sorted(parent_classes) if j != parent_closing
+            for s in admissible_class_sets(structure, b, j)]
+
+
+def n_admissible(structure: BoxStructure, box: int | str, nested: bool = False) -> int:
+    """Cardinality by formula: ``binom(C-1, M_l-1)``; with ``nested``, times ``M_parent-1``."""
+    b = structure.box(box)
+    if b.parent is None:
+        return 1
+    count = comb(structure.n_classes - 1, b.n_movements - 1)
+    if not nested:
+        return count
+    if b.order < 2:
+        raise ValueError(f"box {b.name!r} has order {b.order}: the nested extension needs >= 2")
+    return (structure.boxes[b.parent].n_movements - 1) * count
+
+
+def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
+              opening_class: int | None = None, parent: BoxSolution | None = None
+              ) -> BoxSolution:
+    """Exhaustive solution of problem 1 for one box.
+
+    Parameters
+    ----------
+    structure : BoxStructure
+    box : int or str
+    objective : callable
+        ``objective(box_index, classes) -> float`` (Q_l, maximised); each distinct class
+        set is evaluated once.
+    opening_class : int, optional
+        Fix j_l (otherwise the primary class for order-1 boxes).
+    parent : BoxSolution, optional
+        Solution of the parent box; for an order >= 2 box without ``opening_class`` the
+        opening class is chosen too (nested extension).
+
+    Returns
+    -------
+    BoxSolution
+        The first best candidate in enumeration order (deterministic).
+    """
+    b = structure.box(box)
+    if b.parent is None:
+        raise ValueError("the initial box has a single class set: nothing to optimise")
+    if opening_class is None and b.order >= 2:
+        if parent is None:
+            _opening_class(structure, b, None)  # raises the explanatory error
+        candidates = nested_admissible(structure, b, parent.classes, parent.closing_class)
+    else:
+        j = _opening_class(structure, b, opening_class)
+        candidates = [(j, s) for s in admissible_class_sets(structure, b, j)]
+    scores: dict[tuple[int, ...], float] = {}
+    best = None
+    for j, classes in candidates:
+        if classes not in scores:
+            scores[classes] = float(objective(b.index, classes))
+        if best is None or scores[classes] > best[2]:
+            best = (j, classes, scores[classes])
+    return BoxSolution(b.index, best[0], best[1], best[2], len(scores))
+
+
+def solve_boxes(structure: BoxStructure, objective: BoxObjective) -> dict[int, BoxSolution]:
+    """Problem 1 for every box, parents first; nested boxes use the nested extension.
+
+    Returns
+    -------
+    dict
+        Box index -> :class:`BoxSolution` for boxes ``1..L``.
+    """
+    solutions: dict[int, BoxSolution] = {}
+    for b in structure.boxes[1:]:
+        solutions[b.index] = solve_box(structure, b.index, objective,
+                                       parent=solutions.get(b.parent))
+    return solutions

@@ -1,0 +1,45 @@
+"""Feature extractors over batches of sEMG windows ``(n_windows, n_samples, n_channels)``.
+
+- :class:`DWTFeatures`: the paper's features, MAV, SSC and AR coefficients of
+  each DWT band (db6, 3 levels: 192 columns for 8 channels).
+- :class:`TimeDomainFeatures`: Hudgins' classical MAV, WL, ZC and SSC.
+
+Both are scikit-learn transformers returning ``(n_windows, n_features)``
+float64 arrays, so they go first in a ``sklearn.pipeline.Pipeline``. Configs
+pick one by name through :data:`FEATURES` / :func:`make_features`, or by
+``_target_`` (``conf/features/*.yaml``).
+"""
+
+from .dwt import DWTFeatures
+from .td import TimeDomainFeatures
+
+FEATURES = {"dwt": DWTFeatures, "td": TimeDomainFeatures}
+
+
+def make_features(name, **params):
+    """Build the feature extractor registered as ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`FEATURES` (``"dwt"`` or ``"td"``).
+    **params
+        Constructor parameters of that extractor.
+
+    Returns
+    -------
+    DWTFeatures or TimeDomainFeatures
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not registered.
+    """
+    try:
+        cls = FEATURES[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"features name must be one of {sorted(FEATURES)}; got {name!r}") from None
+    return cls(**params)
+
+
+__all__ = ["DWTFeatures", "FEATURES", "TimeDomainFeatures", "make_features"]

@@ -1,0 +1,136 @@
+"""Classical time-domain features of Hudgins et al. (1993): MAV, WL, ZC and SSC."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from ._common import (
+    WindowFeatures,
+    check_n_jobs,
+    chunk_windows,
+    count_rows,
+    run_chunks,
+    ssc_count,
+    to_time_major,
+)
+
+
+class TimeDomainFeatures(WindowFeatures):
+    """Hudgins' time-domain set: MAV, WL, ZC and SSC of each channel.
+
+    For a channel ``x`` of ``n`` samples:
+
+    - ``mav``: mean absolute value, ``mean(|x|)``;
+    - ``wl``: waveform length, ``sum(|x[i+1] - x[i]|)``;
+    - ``zc``: zero crossings, the number of ``i`` with ``x[i] * x[i+1] < 0``
+      and ``|x[i] - x[i+1]| >= threshold``;
+    - ``ssc``: slope sign changes, the number of strict local extrema
+      ``x[i]`` (``(x[i] - x[i-1]) * (x[i+1] - x[i]) < 0``) where at least one
+      of the two differences has ``|difference| >= threshold``.
+
+    WL, ZC and SSC are counts and sums, as Hudgins defines them, so they grow
+    with the window length. With ``threshold=0`` SSC is the same test as the
+    DWT features' SSC (which reports a rate instead of a count).
+
+    Parameters
+    ----------
+    threshold : float, default=0.0
+        Noise threshold of ZC and SSC, in signal units.
+    n_jobs : int or None, default=None
+        Threads over chunks of windows, as in :class:`DWTFeatures`.
+
+    Attributes
+    ----------
+    n_samples_in_ : int
+        Window length seen in ``fit``.
+    n_channels_in_ : int
+        Number of channels seen in ``fit``.
+
+    Notes
+    -----
+    Column order is channel-major: ``ch1_mav, ch1_wl, ch1_zc, ch1_ssc,
+    ch2_mav, ...``, 4 columns per channel.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.random.default_rng(0).standard_normal((10, 500, 8))
+    >>> TimeDomainFeatures(threshold=0.01).fit_transform(X).shape
+    (10, 32)
+    """
+
+    def __init__(self, threshold=0.0, n_jobs=None):
+        self.threshold = threshold
+        self.n_jobs = n_jobs
+
+    def _validate_params(self, n_samples):
+        t = self.threshold
+        if isinstance(t, bool) or not isinstance(t, numbers.Real) or not t >= 0 or t == np.inf:
+            raise ValueError(f"threshold must be a finite number >= 0; got {t!r}")
+        check_n_jobs(self.n_jobs)
+        if n_samples < 3:
+            raise ValueError(
+                f"n_samples={n_samples} is too short: TimeDomainFeatures needs at least 3 samples"
+            )
+
+    def _stat_names(self):
+        return ["mav", "wl", "zc", "ssc"]
+
+    def get_feature_names_out(self, input_features=None):
+        """Names of the output columns, such as ``ch1_mav``.
+
+        Parameters
+        ----------
+        input_features : sequence of str, optional
+            Channel names to use instead of ``ch1 .. chC``.
+
+        Returns
+        -------
+        ndarray of str, shape (n_features_out,)
+        """
+        channels = self._channel_names(input_features)
+        return np.asarray(
+            [f"{ch}_{stat}" for ch in channels for stat in self._stat_names()], dtype=object
+        )
+
+    def _transform(self, X):
+        self._validate_params(X.shape[1])
+        n_windows, n, n_channels = X.shape
+        threshold = float(self.threshold)
+        out = np.empty((4, n_windows * n_channels))
+        ones = np.ones(n)
+
+        def process(state, start, stop):
+            width = (stop - start) * n_channels
+            if width not in state:
+                state[width] = (
+                    np.empty((n, width)),
+                    np.empty((n, width)),
+                    [np.empty((n, width), dtype=bool) for _ in range(3)],
+                )
+            x, scratch, work = state[width]
+            cols = slice(start * n_channels, stop * n_channels)
+            to_time_major(X[start:stop], x)
+            mav, wl, zc, ssc = (row[cols] for row in out)
+            np.dot(ones, np.abs(x, out=scratch), out=mav)
+            mav /= n
+            absdiff = np.subtract(x[1:], x[:-1], out=scratch[:-1])
+            np.abs(absdiff, out=absdiff)
+            np.dot(ones[:-1], absdiff, out=wl)
+            pos, neg, cross = work
+            np.greater(x, 0.0, out=pos)
+            np.less(x, 0.0, out=neg)
+            np.logical_and(pos[:-1], neg[1:], out=cross[:-1])
+            np.logical_and(neg[:-1], pos[1:], out=neg[:-1])
+            np.logical_or(cross[:-1], neg[:-1], out=cross[:-1])
+            if threshold > 0:
+                np.greater_equal(absdiff, threshold, out=pos[:-1])
+                np.logical_and(cross[:-1], pos[:-1], out=cross[:-1])
+            zc[...] = count_rows(cross[:-1])
+            ssc_count(x, ssc, work, threshold, absdiff)
+
+        run_chunks(process, n_windows, chunk_windows(n_channels), self.n_jobs)
+        # (stat, window * channel) -> (window, channel, stat)
+        return np.ascontiguousarray(out.T).reshape(n_windows, n_channels * 4)

@@ -1,0 +1,102 @@
+"""Optimisation problem 1 (each box on its own): families, cardinalities, solvers."""
+
+from itertools import combinations
+from math import comb
+from pathlib import Path
+
+import pytest
+
+from ctxnet.boxes import (
+    BoxStructure,
+    admissible_class_sets,
+    n_admissible,
+    nested_admissible,
+    solve_box,
+    solve_boxes,
+)
+
+CONF = Path(__file__).resolve().parents[1] / "conf" / "structure"
+NAMES = ["signalset1", "signalset2", "signalset3", "twelve_class"]
+
+
+def load(name):
+    return BoxStructure.from_yaml(CONF / f"{name}.yaml")
+
+
+def score(box, classes):
+    # Deterministic and box-dependent: prefers particular class combinations.
+    return sum((c + 1) * (box + 2) % 7 for c in classes) + 0.01 * classes[0]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_cardinalities_match_formula(name):
+    s = load(name)
+    C = s.n_classes
+    assert admissible_class_sets(s, 0) == [tuple(range(C))]
+    for box in s.boxes[1:]:
+        m = len(box.interior) + 1
+        j = 0 if box.order >= 2 else None
+        family = admissible_class_sets(s, box.index, opening_class=j)
+        assert len(family) == comb(C - 1, m - 1) == n_admissible(s, box.index)
+        assert len(set(family)) == len(family)
+        closing = s.class_of(box.opened_by) if box.order == 1 else 0
+        assert all(closing in f and len(f) == m for f in family)
+        if box.order >= 2:
+            parent = s.boxes[box.parent]
+            parent_set = admissible_class_sets(s, parent.index, opening_class=1)[-1]
+            pairs = nested_admissible(s, box.index, parent_set, 1)
+            expected = (len(parent.interior)) * comb(C - 1, m - 1)
+            assert len(pairs) == expected == n_admissible(s, box.index, nested=True)
+            assert {j for j, _ in pairs} == set(parent_set) - {1}
+
+
+def test_structure_method_matches_function():
+    s = load("signalset3")
+    assert s.admissible_class_sets("mouse") == admissible_class_sets(s, "mouse")
+
+
+def test_nested_box_needs_opening_class():
+    s = load("signalset3")
+    with pytest.raises(ValueError, match="order 2"):
+        admissible_class_sets(s, "cyl_pronation")
+    with pytest.raises(ValueError, match="order 2"):
+        solve_box(s, "cyl_pronation", score)
+    with pytest.raises(ValueError, match="nested extension"):
+        n_admissible(s, "mouse", nested=True)
+
+
+def test_solve_box_is_the_exhaustive_maximum():
+    s = load("signalset1")
+    calls = []
+    best = solve_box(s, "pronation", lambda b, c: calls.append(c) or score(b, c))
+    family = admissible_class_sets(s, "pronation")
+    assert best.score == max(score(best.box, f) for f in family)
+    assert best.closing_class == 0 and 0 in best.classes
+    assert best.n_evaluations == len(calls) == len(set(calls)) == len(family)
+
+
+def test_solve_boxes_chains_nested_boxes():
+    s = load("signalset1")
+    solutions = solve_boxes(s, score)
+    assert sorted(solutions) == list(range(1, len(s.boxes)))
+    nested = s.box_index("pron_mouse")
+    parent = solutions[s.box_index("pronation")]
+    sol = solutions[nested]
+    assert sol.closing_class in set(parent.classes) - {parent.closing_class}
+    pairs = nested_admissible(s, nested, parent.classes, parent.closing_class)
+    assert sol.score == max(score(nested, c) for _, c in pairs)
+    # Class sets repeat across opening classes but are evaluated once.
+    assert sol.n_evaluations == len({c for _, c in pairs}) < len(pairs)
+
+
+def test_problem1_structure_free_of_global_binding():
+    s = BoxStructure.from_dict({
+        "problem": 1, "classes": list("abcde"), "primary": ["p0", "p1", "p2", "p3", "p4"],
+        "secondary": ["s0", "s1"],
+        "boxes": {"x": {"opened_by": "p0", "interior": ["s0", "s1", "p1"]},
+                  "y": {"opened_by": "s1", "parent": "x", "interior": ["s0"]}},
+    })
+    solutions = solve_boxes(s, score)
+    x = solutions[1]
+    assert x.score == max(score(1, (0, *r)) for r in combinations(range(1, 5), 3))
+    assert n_admissible(s, "y", nested=True) == 3 * comb(4, 1)

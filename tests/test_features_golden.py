@@ -1,0 +1,201 @@
+"""Golden tests: the batched features equal a straightforward per-window computation.
+
+The reference here is written independently of ``ctxnet.features``: a loop
+over windows and channels, 1-D ``pywt.wavedec``, an explicit SSC loop and
+statsmodels' ``AutoReg``, on real recordings from ``../shared/data``.
+
+One caveat is inherent to floating point, not to the implementation: where a
+recording is exactly flat (the authors' sample has quantised channels with
+long runs of one value), the detail coefficients are rounding noise of order
+1e-19, and any two DWT implementations (here BLAS vs pywt's C loop) order that
+noise differently. SSC, a pure sign test, then differs at those steps only;
+MAV and AR agree to 1e-14. The SSC check therefore allows a difference of at
+most two sign changes per noise-level step of the reference band, and none
+elsewhere (``ssc_slack``).
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import pywt
+from statsmodels.tsa.ar_model import AutoReg
+
+from ctxnet.features import DWTFeatures, TimeDomainFeatures
+
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+TOL = dict(rtol=1e-8, atol=1e-12)
+
+
+def _data_file(*parts):
+    path = DATA.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"../shared/data not found: {path} is absent (CI provides it)")
+    return path
+
+
+def _contraction_windows(name, n_samples):
+    """Non-overlapping windows of one Contraction Intensity recording (8 ch, 1000 Hz)."""
+    subject = name.split("_")[0]
+    raw = np.loadtxt(_data_file("contraction_intensity", subject, f"{name}.csv"), delimiter=",")
+    assert raw.shape[1] == 8
+    n = raw.shape[0] // n_samples
+    return raw[: n * n_samples].reshape(n, n_samples, 8)
+
+
+def _authors_windows(files):
+    """Windows of the authors' sample: ';' separated, decimal comma, 1000 x 4 each."""
+    windows = []
+    for rel in files:
+        text = _data_file("authors_csv_sample", *rel.split("/")).read_text()
+        windows.append(np.loadtxt(io.StringIO(text.replace(",", ".")), delimiter=";"))
+    return np.stack(windows)
+
+
+@pytest.fixture(scope="module")
+def contraction_500():
+    return np.concatenate(
+        [
+            _contraction_windows("S1_Light_C2_R1", 500),
+            _contraction_windows("S3_Hard_C6_R2", 500)[:3],
+            _contraction_windows("S5_Medium_C1_R3", 500)[:3],  # rest: low amplitude
+        ]
+    )
+
+
+@pytest.fixture(scope="module")
+def contraction_1000():
+    return _contraction_windows("S1_Light_C2_R1", 1000)
+
+
+@pytest.fixture(scope="module")
+def authors():
+    X = _authors_windows(["1/1.csv", "1/2.csv", "2/1.csv"])
+    assert X.shape == (3, 1000, 4)
+    return X
+
+
+def reference_ssc_rate(c):
+    changes = 0
+    for i in range(1, len(c) - 1):
+        if (c[i] - c[i - 1]) * (c[i + 1] - c[i]) < 0:
+            changes += 1
+    return changes / (len(c) - 2)
+
+
+def reference_dwt(X, wavelet="db6", level=3, order=3):
+    """The authors' recipe, one window and one channel at a time.
+
+    Returns the features and, per feature, the allowed SSC difference (zero
+    for every other column; see the module docstring).
+    """
+    rows, slack = [], []
+    for window in X:
+        bands = [pywt.wavedec(window[:, ch], wavelet, level=level) for ch in range(X.shape[2])]
+        row, row_slack = [], []
+        for b in range(level + 1):
+            for ch in range(X.shape[2]):
+                c = bands[ch][b]
+                row.append(np.mean(np.abs(c)))
+                row.append(reference_ssc_rate(c))
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    row.extend(AutoReg(c, lags=order, trend="c").fit().params)
+                noise_steps = np.count_nonzero(np.abs(np.diff(c)) <= 1e-9 * np.abs(c).max())
+                row_slack += [0.0, 2 * noise_steps / (len(c) - 2)] + [0.0] * (order + 1)
+        rows.append(row)
+        slack.append(row_slack)
+    return np.array(rows), np.array(slack)
+
+
+def assert_dwt_matches(got, reference):
+    ref, slack = reference
+    exact = slack == 0
+    np.testing.assert_allclose(got[exact], ref[exact], **TOL)
+    assert np.all(np.abs(got - ref) <= slack + 1e-12)
+
+
+def reference_ar_lstsq(c, order):
+    """Conditional least squares written out: regress c[t] on 1, c[t-1], ..., c[t-p]."""
+    design = np.column_stack(
+        [np.ones(len(c) - order)] + [c[order - k : len(c) - k] for k in range(1, order + 1)]
+    )
+    return np.linalg.lstsq(design, c[order:], rcond=None)[0]
+
+
+def reference_td(X, threshold):
+    rows = []
+    for window in X:
+        row = []
+        for ch in range(X.shape[2]):
+            x = window[:, ch]
+            wl = zc = ssc = 0.0
+            for i in range(len(x) - 1):
+                wl += abs(x[i + 1] - x[i])
+                if x[i] * x[i + 1] < 0 and abs(x[i] - x[i + 1]) >= threshold:
+                    zc += 1
+            for i in range(1, len(x) - 1):
+                left, right = x[i] - x[i - 1], x[i + 1] - x[i]
+                if left * right < 0 and max(abs(left), abs(right)) >= threshold:
+                    ssc += 1
+            row += [np.mean(np.abs(x)), wl, zc, ssc]
+        rows.append(row)
+    return np.array(rows)
+
+
+def test_dwt_features_match_reference_contraction(contraction_500):
+    got = DWTFeatures().fit_transform(contraction_500)
+    assert got.shape == (len(contraction_500), 192)
+    reference = reference_dwt(contraction_500)
+    assert not reference[1].any(), "these recordings have no flat stretches"
+    assert_dwt_matches(got, reference)
+
+
+def test_dwt_features_match_reference_1000_samples(contraction_1000):
+    got = DWTFeatures().fit_transform(contraction_1000)
+    assert_dwt_matches(got, reference_dwt(contraction_1000))
+
+
+def test_dwt_features_match_reference_authors_sample(authors):
+    got = DWTFeatures().fit_transform(authors)
+    assert got.shape == (3, 4 * 4 * 6)
+    reference = reference_dwt(authors)
+    assert reference[1].any(), "2/1.csv has a quantised channel with flat stretches"
+    assert_dwt_matches(got, reference)
+
+
+def test_dwt_other_settings_match_reference(contraction_500):
+    X = contraction_500[:3]
+    got = DWTFeatures(wavelet="sym4", level=4, ar_order=2).fit_transform(X)
+    assert_dwt_matches(got, reference_dwt(X, "sym4", 4, 2))
+
+
+def test_ar_matches_explicit_least_squares(authors):
+    """A second, statsmodels-free reference for the AR columns."""
+    got = DWTFeatures().fit_transform(authors).reshape(3, 4, 4, 6)
+    for w, window in enumerate(authors):
+        for ch in range(4):
+            for b, c in enumerate(pywt.wavedec(window[:, ch], "db6", level=3)):
+                np.testing.assert_allclose(got[w, b, ch, 2:], reference_ar_lstsq(c, 3), **TOL)
+
+
+def test_ar_intercept_false_drops_only_the_intercept(authors):
+    full = DWTFeatures().fit_transform(authors).reshape(3, 16, 6)
+    slim = DWTFeatures(ar_intercept=False).fit_transform(authors).reshape(3, 16, 5)
+    np.testing.assert_array_equal(slim, full[:, :, [0, 1, 3, 4, 5]])
+
+
+@pytest.mark.parametrize("threshold", [0.0, 0.01])
+def test_td_features_match_reference(contraction_500, threshold):
+    X = contraction_500[:4]
+    got = TimeDomainFeatures(threshold=threshold).fit_transform(X)
+    np.testing.assert_allclose(got, reference_td(X, threshold), **TOL)
+
+
+def test_td_features_match_reference_authors_sample(authors):
+    got = TimeDomainFeatures(threshold=0.005).fit_transform(authors)
+    np.testing.assert_allclose(got, reference_td(authors, 0.005), **TOL)
