@@ -111,16 +111,29 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         evaluate_subject(structure, X, np.asarray(part.y), todo, protocol, make_recognizer,
                          n_jobs=n_jobs, on_rows=persist)
     bar.close()
-    results = store.collect()
+    results = ordered(store.collect(), windows.subjects, classifiers, methods)
     write_outputs(results, structure, methods, out, correction, alpha, windows.dataset)
     return results
+
+
+def ordered(results: pd.DataFrame, subjects, classifiers, methods) -> pd.DataFrame:
+    """Rows in the order of the run: subjects as the source lists them, then the
+    configured classifiers and methods (cells of others found in out_dir follow), folds."""
+    def rank(values, first):
+        order = {v: i for i, v in enumerate(dict.fromkeys([*first, *sorted(set(values))]))}
+        return values.map(order)
+
+    key = pd.DataFrame({
+        "s": rank(results.subject, subjects), "c": rank(results.classifier, classifiers),
+        "m": rank(results.method, methods), "f": results.fold,
+    })
+    return results.loc[key.sort_values(["s", "c", "m", "f"], kind="stable").index].reset_index(drop=True)
 
 
 def write_outputs(results: pd.DataFrame, structure, methods, out: Path, correction, alpha,
                   dataset: str) -> None:
     """results.csv, tables.md, tables.tex, ranks.png and structure.png."""
-    ordered = results.sort_values(["subject", "classifier", "method", "fold"], kind="stable")
-    atomic_write(out / "results.csv", ordered.to_csv(index=False))
+    atomic_write(out / "results.csv", results.to_csv(index=False))
     present = [m for m in methods if m in set(results.method)]
     md, tex, ranks = render_tables(results, present, correction, alpha, dataset)
     atomic_write(out / "tables.md", md)
