@@ -28,10 +28,12 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/features.py
-	$(BIN)/python benchmarks/optimisers.py
-	$(BIN)/python benchmarks/selection.py
-	$(BIN)/python benchmarks/protocol.py
+	$(BIN)/python -m benchmarks.features
+	$(BIN)/python -m benchmarks.optimisers
+	$(BIN)/python -m benchmarks.selection
+	$(BIN)/python -m benchmarks.protocol
+	$(BIN)/python -m benchmarks.ctxnet --quick
+	$(BIN)/python -m benchmarks.latency
 
 lint: $(STAMP)
 	$(BIN)/ruff check ctxnet tests benchmarks train.py evaluate.py

@@ -8,7 +8,9 @@ reference is too slow to run in full on 2 cores, so it runs on ``--ref-folds`` o
 and its time is scaled to 10 folds (folds cost the same: same sizes, same bindings). The
 rows of those folds must be identical with and without reuse, and for n_jobs 1 and 2.
 
-    .venv/bin/python benchmarks/protocol.py [--subject S1] [--ref-folds 1]
+    .venv/bin/python -m benchmarks.protocol [--subject S1] [--ref-folds 1]
+
+(run as a module: a script run by path would import benchmarks/ctxnet.py as ``ctxnet``)
 """
 
 from __future__ import annotations

@@ -1,0 +1,325 @@
+"""Onset/offset detection of contractions from the signal envelope.
+
+The envelope (:class:`Envelope`) is computed sample by sample with carried filter state,
+so it does not depend on how the stream is cut into chunks:
+
+1. each channel is high-passed (2nd-order Butterworth, ``highpass_hz``) to remove the
+   electrode offset and movement artefacts, started from its steady state at the first
+   sample so that a constant offset gives no step;
+2. rectified and divided by that channel's rest amplitude (the rest calibration), so
+   every channel counts the same whatever its gain;
+3. ``channels="max"`` (default): each channel low-passed (2nd-order Butterworth,
+   ``envelope_hz``), then the largest, which also catches a contraction that only a few
+   electrodes see; ``channels="mean"``: the channel mean, low-passed (at rest about 1 by
+   construction; smoother, but blind to weak, focal contractions).
+
+:class:`OnsetDetector` compares it with two thresholds relative to the rest calibration's
+envelope mean, ``on = on_ratio * rest_mean`` and ``off = off_ratio * rest_mean``
+(hysteresis: ``off < on``):
+
+- *onset* when the envelope stays above ``on`` for ``min_on_ms`` (debounce); the
+  contraction starts at the first sample of that run;
+- *offset* when it then stays below ``off`` for ``min_off_ms``; the contraction stops
+  at the first sample of that run;
+- *timeout* when no offset came within ``timeout_s`` of the start (the paper's T): the
+  segment is the first T seconds, and no new onset is accepted until the envelope has
+  fallen below ``off`` (for ``min_off_ms``), i.e. until the contraction really ended;
+- after an offset or timeout, onsets are ignored for ``refractory_ms`` (the prosthesis
+  performing the movement).
+
+Samples the controller drops as invalid (NaN/inf) are simply absent: they neither update
+the filters nor count towards a run, while the timeout runs on the clock of all samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import numpy as np
+from scipy import signal
+
+from ctxnet.data.source import _to_samples
+from ctxnet.online.events import OFFSET, ONSET, TIMEOUT
+
+LISTEN, ACTIVE, WAIT_REST = "listen", "active", "wait_rest"
+CHANNEL_MODES = ("mean", "max")
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Settings of the envelope and the onset/offset detector (see the module docstring).
+
+    Parameters
+    ----------
+    highpass_hz : float or None
+        High-pass cut-off of each channel before rectification (None: no high-pass).
+    envelope_hz : float
+        Low-pass cut-off of the rectified signal (sets the envelope's smoothness and delay).
+    channels : {"mean", "max"}
+        How the rest-normalised channels make one envelope.
+    on_ratio, off_ratio : float
+        Onset and offset thresholds as multiples of the rest envelope's mean; ``0 <
+        off_ratio < on_ratio``.
+    min_on_ms, min_off_ms : float
+        How long the envelope must stay above ``on`` / below ``off``.
+    timeout_s : float
+        The paper's timeout T: the longest segment recorded for one decision.
+    refractory_ms : float
+        Onsets ignored for this long after each offset or timeout.
+    settle_ms : float
+        Start of each rest recording left out of the calibration (filter transients).
+    """
+
+    highpass_hz: float | None = 20.0
+    envelope_hz: float = 5.0
+    channels: str = "max"
+    on_ratio: float = 2.0
+    off_ratio: float = 1.5
+    min_on_ms: float = 50.0
+    min_off_ms: float = 100.0
+    timeout_s: float = 1.5
+    refractory_ms: float = 0.0
+    settle_ms: float = 250.0
+
+    def __post_init__(self):
+        if not 0 < self.off_ratio < self.on_ratio:
+            raise ValueError(f"detector thresholds need 0 < off_ratio < on_ratio (hysteresis); "
+                             f"got off_ratio={self.off_ratio}, on_ratio={self.on_ratio}")
+        if self.channels not in CHANNEL_MODES:
+            raise ValueError(f"detector channels must be one of {CHANNEL_MODES}, not "
+                             f"{self.channels!r}")
+        if self.timeout_s <= 0 or self.envelope_hz <= 0:
+            raise ValueError("detector timeout_s and envelope_hz must be positive")
+        for name in ("min_on_ms", "min_off_ms", "refractory_ms", "settle_ms"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"detector {name} must be >= 0, got {getattr(self, name)}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def samples(self, ms: float, fs: float) -> int:
+        """``ms`` milliseconds in samples (rounded, at least 1 for positive times)."""
+        return max(_to_samples(ms, fs), 1 if ms > 0 else 0)
+
+
+@dataclass(frozen=True)
+class RestCalibration:
+    """What a rest recording says: per-channel rest amplitude and the rest envelope.
+
+    Attributes
+    ----------
+    scale : tuple of float
+        Mean rectified (high-passed) amplitude of each channel at rest.
+    mean, std : float
+        Mean and standard deviation of the envelope over the rest recording(s).
+    n_samples : int
+        Rest samples used.
+    """
+
+    scale: tuple[float, ...]
+    mean: float
+    std: float
+    n_samples: int
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "scale": list(self.scale)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RestCalibration:
+        return cls(tuple(float(s) for s in data["scale"]), float(data["mean"]),
+                   float(data["std"]), int(data["n_samples"]))
+
+
+class Envelope:
+    """Streaming envelope of a multichannel signal (see the module docstring).
+
+    Parameters
+    ----------
+    config : DetectorConfig
+    fs : float
+    scale : array-like of shape (n_channels,)
+        Rest amplitude per channel (ones before calibration).
+    """
+
+    def __init__(self, config: DetectorConfig, fs: float, scale):
+        self.scale = np.asarray(scale, dtype=np.float64)
+        self._hp = (None if not config.highpass_hz else
+                    signal.butter(2, config.highpass_hz, "highpass", fs=fs, output="sos"))
+        self._lp = signal.butter(2, config.envelope_hz, "lowpass", fs=fs, output="sos")
+        self._max = config.channels == "max"
+        self._weights = 1.0 / (self.scale if self._max else self.scale * self.scale.size)
+        self.reset()
+
+    def reset(self) -> None:
+        self._zi_hp = None
+        self._zi_lp = np.zeros((self._lp.shape[0], 2, *((self.scale.size,) if self._max else ())))
+
+    def highpassed(self, x: np.ndarray) -> np.ndarray:
+        """The high-passed channels, continuing the filter state."""
+        if self._hp is None:
+            return x
+        if self._zi_hp is None:  # steady state for the first sample: no step response
+            self._zi_hp = signal.sosfilt_zi(self._hp)[:, :, None] * x[0]
+        out, self._zi_hp = signal.sosfilt(self._hp, x, axis=0, zi=self._zi_hp)
+        return out
+
+    def process(self, x: np.ndarray) -> np.ndarray:
+        """Envelope of the (valid) samples ``x`` of shape (n, n_channels)."""
+        if x.shape[0] == 0:
+            return np.empty(0)
+        rectified = np.abs(self.highpassed(x)) * self._weights
+        if self._max:
+            out, self._zi_lp = signal.sosfilt(self._lp, rectified, axis=0, zi=self._zi_lp)
+            return out.max(axis=1)
+        # An explicit row sum, not a matrix product, keeps every sample's rounding
+        # independent of the chunk size.
+        out, self._zi_lp = signal.sosfilt(self._lp, rectified.sum(axis=1), zi=self._zi_lp)
+        return out
+
+
+def calibrate_rest(rest, config: DetectorConfig, fs: float) -> RestCalibration:
+    """Rest calibration from one rest recording (n, n_channels) or a list of them.
+
+    Each recording is filtered from a fresh state and its first ``settle_ms`` left out.
+    A channel whose rest amplitude is below a tenth of the median channel's is floored
+    there, so that a nearly silent channel cannot dominate the envelope.
+    """
+    parts = [np.asarray(r, dtype=np.float64)
+             for r in (rest if isinstance(rest, (list, tuple)) else [rest])]
+    if not parts or any(p.ndim != 2 for p in parts) or len({p.shape[1] for p in parts}) != 1:
+        raise ValueError("rest calibration needs 2-D arrays (n_samples, n_channels) with one "
+                         "channel count")
+    skip = config.samples(config.settle_ms, fs)
+    if any(p.shape[0] <= skip + 1 for p in parts) or any(not np.isfinite(p).all() for p in parts):
+        raise ValueError(f"rest calibration needs finite recordings longer than settle_ms="
+                         f"{config.settle_ms} ms ({skip} samples)")
+    n_channels = parts[0].shape[1]
+    raw = np.ones(n_channels)
+    scale = np.concatenate([np.abs(Envelope(config, fs, raw).highpassed(p))[skip:]
+                            for p in parts]).mean(axis=0)
+    if not np.median(scale) > 0:
+        raise ValueError("rest calibration: the rest recording is flat on most channels")
+    scale = np.maximum(scale, 0.1 * np.median(scale))
+    env = np.concatenate([Envelope(config, fs, scale).process(p)[skip:] for p in parts])
+    return RestCalibration(tuple(float(s) for s in scale), float(env.mean()), float(env.std()),
+                           int(env.size))
+
+
+class Detection(NamedTuple):
+    """An onset, offset or timeout: known at ``sample``; the segment ``[start, stop)``."""
+
+    kind: str
+    sample: int
+    start: int
+    stop: int | None
+
+
+def run_lengths(mask: np.ndarray, positions: np.ndarray, carry: tuple[int, int]):
+    """Length and first position of the True-run ending at each element of ``mask``.
+
+    ``positions`` are the absolute sample indices of the elements; ``carry`` is the
+    (length, start) of the run that ended just before ``mask[0]``.
+    """
+    n = mask.shape[0]
+    idx = np.arange(n)
+    last_false = np.maximum.accumulate(np.where(mask, -1, idx))
+    inherited = last_false < 0
+    length = np.where(inherited, idx + 1 + carry[0], idx - last_false)
+    first = positions[np.minimum(last_false + 1, n - 1)]
+    start = np.where(inherited, carry[1] if carry[0] > 0 else positions[0], first)
+    return length, start
+
+
+class OnsetDetector:
+    """Hysteresis onset/offset detector with timeout (see the module docstring).
+
+    Parameters
+    ----------
+    config : DetectorConfig
+    fs : float
+    calibration : RestCalibration
+    """
+
+    def __init__(self, config: DetectorConfig, fs: float, calibration: RestCalibration):
+        self.config = config
+        self.on = config.on_ratio * calibration.mean
+        self.off = config.off_ratio * calibration.mean
+        self.n_on = max(config.samples(config.min_on_ms, fs), 1)
+        self.n_off = max(config.samples(config.min_off_ms, fs), 1)
+        self.n_timeout = max(config.samples(config.timeout_s * 1000.0, fs), 1)
+        self.n_refractory = config.samples(config.refractory_ms, fs)
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase = LISTEN
+        self.onset: int | None = None
+        self.deadline: int | None = None
+        self.blocked_until = 0
+        self._carry = (0, 0)
+
+    def process(self, env: np.ndarray, positions: np.ndarray, block_stop: int) -> list[Detection]:
+        """Detections in one block.
+
+        Parameters
+        ----------
+        env : ndarray of shape (n,)
+            Envelope of the block's valid samples.
+        positions : ndarray of shape (n,)
+            Their absolute sample indices.
+        block_stop : int
+            Absolute index one past the block's last sample (valid or not): the clock.
+        """
+        out: list[Detection] = []
+        pos = 0
+        while True:
+            e, p = env[pos:], positions[pos:]
+            if self.phase == ACTIVE:
+                length, start = (run_lengths(e < self.off, p, self._carry) if e.size
+                                 else (np.empty(0, int), np.empty(0, int)))
+                hits = np.flatnonzero(length >= self.n_off)
+                if hits.size and p[hits[0]] < self.deadline:
+                    i = hits[0]
+                    out.append(Detection(OFFSET, int(p[i]), self.onset, int(start[i])))
+                    self._end(int(p[i]) + 1, LISTEN, (0, 0))
+                    pos += i + 1
+                elif self.deadline <= block_stop:  # the deadline's sample has arrived
+                    out.append(Detection(TIMEOUT, self.deadline - 1, self.onset, self.deadline))
+                    k = int(np.searchsorted(p, self.deadline))
+                    carry = (int(length[k - 1]), int(start[k - 1])) if k else self._carry
+                    self._end(self.deadline, WAIT_REST, carry)
+                    pos += k
+                else:
+                    if e.size:
+                        self._carry = (int(length[-1]), int(start[-1]))
+                    break
+                continue
+            if not e.size:
+                break
+            if self.phase == LISTEN:
+                mask, need = (e > self.on) & (p >= self.blocked_until), self.n_on
+            else:  # WAIT_REST: the contraction that timed out must end first
+                mask, need = e < self.off, self.n_off
+            length, start = run_lengths(mask, p, self._carry)
+            hits = np.flatnonzero(length >= need)
+            if not hits.size:
+                self._carry = (int(length[-1]), int(start[-1]))
+                break
+            i = hits[0]
+            if self.phase == LISTEN:
+                self.onset = int(start[i])
+                self.deadline = self.onset + self.n_timeout
+                out.append(Detection(ONSET, int(p[i]), self.onset, None))
+                self.phase = ACTIVE
+            else:
+                self.phase = LISTEN
+            # Above `on` means not below `off` and vice versa: the next run starts afresh.
+            self._carry = (0, 0)
+            pos += i + 1
+        return out
+
+    def _end(self, at: int, phase: str, carry: tuple[int, int]) -> None:
+        self.blocked_until = at + self.n_refractory
+        self.phase = phase
+        self._carry = carry
+        self.onset = self.deadline = None

@@ -1,0 +1,130 @@
+"""CtxNet to ONNX, and an onnxruntime box scorer with the decisions of torch.
+
+:func:`export_onnx` writes the network of a fitted ``CtxNetClassifier`` as an ONNX graph:
+input ``z`` (the network's input, i.e. objects after the classifier's own preprocessing,
+float32, any batch size) -> encoder -> masked heads -> softmax -> output ``proba`` ``(n,
+n_boxes, C)``, exactly 0 outside each box. The preprocessing (the fitted standardiser)
+stays in numpy and is the classifier's own code (:func:`network_inputs`), so the ONNX
+path cannot drift from the torch one when the preprocessing changes. :class:`OnnxScorer`
+runs the graph with onnxruntime (CPU, one thread) behind the controller's scorer
+interface: ``Controller(recognizer, features,
+scorer=OnnxScorer.from_recognizer(recognizer))`` makes the decisions of the torch
+recognizer, with probabilities equal up to float32 rounding inside the network.
+
+Needs the ``onnx`` package (export) and ``onnxruntime`` (scoring). The TorchScript-based
+exporter is used (``dynamo=False``): unlike torch's new default exporter it needs no
+``onnxscript``, and it handles CtxNet's layers; ``torch.onnx`` warns that it is
+deprecated, which is silenced.
+"""
+
+from __future__ import annotations
+
+import inspect
+import io
+import warnings
+
+import numpy as np
+
+from ctxnet.online.scorers import BoxProbaScorer
+
+OPSET = 17
+
+
+def network_inputs(recognizer, X) -> np.ndarray:
+    """The network's input for objects ``X``: the classifier's own preprocessing.
+
+    ``recognizer.preprocess(X)`` where it has one, else what ``CtxNetClassifier`` does
+    before its network: float32 objects through the fitted ``scaler_``.
+    """
+    if hasattr(recognizer, "preprocess"):
+        return np.asarray(recognizer.preprocess(X), dtype=np.float32)
+    return np.asarray(recognizer.scaler_.transform(np.asarray(X, dtype=np.float32)),
+                      dtype=np.float32)
+
+
+def _proba_module(network):
+    import torch
+    from torch import nn
+
+    class ProbaNet(nn.Module):
+        """The network, then the softmax over each box's masked logits."""
+
+        def __init__(self, network):
+            super().__init__()
+            self.network = network
+
+        def forward(self, z):
+            return torch.softmax(self.network(z), dim=-1)
+
+    return ProbaNet(network).eval()
+
+
+def export_onnx(recognizer, path=None, opset: int = OPSET) -> bytes:
+    """The ONNX model of a fitted ``CtxNetClassifier``'s network (also written to ``path``).
+
+    Raises
+    ------
+    TypeError
+        If the recognizer has no fitted torch network (``network_``, ``input_shape_``).
+    """
+    import torch
+
+    if not (hasattr(recognizer, "network_") and hasattr(recognizer, "input_shape_")):
+        raise TypeError(f"{type(recognizer).__name__} has no fitted torch network to export "
+                        "(network_, input_shape_)")
+    network = recognizer.network_
+    was_training = network.training
+    dummy = torch.zeros((1, *recognizer.input_shape_), dtype=torch.float32)
+    # torch >= 2.9 defaults to the dynamo exporter (which needs onnxscript); older ones
+    # have only the TorchScript one and no such argument.
+    switch = "dynamo" in inspect.signature(torch.onnx.export).parameters
+    kwargs = {"dynamo": False} if switch else {}
+    buffer = io.BytesIO()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the exporter's deprecation and tracer notes
+            torch.onnx.export(_proba_module(network), (dummy,), buffer, input_names=["z"],
+                              output_names=["proba"], opset_version=opset,
+                              dynamic_axes={"z": {0: "n"}, "proba": {0: "n"}}, **kwargs)
+    finally:
+        network.train(was_training)
+    model = buffer.getvalue()
+    if path is not None:
+        with open(path, "wb") as handle:
+            handle.write(model)
+    return model
+
+
+class OnnxScorer(BoxProbaScorer):
+    """Box scorer running an exported network with onnxruntime.
+
+    Parameters
+    ----------
+    onnx_model : bytes
+        A model from :func:`export_onnx`.
+    recognizer : fitted CtxNetClassifier
+        Gives the box classes and the preprocessing (:func:`network_inputs`).
+    threads : int
+        onnxruntime's intra-op threads (1: lowest latency for these small graphs).
+    """
+
+    def __init__(self, onnx_model: bytes, recognizer, threads: int = 1):
+        import onnxruntime as ort
+
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = int(threads)
+        options.inter_op_num_threads = 1
+        self.onnx_model = bytes(onnx_model)
+        self.recognizer = recognizer
+        self.session = ort.InferenceSession(self.onnx_model, options,
+                                            providers=["CPUExecutionProvider"])
+        self._input = self.session.get_inputs()[0].name
+        super().__init__(self._run, recognizer.bound_.box_classes)
+
+    def _run(self, X) -> np.ndarray:
+        return self.session.run(None, {self._input: network_inputs(self.recognizer, X)})[0]
+
+    @classmethod
+    def from_recognizer(cls, recognizer, threads: int = 1) -> OnnxScorer:
+        """Export ``recognizer``'s network and score with onnxruntime."""
+        return cls(export_onnx(recognizer), recognizer, threads)

@@ -1,0 +1,124 @@
+"""Saving and loading a fitted controller.
+
+A controller folder holds
+
+- ``controller.json``: format name and version, the ctxnet version, the decision
+  settings, the detector settings and rest calibration (thresholds), the structure (as
+  :meth:`BoxStructure.to_dict`), the binding and the recognizer's class;
+- ``model.joblib``: the fitted recognizer and feature extractor (pickled by joblib);
+- ``model.onnx`` (only for a controller scoring with onnxruntime): the exported network.
+
+:func:`load_controller` checks the format and version first, then that the recognizer in
+``model.joblib`` has the structure and binding ``controller.json`` names, so that files of
+different controllers are never mixed; every failure names the offending file.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import joblib
+
+from ctxnet.online.detector import DetectorConfig, RestCalibration
+
+FORMAT = "ctxnet-controller"
+VERSION = 1
+JSON_FILE, MODEL_FILE, ONNX_FILE = "controller.json", "model.joblib", "model.onnx"
+
+
+class ControllerFileError(ValueError):
+    """A controller folder that cannot be loaded (names the file and the reason)."""
+
+
+def _ctxnet_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("ctxnet")
+    except Exception:  # pragma: no cover - not installed as a distribution
+        return "unknown"
+
+
+def describe(controller) -> dict:
+    """The JSON document of a controller."""
+    rec = controller.recognizer
+    cal = controller.calibration
+    return {
+        "format": FORMAT, "version": VERSION, "ctxnet_version": _ctxnet_version(),
+        "recognizer": f"{type(rec).__module__}.{type(rec).__qualname__}",
+        "settings": controller.settings(),
+        "detector": controller.detector_config.to_dict(),
+        "calibration": None if cal is None else cal.to_dict(),
+        "thresholds": None if cal is None else list(controller.thresholds),
+        "structure": rec.bound_.structure.to_dict(),
+        "binding": list(rec.binding_),
+        "scorer": "onnx" if getattr(controller.scorer, "onnx_model", None) else "native",
+    }
+
+
+def save_controller(controller, path) -> Path:
+    """Write ``controller`` to the folder ``path`` (created); returns the folder."""
+    folder = Path(path)
+    folder.mkdir(parents=True, exist_ok=True)
+    doc = describe(controller)
+    joblib.dump({"recognizer": controller.recognizer, "features": controller.features},
+                folder / MODEL_FILE)
+    if doc["scorer"] == "onnx":
+        (folder / ONNX_FILE).write_bytes(controller.scorer.onnx_model)
+    (folder / JSON_FILE).write_text(json.dumps(doc, indent=2, sort_keys=True))
+    return folder
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ControllerFileError(f"{path}: missing; is {path.parent} a saved "
+                                  "controller?") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ControllerFileError(f"{path}: not a readable controller file ({exc})") from exc
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ControllerFileError(f"{path}: not a {FORMAT} file")
+    if doc.get("version") != VERSION:
+        raise ControllerFileError(f"{path}: format version {doc.get('version')!r}, but this "
+                                  f"ctxnet reads version {VERSION}; save the controller again")
+    return doc
+
+
+def load_controller(path):
+    """Rebuild a controller written by :func:`save_controller` (fresh stream, initial box)."""
+    from ctxnet.online.controller import Controller
+
+    folder = Path(path)
+    doc = _read_json(folder / JSON_FILE)
+    model_path = folder / MODEL_FILE
+    try:
+        parts = joblib.load(model_path)
+        recognizer, features = parts["recognizer"], parts["features"]
+    except FileNotFoundError:
+        raise ControllerFileError(f"{model_path}: missing (saved together with "
+                                  f"{JSON_FILE})") from None
+    except Exception as exc:  # truncated or foreign pickles raise all kinds of errors
+        raise ControllerFileError(f"{model_path}: unreadable or corrupt ({type(exc).__name__}: "
+                                  f"{exc})") from exc
+    if (list(recognizer.binding_) != doc["binding"]
+            or recognizer.bound_.structure.to_dict() != doc["structure"]):
+        raise ControllerFileError(f"{model_path}: its recognizer's structure or binding differs "
+                                  f"from {folder / JSON_FILE}: the files belong to different "
+                                  "controllers")
+    scorer = None
+    if doc["scorer"] == "onnx":
+        from ctxnet.online.onnx_export import OnnxScorer
+
+        onnx_path = folder / ONNX_FILE
+        try:
+            scorer = OnnxScorer(onnx_path.read_bytes(), recognizer)
+        except Exception as exc:
+            raise ControllerFileError(f"{onnx_path}: cannot be loaded ({type(exc).__name__}: "
+                                      f"{exc})") from exc
+    cal = doc["calibration"]
+    return Controller(recognizer, features, **doc["settings"],
+                      detector=DetectorConfig(**doc["detector"]),
+                      calibration=None if cal is None else RestCalibration.from_dict(cal),
+                      scorer=scorer)

@@ -1,0 +1,128 @@
+"""Saving and loading controllers; CtxNet in the controller, exported to ONNX."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from ctxnet.online import Controller, ControllerFileError
+from ctxnet.recognizers import ContextRecognizer
+from tests.test_online_fixtures import (
+    FS,
+    build_stream,
+    enter,
+    keys,
+    make_controller,
+    run,
+    structure,
+    synthetic,
+)
+
+STREAM = [("rest", 1200), (3, 1800), ("rest", 1200), (1, 700), ("rest", 1200), (4, 1800),
+          ("rest", 1200), (0, 1800), ("rest", 1200)]
+
+
+def test_saved_and_loaded_controller_behaves_identically(tmp_path):
+    controller = make_controller("svl", reject_below=0.3, combine="vote", fold_linear=True,
+                                 detector={"timeout_s": 1.2, "on_ratio": 2.5})
+    stream, _ = build_stream(STREAM)
+    folder = controller.save(tmp_path / "ctl")
+    doc = json.loads((folder / "controller.json").read_text())
+    assert doc["binding"] == list(controller.recognizer.binding_)
+    assert doc["thresholds"] == list(controller.thresholds)
+    assert doc["detector"]["timeout_s"] == 1.2 and doc["settings"]["combine"] == "vote"
+    expected = run(controller, stream)
+    loaded = Controller.load(folder)
+    assert loaded.state == [0] and loaded.thresholds == controller.thresholds
+    assert type(loaded.scorer) is type(controller.scorer)
+    assert keys(run(loaded, stream)) == keys(expected)
+    loaded.reset()  # and again, after a reset
+    assert keys(run(loaded, stream, chunk=333)) == keys(expected)
+
+
+def test_loading_bad_folders_names_the_file(tmp_path):
+    folder = make_controller("nb").save(tmp_path / "ctl")
+    with pytest.raises(ControllerFileError, match="nowhere.*controller.json: missing"):
+        Controller.load(tmp_path / "nowhere")
+    doc = json.loads((folder / "controller.json").read_text())
+    for broken, message in ((dict(doc, version=99), "format version 99"),
+                            (dict(doc, format="other"), "not a ctxnet-controller file")):
+        bad = tmp_path / message.split()[-1]
+        shutil.copytree(folder, bad)
+        (bad / "controller.json").write_text(json.dumps(broken))
+        with pytest.raises(ControllerFileError, match=f"{bad}.*{message}"):
+            Controller.load(bad)
+    (folder / "controller.json").write_text(json.dumps(doc)[:40])
+    with pytest.raises(ControllerFileError, match="controller.json: not a readable"):
+        Controller.load(folder)
+    (folder / "controller.json").write_text(json.dumps(doc))
+    (folder / "model.joblib").write_bytes(b"\x80\x04 certainly not a pickle")
+    with pytest.raises(ControllerFileError, match="model.joblib: unreadable or corrupt"):
+        Controller.load(folder)
+
+
+def test_files_of_different_controllers_are_not_mixed(tmp_path):
+    _, _, windows, features, X = synthetic()
+    other = ContextRecognizer(structure(), "nb", binding="random", random_state=7).fit(X, windows.y)
+    a = make_controller("nb").save(tmp_path / "a")
+    b = Controller(other, features, fs=FS).calibrate(np.ones((600, 8))).save(tmp_path / "b")
+    assert json.loads((a / "controller.json").read_text())["binding"] != list(other.binding_)
+    shutil.copy(b / "model.joblib", a / "model.joblib")
+    with pytest.raises(ControllerFileError, match="belong to different controllers"):
+        Controller.load(a)
+
+
+# -- CtxNet --------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def ctxnet():
+    pytest.importorskip("torch")
+    from ctxnet.models import CtxNetClassifier
+
+    _, _, windows, _, X = synthetic()
+    return CtxNetClassifier(structure(), "mlp", encoder_params={"hidden": (64, 64)},
+                            max_epochs=8, patience=None, random_state=0).fit(X, windows.y)
+
+
+def ctxnet_controller(recognizer, **params):
+    base = make_controller("nb")  # the same rest calibration
+    return Controller(recognizer, synthetic()[3], fs=FS, calibration=base.calibration, **params)
+
+
+def test_ctxnet_single_window_decisions_equal_its_box_predictions(ctxnet):
+    controller = ctxnet_controller(ctxnet)
+    _, _, windows, _, X = synthetic()
+    predictions = ctxnet.box_predictions(X[::4])
+    for box in range(len(structure().boxes)):
+        enter(ctxnet, box)
+        got = [controller.decide_segment(w, apply=False).predicted_class for w in windows.X[::4]]
+        np.testing.assert_array_equal(got, predictions[box])
+
+
+def test_onnx_decisions_equal_torch(ctxnet, tmp_path):
+    pytest.importorskip("onnx", reason="the ONNX exporter needs the onnx package")
+    pytest.importorskip("onnxruntime")
+    from ctxnet.online.onnx_export import OnnxScorer, export_onnx
+
+    scorer = OnnxScorer(export_onnx(ctxnet, tmp_path / "ctxnet.onnx"), ctxnet)
+    assert (tmp_path / "ctxnet.onnx").stat().st_size > 0
+    X = synthetic()[4]
+    torch_p, onnx_p = ctxnet.box_proba(X), scorer.proba(X)
+    np.testing.assert_allclose(onnx_p, torch_p, atol=1e-5)
+    np.testing.assert_array_equal(onnx_p.argmax(axis=-1), torch_p.argmax(axis=-1))
+    stream, _ = build_stream(STREAM)
+    torch_events = run(ctxnet_controller(ctxnet), stream)
+    onnx_controller = ctxnet_controller(ctxnet, scorer=scorer)
+    onnx_events = run(onnx_controller, stream)
+    assert len(torch_events) > 10
+    assert keys(onnx_events, confidence=False) == keys(torch_events, confidence=False)
+    np.testing.assert_allclose([e.confidence or 0 for e in onnx_events],
+                               [e.confidence or 0 for e in torch_events], atol=1e-5)
+    # Saved with its ONNX model, reloaded: the same behaviour.
+    folder = onnx_controller.save(tmp_path / "ctl")
+    assert json.loads((folder / "controller.json").read_text())["scorer"] == "onnx"
+    loaded = Controller.load(folder)
+    assert type(loaded.scorer) is OnnxScorer
+    assert keys(run(loaded, stream)) == keys(onnx_events)
