@@ -252,6 +252,17 @@ def test_rows_do_not_depend_on_the_batch():
     np.testing.assert_allclose(f.transform(X)[33:35], f.transform(X[33:35]), rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures])
+@pytest.mark.parametrize("n_channels", [3, 7, 8, 12])
+def test_rows_are_exactly_the_single_window_rows(cls, n_channels):
+    """The kernels handle up to 64 series side by side, windows split across blocks."""
+    X = windows(23, 300, n_channels, seed=4)  # 69 to 276 series
+    f = cls().fit(X)
+    batch = f.transform(X)
+    for i in (0, 9, 10, 21, 22):
+        np.testing.assert_array_equal(batch[i], f.transform(X[i : i + 1])[0])
+
+
 def test_flat_channels_do_not_raise():
     X = windows(2, 300, 3)
     X[0, :, 1] = 0.0  # dead channel

@@ -183,6 +183,17 @@ def test_ar_matches_explicit_least_squares(authors):
                 np.testing.assert_allclose(got[w, b, ch, 2:], reference_ar_lstsq(c, 3), **TOL)
 
 
+@pytest.mark.parametrize("order", [1, 5])
+def test_other_ar_orders_match_explicit_least_squares(contraction_500, order):
+    """AR orders below and above the kernel's block of four lags."""
+    X = contraction_500[:2]
+    got = DWTFeatures(ar_order=order).fit_transform(X).reshape(2, 4, 8, order + 3)
+    for w, window in enumerate(X):
+        for ch in range(8):
+            for b, c in enumerate(pywt.wavedec(window[:, ch], "db6", level=3)):
+                np.testing.assert_allclose(got[w, b, ch, 2:], reference_ar_lstsq(c, order), **TOL)
+
+
 def test_ar_intercept_false_drops_only_the_intercept(authors):
     full = DWTFeatures().fit_transform(authors).reshape(3, 16, 6)
     slim = DWTFeatures(ar_intercept=False).fit_transform(authors).reshape(3, 16, 5)

@@ -1,4 +1,4 @@
-"""Property tests (hypothesis) of the feature extractors and the batched DWT."""
+"""Property tests (hypothesis) of the feature extractors and of the kernel's DWT."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
-from ctxnet.features._wavelet import BandedDWT
+from ctxnet.features._wavelet import wavedec
 
 SETTINGS = settings(max_examples=30, deadline=None)
 seeds = st.integers(0, 2**32 - 1)
@@ -29,22 +29,22 @@ def split(features, n_windows, n_bands, n_channels):
     wavelet=st.sampled_from(["haar", "db2", "db6", "sym5", "coif2", "bior3.5"]),
     n_samples=st.integers(4, 700),
     level=st.integers(1, 6),
-    n_series=st.integers(1, 9),
+    n_windows=st.integers(1, 12),
+    n_channels=st.integers(1, 9),
     seed=seeds,
 )
-def test_banded_dwt_equals_pywt(wavelet, n_samples, level, n_series, seed):
+def test_kernel_dwt_equals_pywt(wavelet, n_samples, level, n_windows, n_channels, seed):
+    """The kernel's DWT (blocks of up to 64 series, windows split across blocks) is pywt's."""
     w = pywt.Wavelet(wavelet)
     level = min(level, pywt.dwt_max_level(n_samples, w.dec_len))
     if level < 1:
         return
-    x = gaussian(seed, (n_samples, n_series))
-    plan = BandedDWT(w, level, n_samples)
-    ws = plan.workspace(n_series)
-    ws.signal[...] = x
-    bands = {}
-    plan.run(ws, lambda b, c: bands.__setitem__(b, c.copy()))
-    for b, ref in enumerate(pywt.wavedec(x, w, level=level, axis=0)):
-        np.testing.assert_allclose(bands[b], ref, rtol=1e-12, atol=1e-12)
+    X = gaussian(seed, (n_windows, n_samples, n_channels))
+    bands = wavedec(X, w, level)
+    reference = pywt.wavedec(X, w, level=level, axis=1)
+    assert [b.shape for b in bands] == [r.shape for r in reference]
+    for got, ref in zip(bands, reference, strict=True):
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
 
 
 @SETTINGS

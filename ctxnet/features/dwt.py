@@ -5,20 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pywt
 
-from ._ar import lag_moments, n_moments, solve_ar
-from ._common import (
-    WindowFeatures,
-    check_int,
-    check_n_jobs,
-    chunk_windows,
-    run_chunks,
-    ssc_count,
-    to_time_major,
-)
-from ._wavelet import BandedDWT, discrete_wavelet
-
-# Series per batch of the AR solve (see _transform).
-SOLVE_SLICE = 2048
+from . import _kernels
+from ._common import WindowFeatures, check_int, check_n_jobs, chunk_windows, run_chunks
+from ._wavelet import band_lengths, discrete_wavelet, filters
 
 
 class DWTFeatures(WindowFeatures):
@@ -39,10 +28,13 @@ class DWTFeatures(WindowFeatures):
       an intercept, but the ``ar0`` column is left out.
 
     These are the conventions of the paper authors' own feature code. All
-    windows and channels are processed at once, with no Python loop per
-    window or channel: the DWT runs as BLAS matrix products on time-major
-    blocks, and the AR fits are solved in a batch from a few lag moments per
-    band.
+    windows and channels are processed by one compiled kernel (numba), with
+    no Python loop per window or channel: in one pass over the input it
+    computes the DWT of blocks of up to 64 series side by side and, while
+    each band is in cache, its MAV, SSC and the few lag moments from which
+    the AR fit is solved. The first call on a machine compiles the kernel
+    (about 10-20 s; it is then cached on disk, where a cache directory is
+    writable, and loads in well under a second).
 
     Parameters
     ----------
@@ -116,15 +108,15 @@ class DWTFeatures(WindowFeatures):
                 f"n_samples={n_samples} is too short for wavelet={wavelet.name!r} at "
                 f"level={level}: need n_samples >= {need}"
             )
-        plan = BandedDWT(wavelet, level, n_samples)
-        shortest = min(plan.band_lengths)
+        lengths = band_lengths(n_samples, wavelet.dec_len, level)
+        shortest = min(lengths)
         if shortest < 2 * order + 1:
             raise ValueError(
                 f"ar_order={order} needs bands of at least {2 * order + 1} coefficients, but "
                 f"n_samples={n_samples} gives {shortest} at level={level}; use longer windows "
                 "or a lower ar_order"
             )
-        return plan
+        return wavelet, level, order, lengths
 
     def _band_names(self):
         return [f"cA{self.level}"] + [f"cD{j}" for j in range(self.level, 0, -1)]
@@ -155,62 +147,16 @@ class DWTFeatures(WindowFeatures):
         return np.asarray(names, dtype=object)
 
     def _transform(self, X):
-        plan = self._validate_params(X.shape[1])
+        wavelet, level, order, lengths = self._validate_params(X.shape[1])
         n_windows, _, n_channels = X.shape
-        p = self.ar_order
-        lengths = plan.band_lengths
-        n_bands, n_series = len(lengths), n_windows * n_channels
-        mav = np.empty((n_bands, n_series))
-        ssc = np.empty((n_bands, n_series))
-        moments = np.empty((n_bands, n_moments(p), n_series))
-        shift = np.empty(n_series)
-        ones = np.ones(max(lengths))
+        dec_lo, dec_hi = filters(wavelet)
+        # (window, band, channel, [mav, ssc, ar0 .. ar<p>]): the column order.
+        out = np.empty((n_windows, len(lengths), n_channels, order + 3))
 
-        def process(state, start, stop):
-            width = (stop - start) * n_channels
-            if width not in state:
-                state[width] = (
-                    plan.workspace(width),
-                    np.empty((max(lengths), width)),
-                    [np.empty((max(lengths), width), dtype=bool) for _ in range(3)],
-                )
-            ws, scratch, work = state[width]
-            cols = slice(start * n_channels, stop * n_channels)
-            to_time_major(X[start:stop], ws.signal)
-
-            def on_band(b, c):
-                L = c.shape[0]
-                # A BLAS matrix-vector product sums over time faster than .sum(axis=0).
-                np.dot(ones[:L], np.abs(c, out=scratch[:L]), out=mav[b, cols])
-                ssc_count(c, ssc[b, cols], work)
-                if b == 0:
-                    # The approximation band carries the DC offset: centre it so
-                    # the lag products do not cancel (details have zero mean).
-                    s = shift[cols]
-                    np.dot(ones[:L], c, out=s)
-                    s /= L
-                    c = np.subtract(c, s, out=scratch[:L])
-                lag_moments(c, p, moments[b, :, cols])
-
-            plan.run(ws, on_band)
+        def process(start, stop):
+            _kernels.dwt_features(X[start:stop], dec_lo, dec_hi, level, order, out[start:stop])
 
         run_chunks(process, n_windows, chunk_windows(n_channels), self.n_jobs)
-
-        L = np.asarray(lengths, dtype=np.float64)[:, None]
-        stats = [mav / L, ssc / (L - 2)]
-        shifts = np.zeros((n_bands, n_series))
-        shifts[0] = shift
-        coefs = np.empty((p + 1, n_bands, n_series))
-
-        def solve(state, start, stop):
-            sl = slice(start, stop)
-            coefs[:, :, sl] = solve_ar(moments[:, :, sl].transpose(1, 0, 2), L, p, shifts[:, sl])
-
-        # All bands at once, in slices small enough for the temporaries of the
-        # batched solve to stay in cache.
-        run_chunks(solve, n_series, SOLVE_SLICE, self.n_jobs)
-        first = 0 if self.ar_intercept else 1
-        stats += list(coefs[first:])
-        # (stat, band, window * channel) -> (window, band, channel, stat)
-        out = np.stack(stats, axis=-1).reshape(n_bands, n_windows, n_channels, len(stats))
-        return np.ascontiguousarray(out.transpose(1, 0, 2, 3)).reshape(n_windows, -1)
+        if not self.ar_intercept:
+            out = np.delete(out, 2, axis=-1)
+        return out.reshape(n_windows, -1)

@@ -6,15 +6,8 @@ import numbers
 
 import numpy as np
 
-from ._common import (
-    WindowFeatures,
-    check_n_jobs,
-    chunk_windows,
-    count_rows,
-    run_chunks,
-    ssc_count,
-    to_time_major,
-)
+from . import _kernels
+from ._common import WindowFeatures, check_n_jobs, chunk_windows, run_chunks
 
 
 class TimeDomainFeatures(WindowFeatures):
@@ -97,40 +90,13 @@ class TimeDomainFeatures(WindowFeatures):
 
     def _transform(self, X):
         self._validate_params(X.shape[1])
-        n_windows, n, n_channels = X.shape
+        n_windows, _, n_channels = X.shape
         threshold = float(self.threshold)
-        out = np.empty((4, n_windows * n_channels))
-        ones = np.ones(n)
+        # (window, channel, [mav, wl, zc, ssc]): the column order.
+        out = np.empty((n_windows, n_channels, 4))
 
-        def process(state, start, stop):
-            width = (stop - start) * n_channels
-            if width not in state:
-                state[width] = (
-                    np.empty((n, width)),
-                    np.empty((n, width)),
-                    [np.empty((n, width), dtype=bool) for _ in range(3)],
-                )
-            x, scratch, work = state[width]
-            cols = slice(start * n_channels, stop * n_channels)
-            to_time_major(X[start:stop], x)
-            mav, wl, zc, ssc = (row[cols] for row in out)
-            np.dot(ones, np.abs(x, out=scratch), out=mav)
-            mav /= n
-            absdiff = np.subtract(x[1:], x[:-1], out=scratch[:-1])
-            np.abs(absdiff, out=absdiff)
-            np.dot(ones[:-1], absdiff, out=wl)
-            pos, neg, cross = work
-            np.greater(x, 0.0, out=pos)
-            np.less(x, 0.0, out=neg)
-            np.logical_and(pos[:-1], neg[1:], out=cross[:-1])
-            np.logical_and(neg[:-1], pos[1:], out=neg[:-1])
-            np.logical_or(cross[:-1], neg[:-1], out=cross[:-1])
-            if threshold > 0:
-                np.greater_equal(absdiff, threshold, out=pos[:-1])
-                np.logical_and(cross[:-1], pos[:-1], out=cross[:-1])
-            zc[...] = count_rows(cross[:-1])
-            ssc_count(x, ssc, work, threshold, absdiff)
+        def process(start, stop):
+            _kernels.td_features(X[start:stop], threshold, out[start:stop])
 
         run_chunks(process, n_windows, chunk_windows(n_channels), self.n_jobs)
-        # (stat, window * channel) -> (window, channel, stat)
-        return np.ascontiguousarray(out.T).reshape(n_windows, n_channels * 4)
+        return out.reshape(n_windows, n_channels * 4)
