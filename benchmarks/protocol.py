@@ -55,9 +55,12 @@ def main() -> None:
           f"{structure.n_feasible()} bindings, {len(structure.class_sets())} class sets")
 
     fast, t_fast = run(structure, X, y, range(10), ProtocolConfig())
+    print(f"reuse, n_jobs=1: {t_fast:.1f} s", flush=True)
     fast2, t_fast2 = run(structure, X, y, range(10), ProtocolConfig(), n_jobs=2)
+    print(f"reuse, n_jobs=2: {t_fast2:.1f} s", flush=True)
     ref_folds = list(range(args.ref_folds))
     slow, t_slow = run(structure, X, y, ref_folds, ProtocolConfig(reuse=False))
+    print(f"no reuse, {len(ref_folds)} fold(s): {t_slow:.1f} s", flush=True)
     t_slow_full = t_slow * 10 / len(ref_folds)
 
     same_jobs = fast.equals(fast2)

@@ -2,21 +2,31 @@
 
 Representation: a chromosome is a binding, i.e. a permutation of the classes indexed by
 secondary movement.  Initialisation: ``population`` feasible bindings drawn uniformly at
-random.  Each generation: tournament selection of parents, OX1 or OX2 order crossover (with
-probability ``crossover_rate``, each producing two children), one of the swap, insert,
-scramble and inversion mutations (with probability ``mutation_rate`` per child), repair of
-infeasible children to the nearest feasible permutation under Kendall's tau distance, and
-fitness-based (mu + lambda) replacement, which is elitist: the best binding always survives.
-After ``stagnation`` generations without improvement the population is replaced by the best
-binding plus ``population - 1`` uniformly drawn feasible ones.  The run stops after a fixed
-number of ``generations`` (or earlier once ``max_evaluations`` distinct bindings have been
-evaluated, when that budget is set).
+random.  Each generation: tournament selection of parent pairs; OX1 or OX2 order crossover
+with probability ``crossover_rate`` (two children per pair, otherwise copies of the
+parents); one of the swap, insert, scramble and inversion mutations per child with
+probability ``mutation_rate``; repair of infeasible children to a nearest feasible
+permutation under Kendall's tau distance (ties broken at random); fitness-based
+(mu + lambda) replacement, which is elitist: the best binding always survives.  After
+``stagnation`` generations without improvement the population is replaced by the best binding
+plus ``population - 1`` uniformly drawn feasible ones.  The run stops after a fixed number of
+``generations`` (or earlier once ``max_evaluations`` distinct bindings have been evaluated,
+when that budget is set).
+
+Choices the paper leaves open, and the defaults: a small population (8) bred mostly by
+mutation, swap being drawn most often (0.7; insert, scramble and inversion 0.1 each) and
+crossover rarely (0.1).  A binding's fitness depends on which class each movement gets, not
+on the order of the sequence, so order crossovers and the shifting mutations are disruptive;
+on ``signalset1`` (13,152 feasible bindings) these defaults found the optimum of a
+separability objective more reliably within 5% of the exhaustive evaluations than
+crossover-heavy settings (see ``benchmarks/optimisers.py``).  In the replacement, bindings
+with equal fitness count once, so that equally good twins cannot fill the population.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,22 +54,23 @@ class EAParams:
         Tournament size of parent selection.
     crossover_rate, mutation_rate : float
         Probability of recombining a pair of parents / of mutating a child.
-    crossovers, mutations : tuple of str
-        Operators drawn uniformly (subsets of ``ox1, ox2`` and
-        ``swap, insert, scramble, inversion``).
+    crossovers, mutations : sequence of str or mapping of str to float
+        Operators to draw from (``ox1, ox2``; ``swap, insert, scramble, inversion``):
+        names are drawn uniformly, a mapping gives their relative weights.
     max_evaluations : int or None
         Optional budget of distinct evaluated bindings, checked between generations.
     """
 
-    population: int = 16
-    generations: int = 40
+    population: int = 8
+    generations: int = 110
     offspring: int | None = None
     stagnation: int = 8
-    tournament: int = 3
-    crossover_rate: float = 0.9
-    mutation_rate: float = 0.4
-    crossovers: tuple[str, ...] = tuple(CROSSOVERS)
-    mutations: tuple[str, ...] = tuple(MUTATIONS)
+    tournament: int = 4
+    crossover_rate: float = 0.1
+    mutation_rate: float = 1.0
+    crossovers: Sequence[str] | Mapping[str, float] = tuple(CROSSOVERS)
+    mutations: Sequence[str] | Mapping[str, float] = field(
+        default_factory=lambda: {"swap": 0.7, "insert": 0.1, "scramble": 0.1, "inversion": 0.1})
     max_evaluations: int | None = None
 
     def __post_init__(self):
@@ -77,10 +88,18 @@ class EAParams:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"EA parameter {name!r} must lie in [0, 1]")
         for name, table in (("crossovers", CROSSOVERS), ("mutations", MUTATIONS)):
-            chosen = getattr(self, name)
-            if not chosen or any(op not in table for op in chosen):
-                raise ValueError(f"EA parameter {name!r} must be a non-empty subset of "
-                                 f"{sorted(table)}, got {chosen!r}")
+            operator_weights(getattr(self, name), table, name)
+
+
+def operator_weights(chosen, table: dict, name: str) -> tuple[list, np.ndarray]:
+    """Operators and their probabilities from names (uniform) or a name -> weight mapping."""
+    items = list(chosen.items()) if isinstance(chosen, Mapping) else [(op, 1.0) for op in chosen]
+    if not items or any(op not in table or not w >= 0 for op, w in items) \
+            or sum(w for _, w in items) <= 0:
+        raise ValueError(f"EA parameter {name!r} must name some of {sorted(table)} (optionally "
+                         f"as a mapping to non-negative weights), got {chosen!r}")
+    weights = np.array([w for _, w in items], dtype=float)
+    return [table[op] for op, _ in items], weights / weights.sum()
 
 
 def _select(scores: np.ndarray, size: int, rng: np.random.Generator) -> int:
@@ -91,12 +110,14 @@ def _select(scores: np.ndarray, size: int, rng: np.random.Generator) -> int:
 
 def _replace(pool: Sequence[Binding], scores: Sequence[float], size: int
              ) -> tuple[list[Binding], np.ndarray]:
-    """Fitness-based elitist replacement: the ``size`` best distinct bindings of the pool."""
-    best: dict[Binding, float] = {}
+    """Fitness-based elitist replacement: the ``size`` best of the pool, one per score."""
+    # One survivor per distinct fitness value: equally good twins (e.g. two movements that
+    # share the same boxes swapping their classes) would otherwise fill the population.
+    first: dict[float, tuple[Binding, float]] = {}
     for binding, score in zip(pool, scores, strict=True):
-        best.setdefault(binding, score)
-    ranked = sorted(best.items(), key=lambda item: -item[1])  # stable: ties keep pool order
-    # Too few distinct bindings (tiny feasible sets): repeat the ranking to keep the size.
+        first.setdefault(score, (binding, score))
+    ranked = sorted(first.values(), key=lambda item: -item[1])  # stable: ties keep pool order
+    # Too few distinct scores (tiny feasible sets): repeat the ranking to keep the size.
     kept = [ranked[i % len(ranked)] for i in range(size)]
     return [b for b, _ in kept], np.array([s for _, s in kept])
 
@@ -124,9 +145,9 @@ def evolve(permitted: Sequence[Sequence[int]], sample: Callable[[int], list[Bind
     binding, score, history
         Best binding, its score, and the best score after initialisation and each generation.
     """
-    repair = KendallRepair(permitted)
-    crossovers = [CROSSOVERS[name] for name in params.crossovers]
-    mutations = [MUTATIONS[name] for name in params.mutations]
+    repair = KendallRepair(permitted, rng)  # random tie-breaks keep offspring diverse
+    crossovers, cross_p = operator_weights(params.crossovers, CROSSOVERS, "crossovers")
+    mutations, mutate_p = operator_weights(params.mutations, MUTATIONS, "mutations")
     n_children = params.offspring or params.population
     can_vary = len(permitted) >= 2  # one class: a single binding, nothing to vary
 
@@ -144,13 +165,13 @@ def evolve(permitted: Sequence[Sequence[int]], sample: Callable[[int], list[Bind
             a = arrays[_select(scores, params.tournament, rng)]
             b = arrays[_select(scores, params.tournament, rng)]
             if can_vary and rng.random() < params.crossover_rate:
-                cross = crossovers[int(rng.integers(len(crossovers)))]
+                cross = crossovers[rng.choice(len(crossovers), p=cross_p)]
                 pair = [cross(a, b, rng), cross(b, a, rng)]
             else:
                 pair = [a.copy(), b.copy()]
             for child in pair:
                 if can_vary and rng.random() < params.mutation_rate:
-                    child = mutations[int(rng.integers(len(mutations)))](child, rng)
+                    child = mutations[rng.choice(len(mutations), p=mutate_p)](child, rng)
                 children.append(repair(child))
         children = children[:n_children]
         pop, scores = _replace(pop + children, [*scores.tolist(), *evaluate(children)],

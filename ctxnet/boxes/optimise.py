@@ -112,10 +112,12 @@ def optimise(structure: BoxStructure, objective: Objective, method: str = "exhau
     n_jobs : int
         joblib workers for evaluating batches of new bindings.
     **params
-        EA parameters: ``population`` (16), ``generations`` (40), ``offspring``
-        (``population``), ``stagnation`` (8), ``tournament`` (3), ``crossover_rate`` (0.9),
-        ``mutation_rate`` (0.4), ``crossovers`` (``("ox1", "ox2")``), ``mutations``
-        (``("swap", "insert", "scramble", "inversion")``), ``max_evaluations`` (None).
+        EA parameters (defaults in brackets): ``population`` (8), ``generations`` (100),
+        ``offspring`` per generation (``population``), ``stagnation`` (8), ``tournament`` (4),
+        ``crossover_rate`` (0.1), ``mutation_rate`` (1.0), ``crossovers`` (``ox1``, ``ox2``
+        uniformly), ``mutations`` (``{"swap": 0.7, "insert": 0.1, "scramble": 0.1,
+        "inversion": 0.1}``), ``max_evaluations`` (None: no budget).  See
+        :class:`~ctxnet.boxes.evolutionary.EAParams`.
 
     Returns
     -------

@@ -27,18 +27,23 @@ def kendall_tau(a: Sequence[int], b: Sequence[int]) -> int:
 
 
 class KendallRepair:
-    """Maps any permutation to a nearest feasible one (ties: deterministic).
+    """Maps any permutation to a nearest feasible one.
 
     Parameters
     ----------
     permitted : sequence of sequences of int
         Permitted classes of each position (secondary movement).
+    rng : numpy.random.Generator, optional
+        Breaks ties between equally near feasible permutations uniformly at random; without
+        it the tie-break is deterministic and repairs are cached.
     cache_size : int
-        Number of repairs remembered (offspring repeat often late in a run).
+        Number of deterministic repairs remembered.
     """
 
-    def __init__(self, permitted: Permitted, cache_size: int = 100_000):
+    def __init__(self, permitted: Permitted, rng: np.random.Generator | None = None,
+                 cache_size: int = 100_000):
         self.n = n = len(permitted)
+        self.rng = rng
         self._allowed = [set(p) for p in permitted]
         self._pop = popcounts(n)
         self._layers = [np.flatnonzero(self._pop == v) for v in range(n)]
@@ -50,10 +55,12 @@ class KendallRepair:
         return all(c in allowed for c, allowed in zip(perm, self._allowed, strict=True))
 
     def __call__(self, perm: Sequence[int]) -> tuple[int, ...]:
-        """The feasible permutation at minimal Kendall distance from ``perm``."""
+        """A feasible permutation at minimal Kendall distance from ``perm``."""
         perm = tuple(int(c) for c in perm)
         if self.is_feasible(perm):
             return perm
+        if self.rng is not None:
+            return self._solve(perm)
         if perm not in self._cache:
             if len(self._cache) >= self._cache_size:
                 self._cache.clear()
@@ -67,8 +74,8 @@ class KendallRepair:
         smaller = [int(sum(1 << q for q in range(n) if values[q] < values[p])) for p in range(n)]
         n_smaller = [int(np.count_nonzero(values < values[p])) for p in range(n)]
         dist = np.full(1 << n, big, dtype=np.int32)
-        choice = np.full(1 << n, -1, dtype=np.int8)
-        dist[0] = 0
+        ways = np.zeros(1 << n, dtype=np.float64)  # number of optimal partial solutions
+        dist[0], ways[0] = 0, 1.0
         for v in range(n):
             masks = self._layers[v]
             masks = masks[dist[masks] < big]
@@ -80,15 +87,29 @@ class KendallRepair:
                 # Unserved positions with smaller values: they will get larger classes.
                 cand = dist[free] + n_smaller[p] - self._pop[free & smaller[p]]
                 target = free | bit
-                better = cand < dist[target]
+                current = dist[target]
+                equal, better = cand == current, cand < current
+                ways[target[equal]] += ways[free[equal]]
                 dist[target[better]] = cand[better]
-                choice[target[better]] = p
+                ways[target[better]] = ways[free[better]]
         full = (1 << n) - 1
         if dist[full] == big:
             raise ValueError("no feasible permutation exists")
+        # Walk back from the full set, choosing among optimal predecessors.
         out, mask = [0] * n, full
         for v in range(n - 1, -1, -1):
-            p = int(choice[mask])
+            options, weights = [], []
+            for p in range(n):
+                prev = mask ^ (1 << p)
+                if not mask >> p & 1 or v not in self._allowed[p] or dist[prev] == big:
+                    continue
+                if dist[prev] + n_smaller[p] - self._pop[prev & smaller[p]] == dist[mask]:
+                    options.append(p)
+                    weights.append(ways[prev])
+            if self.rng is None:
+                p = options[0]
+            else:
+                p = options[int(self.rng.choice(len(options), p=np.divide(weights, sum(weights))))]
             out[p] = v
             mask ^= 1 << p
         return tuple(out)
