@@ -4,10 +4,13 @@ defaults:
   - data: synthetic
   - structure: signalset3
   - features: dwt
+  - model@networks.ctxnet: ctxnet   # CtxNet, used when `ctxnet` is in classifiers
+  - encoder: mlp                    # CtxNet's encoder (conf/encoder/)
+  - trainer: default                # CtxNet's Lightning Trainer (conf/trainer/)
   - _self_
 
 subjects: null                       # e.g. [S1,S2] or [1,2]; null = all
-classifiers: [svl, svr, nb, nn, rf]  # the paper's base classifiers
+classifiers: [svl, svr, nb, nn, rf]  # the paper's base classifiers; add ctxnet for CtxNet
 methods: [plain, rctx, octx]         # numbered 1, 2, 3 in the tables
 n_jobs: 1                            # outer folds in parallel (results identical)
 correction: holm                     # FWER correction (statsmodels name): holm, hommel, ...

@@ -33,13 +33,12 @@ OPSET = 17
 def network_inputs(recognizer, X) -> np.ndarray:
     """The network's input for objects ``X``: the classifier's own preprocessing.
 
-    ``recognizer.preprocess(X)`` where it has one, else what ``CtxNetClassifier`` does
-    before its network: float32 objects through the fitted ``scaler_``.
+    ``recognizer.preprocess(X)`` where it has one, else the float32 objects themselves
+    (``CtxNetClassifier`` standardises inside its network, so the export carries it).
     """
     if hasattr(recognizer, "preprocess"):
         return np.asarray(recognizer.preprocess(X), dtype=np.float32)
-    return np.asarray(recognizer.scaler_.transform(np.asarray(X, dtype=np.float32)),
-                      dtype=np.float32)
+    return np.ascontiguousarray(X, dtype=np.float32)
 
 
 def _proba_module(network):

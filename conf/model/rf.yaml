@@ -1,0 +1,4 @@
+# Classical context recognizer (ctxnet.recognizers.ContextRecognizer) over the paper's
+# base classifier 'rf' (conf/classifier/rf.yaml), the same pipeline as in evaluate.py.
+_target_: ctxnet.recognizers.ContextRecognizer
+base_estimator: rf

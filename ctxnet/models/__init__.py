@@ -1,0 +1,25 @@
+"""CtxNet: a shared sEMG encoder with masked per-box heads (Lightning, Hydra, scikit-learn).
+
+Networks (:mod:`~ctxnet.models.encoders`, :mod:`~ctxnet.models.heads`,
+:mod:`~ctxnet.models.network`) are apart from training (:mod:`~ctxnet.models.lightning`,
+:mod:`~ctxnet.models.datamodule`, :mod:`~ctxnet.models.training`); the scikit-learn
+wrapper (:mod:`~ctxnet.models.wrapper`) puts CtxNet into the protocol beside the baselines.
+"""
+
+from ctxnet.models.encoders import ENCODERS, build_encoder, register_encoder
+from ctxnet.models.heads import HEADS, box_masks, mask_logits, masked_argmax
+from ctxnet.models.network import CtxNetwork, build_network
+from ctxnet.models.wrapper import CtxNetClassifier
+
+__all__ = [
+    "ENCODERS",
+    "HEADS",
+    "CtxNetClassifier",
+    "CtxNetwork",
+    "box_masks",
+    "build_encoder",
+    "build_network",
+    "mask_logits",
+    "masked_argmax",
+    "register_encoder",
+]

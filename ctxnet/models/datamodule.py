@@ -1,0 +1,161 @@
+"""Data side of CtxNet training: standardisation and the LightningDataModule.
+
+:class:`WindowDataModule` takes one training part (features ``(n, F)`` or raw windows
+``(n, T, C)``), holds out a stratified inner validation split for early stopping and
+fits the :class:`Standardizer` on the rest only: neither the validation split nor any
+test object influences the scaling. The fitted statistics are copied into the network
+(:class:`ctxnet.models.network.InputScaler`), which therefore takes raw objects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import lightning as L
+import numpy as np
+import torch
+from sklearn.model_selection import train_test_split
+from torch.utils.data import DataLoader, TensorDataset
+
+
+@dataclass
+class Standardizer:
+    """Z-scoring fitted on training objects: per feature, or per channel for windows.
+
+    With ``log_scale``, feature columns that are strictly positive on the training part and
+    that the log makes more symmetric (smaller absolute skewness: amplitudes such as the
+    DWT MAV, heavily right-skewed across force levels; not the SSC rates) are
+    log-transformed before z-scoring; test values below a tenth of the training minimum
+    are floored there. Windows are signed
+    signals and are never log-transformed.
+
+    Attributes
+    ----------
+    mean, scale : ndarray broadcasting against one object (``(F,)`` or ``(1, C)``)
+    log_floor : ndarray (F,) or None
+        Per column: the floor of the log transform, or 0 for columns left linear.
+    """
+
+    mean: np.ndarray
+    scale: np.ndarray
+    log_floor: np.ndarray | None = None
+
+    @classmethod
+    def fit(cls, X: np.ndarray, log_scale: bool = False) -> Standardizer:
+        X = np.asarray(X, dtype=np.float64)
+        log_floor = None
+        if log_scale and X.ndim == 2:
+            low = X.min(axis=0)
+            positive = low > 0
+            logs = np.log(np.where(positive, X, 1.0))
+            logged = positive & (np.abs(_skew(logs)) < np.abs(_skew(X)))
+            log_floor = np.where(logged, low / 10, 0.0)
+            X = cls._log(X, log_floor)
+        # Windows: statistics per channel over windows and time; features: per column.
+        flat = X.reshape(-1, X.shape[-1])
+        mean, scale = flat.mean(axis=0), flat.std(axis=0)
+        if X.ndim == 3:
+            mean, scale = mean[None, :], scale[None, :]
+        # Constant columns stay constant (0) instead of dividing by zero.
+        scale = np.where(scale > 0, scale, 1.0)
+        return cls(mean, scale, log_floor)
+
+    @staticmethod
+    def _log(X: np.ndarray, floor: np.ndarray) -> np.ndarray:
+        logged = floor > 0
+        if not logged.any():
+            return X
+        X = X.copy()
+        X[:, logged] = np.log(np.maximum(X[:, logged], floor[logged]))
+        return X
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        if self.log_floor is not None:
+            X = self._log(X, self.log_floor)
+        return ((X - self.mean) / self.scale).astype(np.float32)
+
+    def state_dict(self) -> dict:
+        state = {"mean": torch.from_numpy(self.mean), "scale": torch.from_numpy(self.scale)}
+        if self.log_floor is not None:
+            state["log_floor"] = torch.from_numpy(self.log_floor)
+        return state
+
+    @classmethod
+    def from_state_dict(cls, state: dict) -> Standardizer:
+        floor = state.get("log_floor")
+        return cls(state["mean"].numpy(), state["scale"].numpy(),
+                   None if floor is None else floor.numpy())
+
+
+def _skew(X: np.ndarray) -> np.ndarray:
+    """Sample skewness of every column (0 for constant columns)."""
+    centred = X - X.mean(axis=0)
+    std = centred.std(axis=0)
+    return np.where(std > 0, (centred ** 3).mean(axis=0) / np.where(std > 0, std, 1.0) ** 3, 0.0)
+
+
+def stratified_split(y: np.ndarray, fraction: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (train, held out) with ``fraction`` of every class held out.
+
+    At least one object per class is held out (so tiny training parts still validate);
+    ``fraction <= 0``, a class with a single object, or too few objects to leave one per
+    class on both sides hold nothing out.
+    """
+    index = np.arange(len(y))
+    _, counts = np.unique(y, return_counts=True)
+    n_held = max(int(round(fraction * len(y))), len(counts))
+    if fraction <= 0 or counts.min() < 2 or len(y) - n_held < len(counts):
+        return index, index[:0]
+    train, held = train_test_split(index, test_size=n_held, stratify=y, random_state=seed)
+    return np.sort(train), np.sort(held)
+
+
+class WindowDataModule(L.LightningDataModule):
+    """One training part as a LightningDataModule.
+
+    Parameters
+    ----------
+    X : ndarray (n, F) or (n, T, C)
+    y : ndarray (n,)
+    val_fraction : float
+        Stratified share held out for early stopping (0: no validation).
+    batch_size : int
+    seed : int
+        Seeds the split and the shuffling.
+    scaler : Standardizer or None
+        Use this one instead of fitting on the training split.
+    log_scale : bool
+        See :class:`Standardizer`.
+    """
+
+    def __init__(self, X, y, val_fraction=0.2, batch_size=64, seed=0, scaler=None,
+                 log_scale=False):
+        super().__init__()
+        self.X, self.y = np.asarray(X), np.asarray(y, dtype=np.int64)
+        self.val_fraction = val_fraction
+        self.batch_size = int(batch_size)
+        self.seed = int(seed)
+        self.train_index, self.val_index = stratified_split(self.y, val_fraction, self.seed)
+        self.scaler = scaler or Standardizer.fit(self.X[self.train_index], log_scale)
+
+    def _dataset(self, index: np.ndarray) -> TensorDataset:
+        # Raw objects: the network scales them itself (ctxnet.models.network.InputScaler).
+        return TensorDataset(torch.from_numpy(np.asarray(self.X[index], dtype=np.float32)),
+                             torch.from_numpy(self.y[index]))
+
+    def train_dataloader(self) -> DataLoader:
+        n = len(self.train_index)
+        generator = torch.Generator().manual_seed(self.seed)
+        # BatchNorm cannot train on a last batch of one object: drop the ragged tail.
+        return DataLoader(self._dataset(self.train_index), batch_size=self.batch_size,
+                          shuffle=True, generator=generator, drop_last=n > self.batch_size)
+
+    def val_dataloader(self) -> DataLoader | list:
+        if not len(self.val_index):
+            return []
+        return DataLoader(self._dataset(self.val_index), batch_size=max(self.batch_size, 256))
+
+    @property
+    def has_validation(self) -> bool:
+        return len(self.val_index) > 0

@@ -1,0 +1,235 @@
+"""Encoders of CtxNet: a registry of networks mapping one input to an embedding.
+
+Every encoder maps a batch to ``(batch, out_dim)``; its ``input_kind`` says which input the
+harness feeds it (``ctxnet.protocol.experiment`` passes both per subject):
+
+============ ============ ======================= ==========================================
+name         input_kind   input shape             what it is
+============ ============ ======================= ==========================================
+``mlp``      features     ``(B, F)``              MLP on DWT features (F = 192 for 8 ch.)
+``cnn1d``    windows      ``(B, T, C)``           strided 1-D CNN on raw windows
+``tcn``      windows      ``(B, T, C)``           dilated residual temporal conv. network
+============ ============ ======================= ==========================================
+
+The window encoders share a front end (:class:`WindowFrontEnd`): per-window DC removal
+(the signal's own high-pass), an optional RMS normalisation of each window (force-level
+invariance) and a strided stem convolution; they pool with mean and log-energy, the two
+statistics EMG amplitude features are built on. Register more with
+:func:`register_encoder`; each registered name gets a ``conf/encoder/<name>.yaml``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+
+INPUT_KINDS = ("features", "windows")
+
+
+@dataclass(frozen=True)
+class EncoderSpec:
+    """A registered encoder: ``build(input_shape, **params) -> nn.Module`` and its input kind."""
+
+    build: Callable[..., nn.Module]
+    input_kind: str
+
+
+ENCODERS: dict[str, EncoderSpec] = {}
+
+
+def register_encoder(name: str, build: Callable[..., nn.Module], input_kind: str) -> None:
+    """Make ``encoder=name`` available; ``build(input_shape, **params)`` must set ``out_dim``.
+
+    ``input_shape`` is one object's shape: ``(F,)`` for features, ``(T, C)`` for windows.
+    """
+    if input_kind not in INPUT_KINDS:
+        raise ValueError(f"input_kind must be one of {INPUT_KINDS}, not {input_kind!r}")
+    ENCODERS[name] = EncoderSpec(build, input_kind)
+
+
+def encoder_spec(name: str) -> EncoderSpec:
+    """The registry entry of ``name`` (clear error for unknown names)."""
+    try:
+        return ENCODERS[name]
+    except KeyError:
+        raise ValueError(f"unknown encoder {name!r}; choose from {', '.join(ENCODERS)}") from None
+
+
+def build_encoder(name: str, input_shape: Sequence[int], params: dict | None = None) -> nn.Module:
+    """Instantiate encoder ``name`` for objects of ``input_shape``."""
+    spec = encoder_spec(name)
+    expected = 1 if spec.input_kind == "features" else 2
+    if len(input_shape) != expected:
+        raise ValueError(
+            f"encoder {name!r} takes {spec.input_kind} of {expected}-D objects, got objects "
+            f"of shape {tuple(input_shape)}"
+        )
+    return spec.build(tuple(int(s) for s in input_shape), **dict(params or {}))
+
+
+class MLPEncoder(nn.Module):
+    """``[Linear -> LayerNorm -> GELU -> Dropout] x len(hidden)`` on a feature vector.
+
+    Parameters
+    ----------
+    input_shape : (F,)
+    hidden : sequence of int
+        Widths of the hidden layers; the last one is ``out_dim``.
+    dropout : float
+        Dropout after every hidden layer.
+    input_dropout : float
+        Dropout on the input features (a cheap augmentation for small training sets).
+    """
+
+    def __init__(self, input_shape, hidden=(256, 256), dropout=0.2, input_dropout=0.1):
+        super().__init__()
+        layers: list[nn.Module] = [nn.Dropout(input_dropout)] if input_dropout else []
+        width = input_shape[0]
+        for h in hidden:
+            layers += [nn.Linear(width, h), nn.LayerNorm(h), nn.GELU(), nn.Dropout(dropout)]
+            width = h
+        self.net = nn.Sequential(*layers)
+        self.out_dim = width
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+
+class WindowFrontEnd(nn.Module):
+    """Raw window ``(B, T, C)`` -> ``(B, width, T / stride)``: DC removal, RMS norm, stem.
+
+    Parameters
+    ----------
+    n_channels : int
+    width : int
+        Output feature maps of the stem.
+    kernel, stride : int
+        Stem convolution; the stride sets the time resolution of the rest of the network.
+    rms_norm : bool
+        Divide each window by its RMS over channels and time, keeping the spatial pattern
+        (which carries the class) and dropping the contraction level; ``log_rms`` of the
+        window is returned beside the maps so the head can still use it.
+    """
+
+    def __init__(self, n_channels, width, kernel=9, stride=4, rms_norm=True):
+        super().__init__()
+        self.rms_norm = rms_norm
+        self.stem = nn.Sequential(
+            nn.Conv1d(n_channels, width, kernel, stride=stride, padding=kernel // 2),
+            nn.BatchNorm1d(width), nn.GELU(),
+        )
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        x = x.transpose(1, 2)  # (B, C, T)
+        x = x - x.mean(dim=2, keepdim=True)
+        energy = x.pow(2).mean(dim=(1, 2), keepdim=True).clamp_min(1e-12)
+        if self.rms_norm:
+            x = x / energy.sqrt()
+        return self.stem(x), 0.5 * energy.log().flatten(1)
+
+
+def pool_maps(maps: torch.Tensor) -> torch.Tensor:
+    """Mean and log-energy of every feature map over time: ``(B, W, T) -> (B, 2 W)``."""
+    return torch.cat([maps.mean(dim=2), maps.pow(2).mean(dim=2).add(1e-6).log()], dim=1)
+
+
+class CNN1DEncoder(nn.Module):
+    """Strided 1-D CNN on raw windows.
+
+    Front end (:class:`WindowFrontEnd`), then ``[Conv1d(stride 2) -> BatchNorm -> GELU]``
+    per entry of ``channels``, mean/log-energy pooling, ``Linear -> out_dim``.
+
+    Parameters
+    ----------
+    input_shape : (T, C)
+    channels : sequence of int
+        Feature maps of the stem and of each further block.
+    kernel : int
+    stem_stride : int
+    rms_norm : bool
+        See :class:`WindowFrontEnd`.
+    dropout : float
+    out_dim : int
+    """
+
+    def __init__(self, input_shape, channels=(32, 64, 64), kernel=9, stem_stride=4,
+                 rms_norm=True, dropout=0.2, out_dim=128):
+        super().__init__()
+        _, n_channels = input_shape
+        self.front = WindowFrontEnd(n_channels, channels[0], kernel, stem_stride, rms_norm)
+        blocks: list[nn.Module] = []
+        for c_in, c_out in zip(channels[:-1], channels[1:], strict=True):
+            blocks += [nn.Conv1d(c_in, c_out, kernel, stride=2, padding=kernel // 2),
+                       nn.BatchNorm1d(c_out), nn.GELU()]
+        self.blocks = nn.Sequential(*blocks)
+        self.proj = nn.Sequential(nn.Dropout(dropout), nn.Linear(2 * channels[-1] + 1, out_dim),
+                                  nn.GELU())
+        self.out_dim = out_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        maps, log_rms = self.front(x)
+        return self.proj(torch.cat([pool_maps(self.blocks(maps)), log_rms], dim=1))
+
+
+class TemporalBlock(nn.Module):
+    """Residual block of two dilated convolutions (non-causal: a window is decided whole)."""
+
+    def __init__(self, width, kernel, dilation, dropout):
+        super().__init__()
+        pad = dilation * (kernel - 1) // 2
+        self.net = nn.Sequential(
+            nn.Conv1d(width, width, kernel, padding=pad, dilation=dilation),
+            nn.BatchNorm1d(width), nn.GELU(), nn.Dropout(dropout),
+            nn.Conv1d(width, width, kernel, padding=pad, dilation=dilation),
+            nn.BatchNorm1d(width),
+        )
+        self.act = nn.GELU()
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.act(x + self.net(x))
+
+
+class TCNEncoder(nn.Module):
+    """Temporal convolutional network on raw windows.
+
+    Front end (:class:`WindowFrontEnd`), residual blocks with dilations ``1, 2, 4, ...``
+    (receptive field ``1 + 2 (kernel - 1) (2^levels - 1)`` stem steps), mean/log-energy
+    pooling, ``Linear -> out_dim``.
+
+    Parameters
+    ----------
+    input_shape : (T, C)
+    width : int
+    levels : int
+        Number of residual blocks.
+    kernel : int
+        Odd kernel size of the dilated convolutions.
+    stem_stride : int
+    rms_norm : bool
+    dropout : float
+    out_dim : int
+    """
+
+    def __init__(self, input_shape, width=48, levels=4, kernel=3, stem_stride=8,
+                 rms_norm=True, dropout=0.2, out_dim=128):
+        super().__init__()
+        if kernel % 2 == 0:
+            raise ValueError(f"tcn kernel must be odd (same-length output), not {kernel}")
+        _, n_channels = input_shape
+        self.front = WindowFrontEnd(n_channels, width, 2 * stem_stride + 1, stem_stride, rms_norm)
+        self.blocks = nn.Sequential(*(TemporalBlock(width, kernel, 2 ** i, dropout)
+                                      for i in range(levels)))
+        self.proj = nn.Sequential(nn.Dropout(dropout), nn.Linear(2 * width + 1, out_dim), nn.GELU())
+        self.out_dim = out_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        maps, log_rms = self.front(x)
+        return self.proj(torch.cat([pool_maps(self.blocks(maps)), log_rms], dim=1))
+
+
+register_encoder("mlp", MLPEncoder, "features")
+register_encoder("cnn1d", CNN1DEncoder, "windows")
+register_encoder("tcn", TCNEncoder, "windows")

@@ -1,0 +1,95 @@
+"""OCtx for CtxNet: choose the binding through one shared masked head, without retraining.
+
+The sklearn OCtx (:mod:`ctxnet.recognizers.octx`) fits one classifier per class set and
+inner fold. A network cannot afford that, and does not need to: a box's decision is the
+argmax of its logits restricted to its class set, so one network with a single *shared*
+head over all C classes gives the decision of *any* box under *any* binding by masking.
+
+Strategy (cost in brackets):
+
+1. split the training part into inner folds (``inner_folds >= 2``: stratified k-fold;
+   ``inner_folds <= 1``: one stratified ``val_fraction`` split);
+2. per inner fold, train encoder + shared all-class head on the inner training part
+   (*one training per inner fold*, each with its own early-stopping split) and compute its
+   logits on the inner validation objects once;
+3. per class set of the structure (``signalset3``: 21), the masked argmax of those logits;
+4. score every candidate binding by lookup with the protocol's own
+   :func:`~ctxnet.protocol.scoring.score_binding` (mean inner SqCov; exhaustive search up
+   to ``max_exhaustive`` feasible bindings, else the evolutionary algorithm) - *no
+   network is run again* (160 candidates cost a few milliseconds);
+5. the caller then trains the final network (per-box heads) once, for the winner.
+
+Total: ``max(1, inner_folds) + 1`` trainings instead of one per candidate binding.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from sklearn.model_selection import StratifiedKFold
+
+from ctxnet.boxes import optimise
+from ctxnet.models.datamodule import stratified_split
+from ctxnet.models.heads import box_masks, masked_argmax
+from ctxnet.protocol.scoring import SequenceDraws, score_binding
+from ctxnet.protocol.sequences import movement_sequences
+from ctxnet.recognizers.octx import BindingChoice, check_folds
+
+
+def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int):
+    """The (train, validation) index pairs of the selection (see the module docstring)."""
+    if inner_folds <= 1:
+        train, val = stratified_split(y, val_fraction, seed)
+        if not len(val):
+            raise ValueError("OCtx needs validation objects: set val_fraction > 0 or "
+                             "inner_folds >= 2")
+        return [(train, val)]
+    check_folds(y, inner_folds, "CtxNet OCtx inner cross-validation")
+    splitter = StratifiedKFold(inner_folds, shuffle=True, random_state=seed)
+    return list(splitter.split(np.zeros(len(y)), y))
+
+
+def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_folds=1,
+                          val_fraction=0.2, n_repeats=20, random_state=0, max_exhaustive=5000,
+                          search_params=None) -> BindingChoice:
+    """The binding maximising inner SqCov, scored through one shared head per inner fold.
+
+    Parameters
+    ----------
+    structure : BoxStructure
+    X, y : the training part
+    train_logits : callable
+        ``train_logits(X_train, y_train, X_val, fold) -> (n_val, C)`` all-class logits of a
+        network trained on ``X_train`` only.
+    inner_folds, val_fraction : see :func:`inner_splits`
+    n_repeats, random_state, max_exhaustive, search_params : as for the sklearn OCtx.
+
+    Returns
+    -------
+    BindingChoice
+        ``n_fits`` is the number of selection trainings.
+    """
+    sequences = movement_sequences(structure)
+    class_sets = sorted(structure.class_sets())
+    masks = box_masks(class_sets, structure.n_classes)
+    parts = []
+    for k, (train, val) in enumerate(inner_splits(y, inner_folds, val_fraction, random_state)):
+        logits = torch.as_tensor(np.asarray(train_logits(X[train], y[train], X[val], k)))
+        preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)
+        lookup = {s: preds[:, i] for i, s in enumerate(class_sets)}
+        parts.append((lookup, y[val], SequenceDraws(sequences, n_repeats, seed=[random_state, k])))
+
+    def objective(binding) -> float:
+        box_classes = structure.box_classes(binding)
+        return float(np.mean([
+            score_binding(structure, binding, draws, y_val,
+                          lambda b, lookup=lookup: lookup[box_classes[b]])[1]
+            for lookup, y_val, draws in parts]))
+
+    method = "exhaustive" if structure.n_feasible() <= max_exhaustive else "evolutionary"
+    params = dict(search_params or {}) if method == "evolutionary" else {}
+    result = optimise(structure, objective, method=method, seed=random_state, **params)
+    return BindingChoice(tuple(int(c) for c in result.binding), float(result.score),
+                         int(result.n_evaluations), method, len(parts))

@@ -1,0 +1,79 @@
+"""Cross-subject pretraining (beyond the paper): leave-one-subject-out (LOSO) encoders.
+
+For a target subject the encoder is pretrained, with one plain head over all classes, on
+the windows of *every other* subject and then fine-tuned on the target's training part
+(``CtxNetClassifier(pretrained_encoder=...)``). The target's windows are removed before
+anything else happens, so no window of the target, least of all of its test fold, is seen
+by pretraining. Each other subject is standardised by its own statistics first, as the
+target is later standardised by the statistics of its own training part: subjects then
+meet the encoder on one common scale.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ctxnet.models.datamodule import Standardizer
+from ctxnet.models.wrapper import CtxNetClassifier
+
+
+@dataclass
+class Pretrained:
+    """Result of :func:`loso_pretrain`.
+
+    Attributes
+    ----------
+    encoder_state : dict
+        ``state_dict`` of the encoder: pass it as ``pretrained_encoder``.
+    classifier : CtxNetClassifier
+        The plain network it was trained in (``history_`` for the curve).
+    subjects : list of str
+        The subjects it was trained on.
+    """
+
+    encoder_state: dict
+    classifier: CtxNetClassifier
+    subjects: list[str]
+
+
+def standardize_per_subject(X: np.ndarray, subjects: np.ndarray, log_scale: bool) -> np.ndarray:
+    """Every subject's objects z-scored (and log-scaled) by that subject's own statistics."""
+    out = np.empty(X.shape, dtype=np.float32)
+    for s in np.unique(subjects):
+        rows = subjects == s
+        out[rows] = Standardizer.fit(X[rows], log_scale).transform(X[rows])
+    return out
+
+
+def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
+    """Pretrain an encoder on every subject but ``target``.
+
+    Parameters
+    ----------
+    X : ndarray (n, F) or (n, T, C)
+        Objects of all subjects (the target's may be among them: they are dropped first).
+    y : ndarray (n,)
+    subjects : array-like (n,)
+        Subject of every object.
+    target : str
+        The subject that must not be seen.
+    **params
+        CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
+        one plain network is trained (``binding``, ``structure``, ``n_members`` and
+        ``reuse_selection`` are ignored).
+    """
+    subjects = np.asarray(subjects).astype(str)
+    keep = subjects != str(target)
+    if not keep.any():
+        raise ValueError(f"LOSO pretraining for {target!r}: no other subject to pretrain on")
+    X_pool, y_pool, s_pool = np.asarray(X)[keep], np.asarray(y)[keep], subjects[keep]
+    params = {k: v for k, v in params.items()
+              if k not in ("structure", "binding", "n_members", "reuse_selection")}
+    log_scale = params.pop("log_scale", True)
+    X_pool = standardize_per_subject(X_pool, s_pool, log_scale)
+    # Already on a common scale: the pooled z-scoring is close to the identity.
+    clf = CtxNetClassifier(binding="plain", log_scale=False, **params).fit(X_pool, y_pool)
+    state = {k: v.clone() for k, v in clf.network_.encoder.state_dict().items()}
+    return Pretrained(state, clf, sorted(set(s_pool.tolist())))

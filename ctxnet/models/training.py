@@ -1,0 +1,208 @@
+"""Running one CtxNet training with Lightning: seeding, quiet trainers, best weights, curves.
+
+:func:`train_network` is the single place a :class:`lightning.Trainer` is built. By default
+it is silent (no logger, no checkpoint files, no progress bar: the protocol has its own
+progress bar); with ``log_dir`` it writes a CSV log and the best Lightning checkpoint of
+the stage under ``<log_dir>/<stage>/``. Early stopping watches ``val_loss`` on the inner
+validation split and the best epoch's weights are restored at the end.
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+import os
+import random
+import time
+import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import lightning as L
+import numpy as np
+import torch
+from lightning.pytorch.callbacks import EarlyStopping, ModelCheckpoint
+
+from ctxnet.models.datamodule import Standardizer, WindowDataModule
+from ctxnet.models.lightning import CtxNetModule
+from ctxnet.models.network import CtxNetwork
+
+_LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
+
+
+@contextmanager
+def reproducible(seed: int, quiet: bool = True):
+    """Seed Python, NumPy and torch, use deterministic algorithms, then restore it all.
+
+    The caller's random states, the deterministic-algorithms flag and (with ``quiet``) the
+    Lightning log levels are put back on exit, so fitting has no global side effect.
+    """
+    # seed_everything seeds NumPy's legacy global generator: save and restore exactly that.
+    states = (random.getstate(), np.random.get_state(),  # noqa: NPY002
+              torch.random.get_rng_state())
+    deterministic = torch.are_deterministic_algorithms_enabled()
+    env_seed = os.environ.get("PL_GLOBAL_SEED")
+    levels = {name: logging.getLogger(name).level for name in _LIGHTNING_LOGGERS}
+    torch.use_deterministic_algorithms(True)
+    if quiet:
+        for name in _LIGHTNING_LOGGERS:
+            logging.getLogger(name).setLevel(logging.WARNING)
+    try:
+        with warnings.catch_warnings():
+            # Small in-memory tensors: worker processes would cost more than they save.
+            warnings.filterwarnings("ignore", message=".*does not have many workers.*")
+            warnings.filterwarnings("ignore", message=".*smaller than the logging interval.*")
+            # Lightning 2.6 calling a torch 2.13-deprecated pytree API (not ours to fix).
+            warnings.filterwarnings("ignore", message=".*isinstance.treespec, LeafSpec.*")
+            L.seed_everything(seed, workers=True, verbose=False)
+            yield
+    finally:
+        random.setstate(states[0])
+        np.random.set_state(states[1])  # noqa: NPY002
+        torch.random.set_rng_state(states[2])
+        torch.use_deterministic_algorithms(deterministic)
+        if env_seed is None:
+            os.environ.pop("PL_GLOBAL_SEED", None)
+        else:
+            os.environ["PL_GLOBAL_SEED"] = env_seed
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
+
+
+class History(L.Callback):
+    """Epoch-wise metrics (``epoch``, ``train_loss``, ``val_loss``, ...) kept in memory."""
+
+    def __init__(self):
+        self.epochs: list[dict] = []
+
+    def on_train_epoch_end(self, trainer, pl_module):
+        row = {"epoch": int(trainer.current_epoch)}
+        row.update({k: float(v) for k, v in trainer.callback_metrics.items()})
+        self.epochs.append(row)
+
+
+class BestWeights(L.Callback):
+    """Keep the network weights of the epoch with the lowest ``monitor``; restore at the end."""
+
+    def __init__(self, monitor: str = "val_loss"):
+        self.monitor = monitor
+        self.best_value = float("inf")
+        self.best_epoch: int | None = None
+        self.state: dict | None = None
+
+    def on_train_epoch_end(self, trainer, pl_module):
+        value = trainer.callback_metrics.get(self.monitor)
+        if value is not None and float(value) < self.best_value:
+            self.best_value = float(value)
+            self.best_epoch = int(trainer.current_epoch)
+            self.state = copy.deepcopy(pl_module.network.state_dict())
+
+    def on_fit_end(self, trainer, pl_module):
+        if self.state is not None:
+            pl_module.network.load_state_dict(self.state)
+
+
+@dataclass
+class TrainSettings:
+    """Optimisation settings of one training (the wrapper's parameters)."""
+
+    max_epochs: int = 100
+    batch_size: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    val_fraction: float = 0.2
+    patience: int | None = 20
+    noise: float = 0.0
+    gain: float = 0.0
+    log_scale: bool = True
+    seed: int = 0
+    trainer_params: dict = field(default_factory=dict)
+    log_dir: str | None = None
+
+
+@dataclass
+class TrainResult:
+    """A trained network (its input scaler inside), the scaler's statistics, what happened."""
+
+    network: CtxNetwork
+    scaler: Standardizer
+    history: list[dict]
+    best_epoch: int | None
+    seconds: float
+
+
+def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list) -> L.Trainer:
+    kwargs = dict(max_epochs=settings.max_epochs, accelerator="cpu", devices=1, logger=False,
+                  enable_checkpointing=False, enable_progress_bar=False,
+                  enable_model_summary=False, num_sanity_val_steps=0)
+    kwargs.update(settings.trainer_params or {})
+    if not has_val:
+        kwargs["limit_val_batches"] = 0
+    if settings.patience and has_val:
+        callbacks.append(EarlyStopping("val_loss", patience=int(settings.patience)))
+    if settings.log_dir is not None:
+        from lightning.pytorch.loggers import CSVLogger
+
+        root = Path(settings.log_dir)
+        kwargs["logger"] = CSVLogger(root, name=stage, version="")
+        kwargs["enable_checkpointing"] = True
+        callbacks.append(ModelCheckpoint(dirpath=root / stage, filename="best",
+                                         monitor="val_loss" if has_val else None))
+        kwargs["default_root_dir"] = str(root)
+    return L.Trainer(callbacks=callbacks, **kwargs)
+
+
+def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
+                  settings: TrainSettings, stage: str = "final",
+                  scaler: Standardizer | None = None) -> TrainResult:
+    """Fit ``network`` on one training part (inner split for early stopping) and return it.
+
+    ``stage`` names the run in logs (``final``, ``select0``, ...); ``scaler`` replaces the
+    Standardizer fitted on the inner training split. Either is copied into the network.
+    """
+    start = time.perf_counter()
+    data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
+                            scaler=scaler, log_scale=settings.log_scale)
+    network.scaler.set(data.scaler)
+    module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
+                          settings.max_epochs, settings.noise, settings.gain)
+    history, best = History(), BestWeights()
+    trainer = _trainer(settings, data.has_validation, stage, [history, best])
+    trainer.fit(module, datamodule=data)
+    network.eval()
+    return TrainResult(network, data.scaler, history.epochs, best.best_epoch,
+                       time.perf_counter() - start)
+
+
+def plot_curve(history: list[dict], path, title: str = "", best_epoch: int | None = None) -> Path:
+    """Training curve (loss and accuracy per epoch, train and validation) as a PNG.
+
+    ``best_epoch`` (the weights kept by early stopping) is marked by a dotted line.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    epochs = [row["epoch"] for row in history]
+    for ax, metric in zip(axes, ("loss", "acc"), strict=True):
+        for stage in ("train", "val"):
+            key = f"{stage}_{metric}"
+            values = [row.get(key, np.nan) for row in history]
+            if np.isfinite(values).any():
+                ax.plot(epochs, values, label=stage)
+        if best_epoch is not None:
+            ax.axvline(best_epoch, color="grey", linestyle=":", label="kept")
+        ax.set_xlabel("epoch")
+        ax.set_ylabel(metric)
+        ax.legend()
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

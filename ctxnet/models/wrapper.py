@@ -1,0 +1,334 @@
+"""CtxNetClassifier: CtxNet as a scikit-learn estimator (the braindecode/skorch pattern).
+
+One object is one row of ``X``: a DWT feature vector for ``encoder="mlp"``, a raw window
+``(T, C)`` for ``cnn1d``/``tcn`` (:attr:`CtxNetClassifier.input_kind` tells which, before
+fitting). The box state machine (``reset``, ``apply``, ``state``) is the very one of
+:class:`ctxnet.recognizers.ContextRecognizer`, borrowed, not rewritten, so decoding and
+the online controller behave identically for both recognizers.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.validation import check_is_fitted
+
+from ctxnet.models.encoders import encoder_spec
+from ctxnet.models.heads import box_masks
+from ctxnet.models.network import Ensemble, box_weights, build_network, remask
+from ctxnet.models.octx import choose_binding_masked
+from ctxnet.models.training import TrainSettings, reproducible, train_network
+from ctxnet.recognizers.context import ContextRecognizer, Decision, as_structure
+
+BINDING_MODES = ("random", "optimised", "plain")
+_FORMAT = "ctxnet-classifier/1"
+
+
+class CtxNetClassifier(ClassifierMixin, BaseEstimator):
+    """Shared encoder with masked per-box heads, trained jointly (see ``ctxnet.models``).
+
+    Parameters
+    ----------
+    structure : BoxStructure, YAML path, mapping or None
+        Needed for every binding mode but ``"plain"``.
+    encoder : str
+        Registered encoder (:mod:`ctxnet.models.encoders`): ``mlp``, ``cnn1d``, ``tcn``.
+    encoder_params : dict or None
+        Keyword arguments of the encoder.
+    head : {"per_box", "shared"}
+        One linear head per box, or one head seen through a mask per box.
+    binding : "random", "optimised", "plain" or tuple
+        ``"random"`` (RCtx): a feasible binding drawn with ``random_state``; ``"optimised"``
+        (OCtx): chosen through a shared masked head (:mod:`ctxnet.models.octx`), then the
+        final network is trained for it; ``"plain"``: one head over all classes (no
+        context); a tuple: that binding.
+    max_epochs, batch_size, lr, weight_decay : optimisation (AdamW, cosine schedule).
+    val_fraction : float
+        Stratified share of the training data held out for early stopping.
+    patience : int or None
+        Early-stopping patience in epochs (``None``: train ``max_epochs``).
+    loss_weighting : "box", "window", "steps" or sequence of floats
+        Weights of the boxes in the joint loss (:func:`ctxnet.models.network.box_weights`).
+    log_scale : bool
+        Log-transform strictly positive multi-decade features (e.g. the DWT MAV) before
+        z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
+    noise, gain : float
+        Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
+    pretrained_encoder : dict, path or None
+        Encoder weights to start from (e.g. :func:`ctxnet.models.pretrain.loso_pretrain`).
+    inner_folds : int
+        OCtx selection: ``<= 1`` one validation split, ``k`` k-fold (k selection trainings).
+    n_repeats, max_exhaustive, search_params : OCtx's protocol and search settings.
+    n_members : int
+        Final networks trained (each with its own seed and validation split) and averaged
+        in probability per box (:class:`ctxnet.models.network.Ensemble`); 1: one network.
+    reuse_selection : bool
+        OCtx: the selection networks (shared all-class heads) join the final ensemble,
+        re-masked for the winning binding (:func:`ctxnet.models.network.remask`), at no
+        extra training.
+    trainer_params : dict or None
+        Extra :class:`lightning.Trainer` arguments (``accelerator``, ``enable_progress_bar``...).
+    log_dir : str or None
+        Write CSV logs and Lightning checkpoints of every training stage there (default:
+        silent, nothing written).
+    random_state : int
+        Seeds splits, initialisation, shuffling and the RCtx draw.
+
+    Attributes
+    ----------
+    binding_ : tuple or None (plain)
+    bound_ : BoundStructure or None
+    choice_ : BindingChoice or None (only for ``"optimised"``)
+    network_ : CtxNetwork or Ensemble
+        Takes raw objects (the standardisation fitted on the training split is inside).
+    member_heads_ : list of str
+        Head kind of every member (``per_box``/``shared``; selection members ``shared``).
+    history_ : list of dict, the final training's epochs (first member's)
+    state : list of open boxes (the state machine), initial box first
+    """
+
+    def __init__(self, structure=None, encoder="mlp", encoder_params=None, head="per_box",
+                 binding="random", max_epochs=150, batch_size=64, lr=2e-3, weight_decay=1e-2,
+                 val_fraction=0.2, patience=25, loss_weighting="box", log_scale=True, noise=0.0,
+                 gain=0.0, pretrained_encoder=None, inner_folds=1, n_repeats=20,
+                 max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=False,
+                 trainer_params=None, log_dir=None, random_state=0):
+        self.structure = structure
+        self.encoder = encoder
+        self.encoder_params = encoder_params
+        self.head = head
+        self.binding = binding
+        self.max_epochs = max_epochs
+        self.batch_size = batch_size
+        self.lr = lr
+        self.weight_decay = weight_decay
+        self.val_fraction = val_fraction
+        self.patience = patience
+        self.loss_weighting = loss_weighting
+        self.log_scale = log_scale
+        self.noise = noise
+        self.gain = gain
+        self.pretrained_encoder = pretrained_encoder
+        self.inner_folds = inner_folds
+        self.n_repeats = n_repeats
+        self.max_exhaustive = max_exhaustive
+        self.search_params = search_params
+        self.n_members = n_members
+        self.reuse_selection = reuse_selection
+        self.trainer_params = trainer_params
+        self.log_dir = log_dir
+        self.random_state = random_state
+
+    # -- the state machine of ContextRecognizer, shared -----------------------------------
+    reset = ContextRecognizer.reset
+    current_box = ContextRecognizer.current_box
+    apply = ContextRecognizer.apply
+
+    @property
+    def input_kind(self) -> str:
+        """``"features"`` or ``"windows"``: what ``X`` must hold (from the encoder registry)."""
+        return encoder_spec(self.encoder).input_kind
+
+    # -- fitting ---------------------------------------------------------------------------
+    def _check_X(self, X) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float32)
+        ndim = 2 if self.input_kind == "features" else 3
+        if X.ndim != ndim:
+            shape = "(n, F) features" if ndim == 2 else "(n, T, C) windows"
+            raise ValueError(f"encoder {self.encoder!r} takes {shape}, got X of shape {X.shape}")
+        return X
+
+    def _settings(self, stage_seed: int) -> TrainSettings:
+        return TrainSettings(
+            max_epochs=int(self.max_epochs), batch_size=int(self.batch_size), lr=float(self.lr),
+            weight_decay=float(self.weight_decay), val_fraction=float(self.val_fraction),
+            patience=self.patience, noise=float(self.noise), gain=float(self.gain),
+            log_scale=bool(self.log_scale),
+            seed=stage_seed, trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
+
+    def _train(self, X, y, masks, weights, per_box_mean, stage, seed, head=None):
+        network = build_network(self.encoder, self.encoder_params, X.shape[1:],
+                                head or self.head, masks)
+        if self.pretrained_encoder is not None:
+            state = self.pretrained_encoder
+            if isinstance(state, (str, Path)):
+                state = torch.load(state, map_location="cpu", weights_only=True)
+            network.encoder.load_state_dict(state)
+        return train_network(network, X, y, weights, per_box_mean, self._settings(seed), stage)
+
+    def fit(self, X, y):
+        """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``."""
+        X = self._check_X(X)
+        y = np.asarray(y, dtype=np.int64)
+        plain = isinstance(self.binding, str) and self.binding == "plain"
+        if isinstance(self.binding, str) and self.binding not in BINDING_MODES:
+            raise ValueError(f"binding must be one of {BINDING_MODES} or a tuple, "
+                             f"not {self.binding!r}")
+        structure = None if plain and self.structure is None else as_structure(self.structure)
+        n_classes = structure.n_classes if structure is not None else int(y.max()) + 1
+        if not set(np.unique(y).tolist()) <= set(range(n_classes)):
+            raise ValueError(f"classes {np.unique(y).tolist()} do not fit the {n_classes} "
+                             f"classes 0..{n_classes - 1} of the structure")
+        self.structure_, self.classes_, self.choice_ = structure, np.arange(n_classes), None
+        all_classes = box_masks([range(n_classes)], n_classes)
+        seed = int(self.random_state)
+        self._selection_networks = []
+        with reproducible(seed, quiet=self.log_dir is None):
+            if plain:
+                self.bound_, self.binding_, masks = None, None, all_classes
+            else:
+                if self.binding == "random":
+                    binding = structure.sample_bindings(1, seed=seed)[0]
+                elif self.binding == "optimised":
+                    self.choice_ = choose_binding_masked(
+                        structure, X, y, self._selection_logits(all_classes, seed),
+                        inner_folds=int(self.inner_folds), val_fraction=float(self.val_fraction),
+                        n_repeats=int(self.n_repeats), random_state=seed,
+                        max_exhaustive=int(self.max_exhaustive), search_params=self.search_params)
+                    binding = self.choice_.binding
+                else:
+                    binding = tuple(int(c) for c in self.binding)
+                self.bound_ = structure.bind(binding)
+                self.binding_ = self.bound_.binding
+                masks = box_masks(self.bound_.box_classes, n_classes)
+            weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
+            self._fit_final(X, y, masks, weights, per_box_mean, seed)
+        del self._selection_networks
+        self.n_features_in_ = int(np.prod(X.shape[1:]))
+        self.input_shape_ = tuple(int(s) for s in X.shape[1:])
+        self.reset()
+        return self
+
+    def _fit_final(self, X, y, masks, weights, per_box_mean, seed) -> None:
+        """The final network(s), each with its own seed and validation split."""
+        n = int(self.n_members)
+        results = [self._train(X, y, masks, weights, per_box_mean,
+                               "final" if n == 1 else f"final{m}", seed + 1000 * m)
+                   for m in range(n)]
+        members = [r.network for r in results]
+        self.member_heads_ = [self.head] * n
+        if self.reuse_selection and self._selection_networks:
+            members += [remask(net, masks) for net in self._selection_networks]
+            self.member_heads_ += ["shared"] * len(self._selection_networks)
+        self.network_ = (members[0] if len(members) == 1 else Ensemble(members)).eval()
+        self.history_, self.best_epoch_ = results[0].history, results[0].best_epoch
+        self.fit_seconds_ = sum(r.seconds for r in results)
+
+    def _selection_logits(self, all_classes, seed):
+        """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold."""
+        def train_logits(X_train, y_train, X_val, fold):
+            ones = torch.ones(1)
+            result = self._train(X_train, y_train, all_classes, ones, True, f"select{fold}",
+                                 seed + 1 + fold, head="shared")
+            self._selection_networks.append(result.network)
+            return _logits(result.network, X_val, masked=False)[:, 0, :]
+        return train_logits
+
+    # -- prediction ------------------------------------------------------------------------
+    def box_logits(self, X) -> torch.Tensor:
+        """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
+        check_is_fitted(self, "network_")
+        return _logits(self.network_, self._check_X(X))
+
+    def box_predictions(self, X) -> dict[int, np.ndarray]:
+        """Every box's prediction for every object (argmax of its masked logits)."""
+        preds = self.box_logits(X).argmax(dim=-1).numpy()
+        return {b: preds[:, b] for b in range(preds.shape[1])}
+
+    def box_proba(self, X) -> np.ndarray:
+        """Class probabilities of every box ``(n, n_boxes, C)``; exactly 0 outside the box."""
+        return torch.softmax(self.box_logits(X), dim=-1).numpy()
+
+    def predict_proba(self, X) -> np.ndarray:
+        """Probabilities of the initial box (plain: the only head) over all classes."""
+        return self.box_proba(X)[:, 0, :]
+
+    def decide(self, x) -> Decision:
+        """Classify one object in the current box and apply the transition."""
+        if self.bound_ is None:
+            raise ValueError("binding='plain' has no boxes to decide in; use predict")
+        box = self.current_box
+        logits = self.box_logits(np.asarray(x, dtype=np.float32)[None])
+        return self.apply(box, int(logits[0, box].argmax()))
+
+    def predict_sequence(self, X) -> list[Decision]:
+        """Decode the rows of ``X`` as one sequence from the initial box."""
+        if self.bound_ is None:
+            raise ValueError("binding='plain' has no boxes to decode; use predict")
+        preds = self.box_predictions(X)  # all boxes at once: same decisions, one pass
+        self.reset()
+        return [self.apply(self.current_box, int(preds[self.current_box][i]))
+                for i in range(len(preds[0]))]
+
+    def predict(self, X) -> np.ndarray:
+        """Plain: argmax over all classes; context modes: state-machine decoding."""
+        if self.bound_ is None:
+            return self.box_predictions(X)[0]
+        return np.array([d.predicted_class for d in self.predict_sequence(X)], dtype=np.int64)
+
+    # -- persistence -----------------------------------------------------------------------
+    def save(self, path) -> Path:
+        """Write weights (input scaling included), binding and parameters to ``path``."""
+        check_is_fitted(self, "network_")
+        params = self.get_params(deep=False)
+        params["structure"] = None if self.structure_ is None else self.structure_.to_dict()
+        params["pretrained_encoder"] = None  # its weights are in the state dict
+        if isinstance(params["binding"], tuple):
+            params["binding"] = list(params["binding"])
+        choice = None if self.choice_ is None else {
+            "binding": list(self.choice_.binding), "score": self.choice_.score,
+            "n_evaluations": self.choice_.n_evaluations, "method": self.choice_.method,
+            "n_fits": self.choice_.n_fits}
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        torch.save({"format": _FORMAT, "params": params, "input_shape": list(self.input_shape_),
+                    "binding": None if self.binding_ is None else list(self.binding_),
+                    "n_classes": len(self.classes_), "state_dict": self.network_.state_dict(),
+                    "member_heads": list(self.member_heads_), "choice": choice,
+                    "history": self.history_, "best_epoch": self.best_epoch_}, path)
+        return path
+
+    @classmethod
+    def load(cls, path) -> CtxNetClassifier:
+        """Rebuild a fitted classifier written by :meth:`save` (identical predictions)."""
+        from ctxnet.recognizers.octx import BindingChoice
+
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        if blob.get("format") != _FORMAT:
+            raise ValueError(f"{path}: not a CtxNetClassifier file")
+        self = cls(**blob["params"])
+        n_classes = blob["n_classes"]
+        self.structure_ = None if self.structure is None else as_structure(self.structure)
+        self.classes_ = np.arange(n_classes)
+        if blob["binding"] is None:
+            self.bound_, self.binding_, masks = None, None, box_masks([range(n_classes)], n_classes)
+        else:
+            self.bound_ = self.structure_.bind(blob["binding"])
+            self.binding_ = self.bound_.binding
+            masks = box_masks(self.bound_.box_classes, n_classes)
+        self.input_shape_ = tuple(blob["input_shape"])
+        self.n_features_in_ = int(np.prod(self.input_shape_))
+        self.member_heads_ = list(blob["member_heads"])
+        self.network_ = build_network(self.encoder, self.encoder_params, self.input_shape_,
+                                      self.member_heads_, masks)
+        self.network_.load_state_dict(blob["state_dict"])
+        self.network_.eval()
+        choice = blob["choice"]
+        self.choice_ = None if choice is None else BindingChoice(
+            tuple(choice["binding"]), choice["score"], choice["n_evaluations"],
+            choice["method"], choice["n_fits"])
+        self.history_, self.best_epoch_ = blob["history"], blob["best_epoch"]
+        self.reset()
+        return self
+
+
+@torch.no_grad()
+def _logits(network, X: np.ndarray, masked: bool = True, batch: int = 1024) -> torch.Tensor:
+    """Logits ``(n, n_boxes, C)`` of raw objects in evaluation mode, masked or raw, in batches."""
+    network.eval()
+    forward = network if masked else network.raw
+    outs = [forward(torch.from_numpy(X[i:i + batch])) for i in range(0, len(X), batch)]
+    return torch.cat(outs) if outs else torch.empty(0, *network.masks.shape)

@@ -1,0 +1,258 @@
+"""CtxNet: encoder shapes, the scikit-learn wrapper, OCtx by masking, determinism,
+checkpoints and LOSO pretraining (tiny synthetic data, 1-3 epochs)."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+import torch
+from sklearn.base import clone
+
+from ctxnet.boxes import BoxStructure
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import DWTFeatures
+from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, build_network
+from ctxnet.models.datamodule import Standardizer, WindowDataModule
+from ctxnet.models.harness import RecognizerFactory, ctxnet_recognizer
+from ctxnet.models.heads import mask_logits
+from ctxnet.models.network import InputScaler, remask
+from ctxnet.models.octx import choose_binding_masked, inner_splits
+from ctxnet.models.pretrain import loso_pretrain
+from ctxnet.protocol.runner import ProtocolConfig, evaluate_subject
+from ctxnet.protocol.scoring import SequenceDraws, score_binding
+from ctxnet.protocol.sequences import movement_sequences
+from tests.conftest import CONF
+
+SMALL = {"mlp": {"hidden": [32], "dropout": 0.1, "input_dropout": 0.0},
+         "cnn1d": {"channels": [8, 8], "kernel": 5, "out_dim": 16},
+         "tcn": {"width": 8, "levels": 2, "out_dim": 16}}
+
+
+@pytest.fixture(scope="module")
+def structure():
+    return BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+
+
+@pytest.fixture(scope="module")
+def data():
+    windows = SyntheticEMG(n_subjects=2, n_trials=2, trial_seconds=2).windows()
+    features = np.concatenate([DWTFeatures().fit_transform(windows.for_subject(s).X)
+                               for s in windows.subjects])
+    return {"features": features, "windows": windows.X, "y": windows.y,
+            "subject": windows.subject.astype(str)}
+
+
+def one_subject(data, subject="A1"):
+    rows = data["subject"] == subject
+    return {k: v[rows] for k, v in data.items()}
+
+
+def small(encoder="mlp", **params):
+    return CtxNetClassifier(encoder=encoder, encoder_params=SMALL[encoder], max_epochs=2,
+                            batch_size=16, **params)
+
+
+@pytest.mark.parametrize("name", sorted(ENCODERS))
+@pytest.mark.parametrize("length", [250, 1000, 333])
+def test_every_encoder_maps_its_input_to_an_embedding(name, length):
+    kind = ENCODERS[name].input_kind
+    shape = (192,) if kind == "features" else (length, 8)
+    encoder = build_encoder(name, shape, SMALL[name])
+    out = encoder.eval()(torch.randn(5, *shape))
+    assert out.shape == (5, encoder.out_dim)
+    assert CtxNetClassifier(encoder=name).input_kind == kind
+    # Default sizes too (the configs of conf/encoder/).
+    assert build_encoder(name, shape).eval()(torch.randn(2, *shape)).shape[0] == 2
+
+
+@pytest.mark.parametrize("head", ["per_box", "shared"])
+def test_network_gives_masked_logits_per_box(structure, head):
+    masks = box_masks(structure.bind(structure.sample_bindings(1, seed=0)[0]).box_classes, 6)
+    net = build_network("tcn", SMALL["tcn"], (400, 8), head, masks).eval()
+    out = net(torch.randn(3, 400, 8))
+    assert out.shape == (3, 6, 6)
+    assert torch.isinf(out[:, ~masks]).all() and torch.isfinite(out[:, masks]).all()
+
+
+def test_wrong_inputs_are_refused(data):
+    with pytest.raises(ValueError, match="unknown encoder"):
+        build_encoder("lstm", (192,))
+    with pytest.raises(ValueError, match=r"takes \(n, T, C\) windows"):
+        small("cnn1d", binding="plain").fit(data["features"], data["y"])
+    with pytest.raises(ValueError, match="binding must be one of"):
+        small(binding="best").fit(data["features"], data["y"])
+
+
+@pytest.mark.parametrize("encoder", sorted(SMALL))
+def test_wrapper_decodes_with_the_context_state_machine(structure, data, encoder):
+    part = one_subject(data)
+    X = part[ENCODERS[encoder].input_kind]
+    clf = small(encoder, structure=structure, binding="random").fit(X, part["y"])
+    assert clf.binding_ == structure.sample_bindings(1, seed=0)[0] and clf.choice_ is None
+    boxes = clf.box_predictions(X)
+    for b, classes in enumerate(clf.bound_.box_classes):
+        assert set(boxes[b].tolist()) <= set(classes)
+    # predict == decoding one object at a time from the initial box.
+    clf.reset()
+    one_by_one = [clf.decide(x).predicted_class for x in X]
+    np.testing.assert_array_equal(clf.predict(X), one_by_one)
+    proba = clf.predict_proba(X)
+    assert proba.shape == (len(X), 6)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0, rtol=1e-5)
+    assert clf.history_ and {"train_loss", "val_loss"} <= set(clf.history_[-1])
+
+
+def test_plain_is_one_head_over_all_classes(data):
+    part = one_subject(data)
+    clf = small(binding="plain").fit(part["features"], part["y"])
+    assert clf.binding_ is None and clf.network_.masks.shape == (1, 6)
+    np.testing.assert_array_equal(clf.predict(part["features"]),
+                                  clf.predict_proba(part["features"]).argmax(1))
+    with pytest.raises(ValueError, match="no boxes"):
+        clf.decide(part["features"][0])
+
+
+def test_same_seed_same_results_and_clone(structure, data):
+    part = one_subject(data)
+    X, y = part["windows"], part["y"]
+    make = lambda seed: small("cnn1d", structure=structure, binding="random",  # noqa: E731
+                              random_state=seed, noise=0.05, gain=0.05)
+    first, second = make(3).fit(X, y), make(3).fit(X, y)
+    assert torch.equal(first.box_logits(X), second.box_logits(X))
+    for key, value in first.network_.state_dict().items():
+        assert torch.equal(value, second.network_.state_dict()[key])
+    assert torch.equal(clone(first).fit(X, y).box_logits(X), first.box_logits(X))
+    other = make(4).fit(X, y)
+    assert not torch.equal(other.box_logits(X), first.box_logits(X))
+    # No global side effect: the caller's (legacy, global) random streams are untouched.
+    np.random.seed(0)  # noqa: NPY002
+    expected = np.random.rand()  # noqa: NPY002
+    np.random.seed(0)  # noqa: NPY002
+    make(3).fit(X, y)
+    assert np.random.rand() == expected  # noqa: NPY002
+    assert not torch.are_deterministic_algorithms_enabled()
+
+
+@pytest.mark.parametrize("encoder, binding", [("mlp", "optimised"), ("tcn", "plain")])
+def test_reloaded_checkpoint_predicts_identically(structure, data, tmp_path, encoder, binding):
+    part = one_subject(data)
+    X = part[ENCODERS[encoder].input_kind]
+    # OCtx: an ensemble of 2 final networks and the 2 re-masked selection networks.
+    extra = {} if binding == "plain" else {"n_members": 2, "reuse_selection": True,
+                                            "inner_folds": 2}
+    clf = small(encoder, structure=structure, binding=binding, **extra).fit(X, part["y"])
+    if extra:
+        assert clf.member_heads_ == ["per_box", "per_box", "shared", "shared"]
+    again = CtxNetClassifier.load(clf.save(tmp_path / "model.ckpt"))
+    assert torch.equal(again.box_logits(X), clf.box_logits(X))
+    np.testing.assert_array_equal(again.predict(X), clf.predict(X))
+    assert again.binding_ == clf.binding_ and again.get_params()["encoder"] == encoder
+    if binding == "optimised":
+        assert again.choice_ == clf.choice_
+
+
+def test_scaling_is_fitted_on_the_training_split_only_and_lives_in_the_network(data):
+    X, y = data["features"], data["y"]
+    module = WindowDataModule(X, y, val_fraction=0.25, seed=1)
+    spoiled = X.copy()
+    spoiled[module.val_index] = 1e9  # validation objects must not move the statistics
+    again = WindowDataModule(spoiled, y, val_fraction=0.25, seed=1)
+    np.testing.assert_array_equal(module.scaler.mean, again.scaler.mean)
+    expected = Standardizer.fit(X[module.train_index], log_scale=True)
+    scaler = InputScaler(X.shape[1:]).set(expected)
+    torch.testing.assert_close(scaler(torch.from_numpy(X.astype(np.float32))),
+                               torch.from_numpy(expected.transform(X)), rtol=1e-4, atol=1e-4)
+    assert (expected.log_floor > 0).any()  # the DWT MAV columns are log-scaled
+
+
+def test_a_shared_head_is_remasked_without_retraining(structure):
+    all_classes = box_masks([range(6)], 6)
+    net = build_network("mlp", SMALL["mlp"], (12,), "shared", all_classes).eval()
+    masks = box_masks(structure.bind(structure.sample_bindings(1, seed=2)[0]).box_classes, 6)
+    x = torch.randn(7, 12)
+    expected = mask_logits(net.raw(x).expand(-1, len(masks), -1), masks)
+    assert torch.equal(remask(net, masks)(x), expected)
+    with pytest.raises(ValueError, match="shared head"):
+        remask(build_network("mlp", SMALL["mlp"], (12,), "per_box", all_classes), masks)
+
+
+def test_octx_searches_every_binding_with_one_training_per_inner_fold(structure, data):
+    part = one_subject(data)
+    clf = small(structure=structure, binding="optimised", inner_folds=2)
+    clf.fit(part["features"], part["y"])
+    assert clf.choice_.n_evaluations == structure.n_feasible() == 160
+    assert clf.choice_.n_fits == 2 and structure.is_feasible(clf.binding_)
+
+
+def test_masked_selection_finds_the_best_binding(structure):
+    # A fake network that always mistakes class 0 for class 1 when 1 is allowed.
+    y = np.repeat(np.arange(6), 12)
+    X = np.arange(len(y), dtype=float)[:, None]  # an object is its index
+
+    def train_logits(X_train, y_train, X_val, fold):
+        y_val = y[X_val[:, 0].astype(int)]
+        logits = np.eye(6)[y_val]
+        logits[y_val == 0, 1] = 2.0
+        return logits
+
+    choice = choose_binding_masked(structure, X, y, train_logits, inner_folds=3, n_repeats=5)
+    draws = [SequenceDraws(movement_sequences(structure), 5, seed=[0, k]) for k in range(3)]
+
+    def brute(binding):  # the same objective, computed without the lookup tables
+        scores = []
+        for k, (train, val) in enumerate(inner_splits(y, 3, 0.2, 0)):
+            logits = train_logits(X[train], y[train], X[val], k)
+            box_classes = structure.box_classes(binding)
+
+            def predict_box(b, logits=logits, box_classes=box_classes):
+                keep = np.isin(np.arange(6), box_classes[b])
+                return np.where(keep, logits, -np.inf).argmax(1)
+            scores.append(score_binding(structure, binding, draws[k], y[val], predict_box)[1])
+        return np.mean(scores)
+
+    best = max(brute(b) for b in structure.feasible_bindings())
+    assert choice.score == pytest.approx(best) == pytest.approx(brute(choice.binding))
+    assert best < 1.0  # the confusion matters for some bindings
+
+
+def test_protocol_factory_covers_the_three_methods(structure, data):
+    part = one_subject(data)
+    cfg = ProtocolConfig(n_folds=2, n_repeats=3, inner_folds=2)
+    factory = RecognizerFactory({"ctxnet": {"encoder": "mlp", "encoder_params": SMALL["mlp"],
+                                            "max_epochs": 1}}).register()
+    pickle.loads(pickle.dumps(factory))  # parallel folds need a picklable factory
+    rctx = structure.sample_bindings(1, seed=0)[0]
+    assert ctxnet_recognizer("rctx", structure, cfg, rctx).binding == rctx
+    assert ctxnet_recognizer("octx", structure, cfg, rctx).inner_folds == 2
+    cells = [(c, m, 0) for c in ("ctxnet", "nb") for m in ("plain", "rctx", "octx")]
+    rows = evaluate_subject(structure, {"features": part["features"], "windows": part["windows"]},
+                            part["y"], cells, cfg, factory)
+    assert len(rows) == 6 and all(0 <= r["sqcov"] <= 1 for r in rows)
+    by = {(r["classifier"], r["method"]): r for r in rows}
+    assert by["ctxnet", "plain"]["binding"] == by["ctxnet", "rctx"]["binding"]
+    assert by["ctxnet", "octx"]["n_evaluations"] == 160
+
+
+def test_loso_pretraining_never_sees_the_target(data):
+    params = {"encoder": "mlp", "encoder_params": SMALL["mlp"], "max_epochs": 2}
+    X, y, subjects = data["features"], data["y"], data["subject"]
+    spoiled = X.copy()
+    spoiled[subjects == "A1"] = np.nan  # any use of the target would show
+    with_target = loso_pretrain(spoiled, y, subjects, "A1", **params)
+    others = subjects != "A1"
+    without = loso_pretrain(X[others], y[others], subjects[others], "A1", **params)
+    assert with_target.subjects == without.subjects == ["A2"]
+    for key, value in with_target.encoder_state.items():
+        assert torch.isfinite(value.float()).all()
+        assert torch.equal(value, without.encoder_state[key])
+    # Fine-tuning starts from the pretrained encoder (0 epochs: nothing changes it).
+    part = one_subject(data)
+    tuned = CtxNetClassifier(binding="plain", encoder_params=SMALL["mlp"], max_epochs=0,
+                             pretrained_encoder=with_target.encoder_state)
+    tuned.fit(part["features"], part["y"])
+    for key, value in tuned.network_.encoder.state_dict().items():
+        assert torch.equal(value, with_target.encoder_state[key])
+    with pytest.raises(ValueError, match="no other subject"):
+        loso_pretrain(X[~others], y[~others], subjects[~others], "A1", **params)

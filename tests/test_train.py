@@ -1,0 +1,144 @@
+"""train.py: configs compose (models, encoders, sweeps, SLURM), a shrunken end-to-end run
+whose reloaded checkpoint reproduces its metrics, classical models and LOSO pretraining."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.utils import instantiate
+
+from ctxnet.boxes import BoxStructure
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import DWTFeatures
+from ctxnet.models import CtxNetClassifier
+from ctxnet.models.datamodule import stratified_split
+from ctxnet.models.harness import network_params
+from ctxnet.models.runs import ModelSpec, held_out_scores, train_subjects
+from ctxnet.protocol.runner import ProtocolConfig
+from ctxnet.recognizers import ContextRecognizer
+from tests.conftest import CONF, REPO
+
+TINY = ["data.n_subjects=2", "data.n_trials=2", "data.trial_seconds=2"]
+MODELS = sorted(p.stem for p in (CONF / "model").glob("*.yaml"))
+ENCODERS = sorted(p.stem for p in (CONF / "encoder").glob("*.yaml"))
+
+
+def composed(config_name="train", overrides=(), hydra_config=False):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose(config_name=config_name, overrides=list(overrides),
+                       return_hydra_config=hydra_config)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_model_configs_instantiate(model):
+    cfg = composed(overrides=[f"model={model}"])
+    estimator = instantiate(cfg.model)
+    assert isinstance(estimator, CtxNetClassifier if model == "ctxnet" else ContextRecognizer)
+
+
+@pytest.mark.parametrize("encoder", ENCODERS)
+@pytest.mark.parametrize("config_name", ["train", "evaluate"])
+def test_encoder_and_trainer_configs_reach_the_network(encoder, config_name):
+    cfg = composed(config_name, [f"encoder={encoder}", "trainer.max_epochs=7", "trainer=gpu"]
+                   if config_name == "train" else [f"encoder={encoder}", "trainer.max_epochs=7"])
+    model = cfg.model if config_name == "train" else cfg.networks.ctxnet
+    params = network_params(model, cfg.encoder, cfg.trainer)
+    clf = CtxNetClassifier(**params)
+    assert clf.encoder == encoder and clf.max_epochs == 7
+    assert clf.encoder_params == dict(cfg.encoder.params)
+    if config_name == "train":
+        assert params["trainer_params"]["accelerator"] == "gpu"
+
+
+def test_sweep_composes_with_the_joblib_launcher():
+    for encoder in ("mlp", "cnn1d", "tcn"):
+        cfg = composed(overrides=[f"encoder={encoder}"], hydra_config=True)
+        assert cfg.hydra.launcher._target_.endswith("JoblibLauncher")
+        assert cfg.encoder.name == encoder
+
+
+def test_submitit_slurm_launcher_composes():
+    cfg = composed(overrides=["hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",
+                              "pretrain=loso"], hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_ == ("hydra_plugins.hydra_submitit_launcher.submitit_launcher."
+                                 "SlurmLauncher")
+    assert launcher.partition == "gpu" and launcher.timeout_min > 0
+    assert cfg.pretrain.name == "loso"
+
+
+def test_train_py_end_to_end_and_reloaded_checkpoint_reproduces_its_metrics(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "train.py", *TINY, "subjects=[A1]", "trainer.max_epochs=1",
+         "encoder.params.hidden=[16]", "model.inner_folds=1", f"out_dir={out}"],
+        cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    folder = out / "A1"
+    for name in ("model.ckpt", "metrics.json", "metrics.csv", "curve.png",
+                 "logs/final/metrics.csv", "logs/final/best.ckpt"):
+        assert (folder / name).stat().st_size > 0, name
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert metrics["method"] == "octx" and metrics["n_evaluations"] == 160
+    assert pd.read_csv(out / "metrics.csv").subject.tolist() == ["A1"]
+    # The saved model, reloaded, scores the held-out split exactly as during training.
+    clf = CtxNetClassifier.load(folder / "model.ckpt")
+    source = SyntheticEMG(n_subjects=2, n_trials=2, trial_seconds=2, subjects=["A1"])
+    windows = source.windows()
+    X = DWTFeatures().fit_transform(windows.X)
+    _, test = stratified_split(windows.y, 0.2, 0)
+    structure = clf.structure_
+    scores = held_out_scores(structure, clf, "octx", structure.sample_bindings(1, seed=0)[0],
+                             X[test], windows.y[test], 20, 0)
+    assert scores["sqcov"] == metrics["sqcov"] and scores["zo"] == metrics["zo"]
+    # The Lightning checkpoint of the best epoch holds the same network.
+    lightning = torch.load(folder / "logs/final/best.ckpt", weights_only=False)["state_dict"]
+    for key, value in clf.network_.state_dict().items():
+        assert torch.equal(lightning[f"network.{key}"], value)
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    source = SyntheticEMG(n_subjects=2, n_trials=2, trial_seconds=2)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    return source, structure
+
+
+def test_classical_models_train_through_the_same_entry(tiny, tmp_path):
+    source, structure = tiny
+    frame = train_subjects(source, structure, DWTFeatures(), ModelSpec("nb"), "octx",
+                           ProtocolConfig(n_repeats=5), tmp_path)
+    assert frame.subject.tolist() == ["A1", "A2"] and (frame.n_evaluations == 160).all()
+    assert (tmp_path / "A2" / "model.joblib").stat().st_size > 0
+    assert frame.sqcov.between(0, 1).all()
+
+
+def test_loso_pretraining_in_train_runs(tiny, tmp_path):
+    source, structure = tiny
+    target = SyntheticEMG(n_subjects=2, n_trials=2, trial_seconds=2, subjects=["A2"])
+    spec = ModelSpec("ctxnet", {"encoder": "mlp", "encoder_params": {"hidden": [16]},
+                                "max_epochs": 1}, {"max_epochs": 1})
+    frame = train_subjects(target, structure, DWTFeatures(), spec, "rctx",
+                           ProtocolConfig(n_repeats=5), tmp_path, pool_source=source)
+    assert frame.pretrain.tolist() == ["loso"] and np.isfinite(frame.sqcov).all()
+    assert (tmp_path / "A2" / "logs" / "pretrain" / "final" / "metrics.csv").exists()
+
+
+@pytest.mark.slow
+def test_local_sweep_runs_with_joblib(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "train.py", "-m", "encoder=mlp,tcn", *TINY, "subjects=[A1]",
+         "trainer.max_epochs=1", "method=rctx", f"hydra.sweep.dir={tmp_path}",
+         "hydra.launcher.n_jobs=1"],  # the joblib launcher, without worker start-up costs
+        cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for job, encoder in enumerate(("mlp", "tcn")):
+        metrics = json.loads((tmp_path / str(job) / "A1" / "metrics.json").read_text())
+        assert metrics["encoder"] == encoder
