@@ -22,7 +22,9 @@ DEMO_OUT := outputs/demo
 demo: $(STAMP)
 	$(BIN)/python -m ctxnet.summary
 	$(BIN)/python evaluate.py subjects=[A1,A9] n_jobs=2 out_dir=$(DEMO_OUT)
+	$(BIN)/python train.py model=ctxnet subjects=[A1,A9] out_dir=$(DEMO_OUT)/ctxnet
 	@echo "tables: $(DEMO_OUT)/tables.md  (LaTeX $(DEMO_OUT)/tables.tex, plots $(DEMO_OUT)/*.png)"
+	@echo "CtxNet (OCtx, MLP encoder) on the same subjects: $(DEMO_OUT)/ctxnet/metrics.csv"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
