@@ -30,7 +30,7 @@ import os
 import time
 
 import numpy as np
-from features import cpu_name  # benchmarks/features.py, beside this script
+from benchmarks.features import cpu_name
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
