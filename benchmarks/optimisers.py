@@ -91,13 +91,12 @@ def main(argv=None) -> str:
     hits, evaluations, seconds = ea_runs(s1, objective, exhaustive.score, seeds, "signalset1 EA")
     random_hits = random_search_hits(s1, objective, exhaustive.score, evaluations)
 
-    robust_hits = robust_runs = 0
-    robust_evals: list[int] = []
+    robust_hits, robust_evals = [], []
     for w in tqdm(range(1, args.robustness + 1), desc="robustness", leave=False):
         other = Separability(s1, args.weights_seed + w)
         best = optimise(s1, other).score
         h, e, _ = ea_runs(s1, other, best, seeds, f"weights {w}")
-        robust_hits, robust_runs = robust_hits + h, robust_runs + len(seeds)
+        robust_hits.append(h)
         robust_evals += e
 
     s12 = BoxStructure.from_yaml(CONF / "twelve_class.yaml")
@@ -123,7 +122,10 @@ def main(argv=None) -> str:
     if args.robustness:
         rows += [
             (f"signalset1: EA over {args.robustness} further weight matrices x 10 seeds",
-             f"{robust_hits}/{robust_runs}"),
+             f"{sum(robust_hits)}/{10 * args.robustness}"),
+            ("signalset1: further weight matrices where the EA succeeds in >= 9/10 seeds",
+             f"{sum(h >= 9 for h in robust_hits)}/{args.robustness} "
+             f"(per matrix: {', '.join(map(str, robust_hits))})"),
             ("signalset1: their EA / exhaustive evaluations, max",
              f"{max(robust_evals) / n_ex:.1%}"),
         ]

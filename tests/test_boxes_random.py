@@ -84,12 +84,22 @@ def test_counting_and_tree_agree_on_arbitrary_permitted_sets(permitted):
 def test_repair_is_feasible_and_nearest(s, random):
     perm = list(range(s.n_classes))
     random.shuffle(perm)
-    repaired = KendallRepair(s.permitted_classes())(perm)
-    assert s.is_feasible(repaired)
     best = min(kendall_tau(perm, b) for b in s.feasible_bindings())
-    assert kendall_tau(perm, repaired) == best
-    if s.is_feasible(perm):
-        assert repaired == tuple(perm)
+    # Deterministic tie-break (cached) and random tie-break (as in the EA).
+    for rng in (None, np.random.default_rng(random.randrange(2**32))):
+        repaired = KendallRepair(s.permitted_classes(), rng)(perm)
+        assert s.is_feasible(repaired)
+        assert kendall_tau(perm, repaired) == best
+        if s.is_feasible(perm):
+            assert repaired == tuple(perm)
+
+
+def test_random_tie_break_reaches_every_nearest_permutation():
+    # Position 1 may not hold class 1: (0, 2, 1) and (1, 0, 2) are both one swap away.
+    permitted = [(0, 1, 2), (0, 2), (0, 1, 2)]
+    repair = KendallRepair(permitted, np.random.default_rng(0))
+    assert {repair((0, 1, 2)) for _ in range(50)} == {(0, 2, 1), (1, 0, 2)}
+    assert KendallRepair(permitted)((0, 1, 2)) in {(0, 2, 1), (1, 0, 2)}
 
 
 def test_kendall_tau_basics():

@@ -3,6 +3,7 @@
 from math import factorial
 from pathlib import Path
 
+import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
@@ -124,6 +125,15 @@ def test_sample_bindings_are_feasible_and_reproducible(s3):
     assert draws == s3.sample_bindings(200, seed=1)
     assert all(s3.is_feasible(b) for b in draws)
     assert len(set(draws)) > 100  # 160 equally likely bindings
+
+
+def test_sample_bindings_are_uniform():
+    from scipy.stats import chisquare
+
+    s = load("signalset2")
+    index = {b: i for i, b in enumerate(s.feasible_bindings())}
+    counts = np.bincount([index[b] for b in s.sample_bindings(4800, seed=3)], minlength=48)
+    assert chisquare(counts).pvalue > 1e-3
 
 
 def test_describe(s3):

@@ -21,7 +21,7 @@ from .problem1 import (
     solve_box,
     solve_boxes,
 )
-from .structure import Box, BoundStructure, BoxStructure, Transition
+from .structure import BoundStructure, Box, BoxStructure, Transition
 
 __all__ = [
     "BindingError",

@@ -64,7 +64,7 @@ class EAParams:
     population: int = 8
     generations: int = 110
     offspring: int | None = None
-    stagnation: int = 8
+    stagnation: int = 10
     tournament: int = 4
     crossover_rate: float = 0.1
     mutation_rate: float = 1.0

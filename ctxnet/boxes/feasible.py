@@ -134,10 +134,7 @@ def sample_feasible(counts: np.ndarray, permitted: Permitted, rng: np.random.Gen
             options = [c for c in permitted[t] if not used >> c & 1]
             weights = [int(counts[used | 1 << c]) for c in options]
             draw = int(rng.integers(sum(weights)))
-            for c, weight in zip(options, weights, strict=True):
-                if draw < weight:
-                    break
-                draw -= weight
+            c = options[int(np.searchsorted(np.cumsum(weights), draw, side="right"))]
             binding.append(c)
             used |= 1 << c
         samples.append(tuple(binding))

@@ -112,8 +112,8 @@ def optimise(structure: BoxStructure, objective: Objective, method: str = "exhau
     n_jobs : int
         joblib workers for evaluating batches of new bindings.
     **params
-        EA parameters (defaults in brackets): ``population`` (8), ``generations`` (100),
-        ``offspring`` per generation (``population``), ``stagnation`` (8), ``tournament`` (4),
+        EA parameters (defaults in brackets): ``population`` (8), ``generations`` (110),
+        ``offspring`` per generation (``population``), ``stagnation`` (10), ``tournament`` (4),
         ``crossover_rate`` (0.1), ``mutation_rate`` (1.0), ``crossovers`` (``ox1``, ``ox2``
         uniformly), ``mutations`` (``{"swap": 0.7, "insert": 0.1, "scramble": 0.1,
         "inversion": 0.1}``), ``max_evaluations`` (None: no budget).  See

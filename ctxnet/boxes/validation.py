@@ -154,7 +154,9 @@ def parse_structure(data: Any, default_name: str = "structure") -> StructureSpec
         raise StructureError(f"{where}: field 'description' must be a string")
     problem = data.get("problem", 2)
     if isinstance(problem, bool) or not isinstance(problem, int) or problem not in (1, 2):
-        raise StructureError(f"{where}: field 'problem' must be the integer 1 or 2, got {problem!r}")
+        raise StructureError(
+            f"{where}: field 'problem' must be the integer 1 or 2, got {problem!r}"
+        )
     classes = _check_str_list(data["classes"], "classes", where)
     primary = _check_str_list(data["primary"], "primary", where)
     secondary = _check_str_list(data.get("secondary", []), "secondary", where)
