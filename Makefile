@@ -17,14 +17,15 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The main job on the embedded synthetic default: data summary, then the paper's comparison
-# (Plain / RCtx / OCtx x 5 base classifiers x 10 folds) on two subjects (A9 the hard one).
+# (Plain / RCtx / OCtx x 5 base classifiers + CtxNet x 10 folds) on two subjects (A9 the
+# hard one), then train.py's CtxNet run (checkpoint, metrics, training curve).
 DEMO_OUT := outputs/demo
 demo: $(STAMP)
 	$(BIN)/python -m ctxnet.summary
-	$(BIN)/python evaluate.py subjects=[A1,A9] n_jobs=2 out_dir=$(DEMO_OUT)
+	$(BIN)/python evaluate.py subjects=[A1,A9] 'classifiers=[svl,svr,nb,nn,rf,ctxnet]' n_jobs=2 out_dir=$(DEMO_OUT)
 	$(BIN)/python train.py model=ctxnet subjects=[A1,A9] out_dir=$(DEMO_OUT)/ctxnet
 	@echo "tables: $(DEMO_OUT)/tables.md  (LaTeX $(DEMO_OUT)/tables.tex, plots $(DEMO_OUT)/*.png)"
-	@echo "CtxNet (OCtx, MLP encoder) on the same subjects: $(DEMO_OUT)/ctxnet/metrics.csv"
+	@echo "train.py CtxNet (OCtx, MLP encoder): $(DEMO_OUT)/ctxnet/{metrics.csv,*/curve.png}"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

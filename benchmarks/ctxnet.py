@@ -1,9 +1,9 @@
 """CtxNet on contraction_intensity: training time per encoder, and OCtx against the baselines.
 
 (a) Training time: subject S1 (6 active classes, all force levels), the first outer fold
-    of the protocol (about 380 training windows): one network (RCtx binding) and a whole
-    OCtx fit (selection trainings + the final network), per encoder. Target: one MLP
-    training <= 30 s on 2 CPU cores.
+    of the protocol (about 380 training windows): one network (RCtx binding, median of 3
+    fits) and a whole OCtx fit (selection trainings + the final network), per encoder.
+    Target: one MLP training <= 30 s on 2 CPU cores.
 (b) All 10 subjects, structure ``signalset3``, the paper's protocol (10 outer folds, 20
     draws, 3 inner folds): CtxNet OCtx mean SqCov / ZO per encoder, with and without LOSO
     pretraining, beside the best scikit-learn OCtx. The scikit-learn numbers come from a
@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -32,13 +33,16 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
-from ctxnet.boxes import BoxStructure
-from ctxnet.data import ContractionIntensity
-from ctxnet.features import DWTFeatures
-from ctxnet.models import CtxNetClassifier
-from ctxnet.models.harness import RecognizerFactory, ctxnet_recognizer, network_params
-from ctxnet.models.pretrain import loso_pretrain
-from ctxnet.protocol.runner import evaluate_subject, outer_folds
+# Run as a script, this file (benchmarks/ctxnet.py) would shadow the package `ctxnet`.
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
+
+from ctxnet.boxes import BoxStructure  # noqa: E402
+from ctxnet.data import ContractionIntensity  # noqa: E402
+from ctxnet.features import DWTFeatures  # noqa: E402
+from ctxnet.models import CtxNetClassifier  # noqa: E402
+from ctxnet.models.harness import RecognizerFactory, ctxnet_recognizer, network_params  # noqa: E402
+from ctxnet.models.pretrain import loso_pretrain  # noqa: E402
+from ctxnet.protocol.runner import evaluate_subject, outer_folds  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 CLASSES = [2, 3, 4, 5, 6, 7]
@@ -73,12 +77,15 @@ def timing(structure, parts, inputs, encoders, overrides) -> list[dict]:
         train, _ = outer_folds(y, protocol)[0]
         rctx = structure.sample_bindings(1, seed=protocol.seed)[0]
         row = {"encoder": encoder, "subject": subject, "train_windows": len(train)}
-        for method in ("rctx", "octx"):
+        for method, repeats in (("rctx", 3), ("octx", 1)):
             clf = ctxnet_recognizer(method, structure, protocol, rctx, **params)
             X = inputs[subject][clf.input_kind][train]
-            start = time.perf_counter()
-            clf.fit(X, y[train])
-            row[f"{method}_seconds"] = time.perf_counter() - start
+            seconds = []
+            for _ in range(repeats):  # median of 3: the machine is shared
+                start = time.perf_counter()
+                clf.fit(X, y[train])
+                seconds.append(time.perf_counter() - start)
+            row[f"{method}_seconds"] = float(np.median(seconds))
             if method == "rctx":
                 row["epochs"] = len(clf.history_)
                 row["input"] = "x".join(map(str, X.shape[1:]))

@@ -124,3 +124,19 @@ def test_clear_errors(tmp_path, overrides, message):
 def test_other_settings_refuse_to_resume(first_run):
     proc = evaluate(*SMALL, "protocol.n_repeats=6", f"out_dir={first_run}", check=False)
     assert proc.returncode != 0 and "holds results of other settings" in proc.stderr
+
+
+def test_ctxnet_joins_the_baselines_in_one_results_file(tmp_path):
+    # evaluate.py classifiers=[...,ctxnet]: same folds, sequences, tables and rank plot.
+    small = [o for o in SMALL if not o.startswith(("classifiers=", "data.n_subjects"))]
+    out = tmp_path / "with_ctxnet"
+    evaluate(*small, "data.n_subjects=1", "classifiers=[nb,ctxnet]", "trainer.max_epochs=3",
+             "networks.ctxnet.patience=null", f"out_dir={out}")
+    results = pd.read_csv(out / "results.csv")
+    assert set(results.classifier) == {"nb", "ctxnet"} and len(results) == 2 * 3 * 3
+    by = results.set_index(["classifier", "method", "fold"])
+    # RCtx draws the same binding for both recognizers in a fold; OCtx searches all 160.
+    for fold in range(3):
+        assert by.loc[("nb", "rctx", fold), "binding"] == by.loc[("ctxnet", "rctx", fold), "binding"]
+    assert (results[results.method == "octx"].n_evaluations == 160).all()
+    assert "CTXNET" in (out / "tables.md").read_text().upper()

@@ -98,9 +98,11 @@ def test_train_py_end_to_end_and_reloaded_checkpoint_reproduces_its_metrics(tmp_
     scores = held_out_scores(structure, clf, "octx", structure.sample_bindings(1, seed=0)[0],
                              X[test], windows.y[test], 20, 0)
     assert scores["sqcov"] == metrics["sqcov"] and scores["zo"] == metrics["zo"]
-    # The Lightning checkpoint of the best epoch holds the same network.
+    # OCtx: the final network and the re-masked selection network, averaged.
+    assert clf.member_heads_ == ["per_box", "shared"]
+    # The Lightning checkpoint of the best epoch holds the same final network.
     lightning = torch.load(folder / "logs/final/best.ckpt", weights_only=False)["state_dict"]
-    for key, value in clf.network_.state_dict().items():
+    for key, value in clf.network_.members[0].state_dict().items():
         assert torch.equal(lightning[f"network.{key}"], value)
 
 

@@ -14,3 +14,5 @@ log_scale: true          # log of positive skewed features (DWT MAV) before z-sc
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs
 gain: 0.0                # training augmentation: per-channel gain jitter
 inner_folds: null        # OCtx selection trainings; null: the protocol's inner_folds
+reuse_selection: true    # OCtx: the selection networks join the final ensemble (no extra cost)
+n_members: 1             # final networks trained and averaged (more: n x the final training)

@@ -17,7 +17,9 @@ Strategy (cost in brackets):
    :func:`~ctxnet.protocol.scoring.score_binding` (mean inner SqCov; exhaustive search up
    to ``max_exhaustive`` feasible bindings, else the evolutionary algorithm) - *no
    network is run again* (160 candidates cost a few milliseconds);
-5. the caller then trains the final network (per-box heads) once, for the winner.
+5. the caller then trains the final network (per-box heads) once, for the winner; with
+   ``reuse_selection`` the selection networks, re-masked for the winner
+   (:func:`ctxnet.models.network.remask`), join it in an ensemble at no extra training.
 
 Total: ``max(1, inner_folds) + 1`` trainings instead of one per candidate binding.
 """
