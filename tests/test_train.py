@@ -144,3 +144,19 @@ def test_local_sweep_runs_with_joblib(tmp_path):
     for job, encoder in enumerate(("mlp", "tcn")):
         metrics = json.loads((tmp_path / str(job) / "A1" / "metrics.json").read_text())
         assert metrics["encoder"] == encoder
+
+
+def test_train_py_reads_signalset3_files(tmp_path):
+    # `python train.py model=ctxnet data=signalset3 data.root=...` on files in that layout.
+    root = tmp_path / "signalset3"
+    SyntheticEMG(n_subjects=1, n_trials=2, trial_seconds=2, force_levels=["low"]) \
+        .write_signalset3(root)
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "train.py", "model=ctxnet", "data=signalset3", f"data.root={root}",
+         "trainer.max_epochs=1", "encoder.params.hidden=[16]", "method=rctx", f"out_dir={out}"],
+        cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    frame = pd.read_csv(out / "metrics.csv")
+    assert frame.subject.tolist() == ["A1"] and frame.sqcov.between(0, 1).all()
+    assert CtxNetClassifier.load(out / "A1" / "model.ckpt").binding_ is not None
