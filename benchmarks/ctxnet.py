@@ -95,16 +95,16 @@ def timing(structure, parts, inputs, encoders, overrides) -> list[dict]:
     return rows
 
 
-def ctxnet_rows(structure, parts, inputs, encoder, pretrain, overrides, folds, n_jobs,
+def ctxnet_rows(structure, parts, targets, inputs, encoder, pretrain, overrides, folds, n_jobs,
                 cache: Path) -> pd.DataFrame:
-    """(b): CtxNet OCtx cells of every subject (cached per subject)."""
+    """(b): CtxNet OCtx cells of the ``targets`` (cached per subject); ``parts``: LOSO's pool."""
     params, loso, protocol = settings(encoder, overrides)
     key = json.dumps([params, loso if pretrain else None, folds], sort_keys=True, default=str)
     tag = hashlib.blake2b(key.encode(), digest_size=6).hexdigest()
     frames = []
     all_y = np.concatenate([p.y for p in parts.values()])
     all_subjects = np.concatenate([p.subject for p in parts.values()]).astype(str)
-    for subject, part in parts.items():
+    for subject, part in targets.items():
         path = cache / f"ctxnet_{encoder}_{'loso' if pretrain else 'none'}_{tag}_{subject}.csv"
         if path.exists():
             frames.append(pd.read_csv(path))
@@ -204,9 +204,8 @@ def main() -> None:
     results = []
     for encoder in encoders:
         for pretrain in args.pretrain.split(","):
-            frame = ctxnet_rows(structure, {s: parts[s] for s in parts}, inputs, encoder,
-                                pretrain == "loso", args.override, folds, args.n_jobs, cache)
-            frame = frame[frame.subject.isin(list(targets))]
+            frame = ctxnet_rows(structure, parts, targets, inputs, encoder, pretrain == "loso",
+                                args.override, folds, args.n_jobs, cache)
             results.append({"encoder": encoder, "pretrain": pretrain, "sqcov": frame.sqcov.mean(),
                             "zo": frame.zo.mean(), "fit_s": frame.fit_seconds.mean(),
                             "per_subject": frame.groupby("subject").sqcov.mean()})

@@ -256,3 +256,22 @@ def test_loso_pretraining_never_sees_the_target(data):
         assert torch.equal(value, with_target.encoder_state[key])
     with pytest.raises(ValueError, match="no other subject"):
         loso_pretrain(X[~others], y[~others], subjects[~others], "A1", **params)
+
+
+@pytest.mark.parametrize("monitor", ["val_loss", "val_acc"])
+def test_the_kept_epoch_is_the_best_by_the_monitor(data, monitor):
+    part = one_subject(data)
+    clf = CtxNetClassifier(encoder="mlp", encoder_params=SMALL["mlp"], max_epochs=6,
+                           batch_size=16, patience=None, binding="plain", monitor=monitor)
+    clf.fit(part["features"], part["y"])
+    values = np.array([row[monitor] for row in clf.history_])
+    sign = 1 if monitor == "val_loss" else -1
+    best = np.flatnonzero(sign * values == (sign * values).min())
+    # Ties in accuracy go to the later (longer trained) epoch, in loss to the earlier.
+    assert clf.best_epoch_ == clf.history_[best[-1] if monitor == "val_acc" else best[0]]["epoch"]
+
+
+def test_unknown_monitor_is_refused(data):
+    part = one_subject(data)
+    with pytest.raises(ValueError, match="monitor must be one of"):
+        small(binding="plain", monitor="val_f1").fit(part["features"], part["y"])

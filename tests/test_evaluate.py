@@ -139,4 +139,4 @@ def test_ctxnet_joins_the_baselines_in_one_results_file(tmp_path):
     for fold in range(3):
         assert by.loc[("nb", "rctx", fold), "binding"] == by.loc[("ctxnet", "rctx", fold), "binding"]
     assert (results[results.method == "octx"].n_evaluations == 160).all()
-    assert "CTXNET" in (out / "tables.md").read_text().upper()
+    assert "| CtxNet |" in (out / "tables.md").read_text()

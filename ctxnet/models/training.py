@@ -3,8 +3,9 @@
 :func:`train_network` is the single place a :class:`lightning.Trainer` is built. By default
 it is silent (no logger, no checkpoint files, no progress bar: the protocol has its own
 progress bar); with ``log_dir`` it writes a CSV log and the best Lightning checkpoint of
-the stage under ``<log_dir>/<stage>/``. Early stopping watches ``val_loss`` on the inner
-validation split and the best epoch's weights are restored at the end.
+the stage under ``<log_dir>/<stage>/``. Early stopping watches ``val_loss`` (or
+``val_acc``, :data:`MONITORS`) on the inner validation split and the best epoch's weights
+are restored at the end.
 """
 
 from __future__ import annotations
@@ -82,19 +83,32 @@ class History(L.Callback):
         self.epochs.append(row)
 
 
+#: Metrics early stopping may watch, and whether lower is better.
+MONITORS = {"val_loss": "min", "val_acc": "max"}
+
+
 class BestWeights(L.Callback):
-    """Keep the network weights of the epoch with the lowest ``monitor``; restore at the end."""
+    """Keep the network weights of the best epoch by ``monitor``; restore them at the end.
+
+    ``val_loss``: the lowest; ``val_acc``: the highest, ties going to the *later* epoch
+    (validation accuracy moves in steps of one window, and the later of two equally
+    accurate epochs has trained longer).
+    """
 
     def __init__(self, monitor: str = "val_loss"):
         self.monitor = monitor
+        self.sign = 1.0 if MONITORS[monitor] == "min" else -1.0
         self.best_value = float("inf")
         self.best_epoch: int | None = None
         self.state: dict | None = None
 
     def on_train_epoch_end(self, trainer, pl_module):
         value = trainer.callback_metrics.get(self.monitor)
-        if value is not None and float(value) < self.best_value:
-            self.best_value = float(value)
+        if value is None:
+            return
+        value = self.sign * float(value)
+        if value < self.best_value or (self.sign < 0 and value == self.best_value):
+            self.best_value = value
             self.best_epoch = int(trainer.current_epoch)
             self.state = copy.deepcopy(pl_module.network.state_dict())
 
@@ -113,6 +127,7 @@ class TrainSettings:
     weight_decay: float = 1e-4
     val_fraction: float = 0.2
     patience: int | None = 20
+    monitor: str = "val_loss"
     noise: float = 0.0
     gain: float = 0.0
     log_scale: bool = True
@@ -140,7 +155,8 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
     if not has_val:
         kwargs["limit_val_batches"] = 0
     if settings.patience and has_val:
-        callbacks.append(EarlyStopping("val_loss", patience=int(settings.patience)))
+        callbacks.append(EarlyStopping(settings.monitor, patience=int(settings.patience),
+                                       mode=MONITORS[settings.monitor]))
     if settings.log_dir is not None:
         from lightning.pytorch.loggers import CSVLogger
 
@@ -148,7 +164,8 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
         kwargs["logger"] = CSVLogger(root, name=stage, version="")
         kwargs["enable_checkpointing"] = True
         callbacks.append(ModelCheckpoint(dirpath=root / stage, filename="best",
-                                         monitor="val_loss" if has_val else None))
+                                         monitor=settings.monitor if has_val else None,
+                                         mode=MONITORS[settings.monitor]))
         kwargs["default_root_dir"] = str(root)
     return L.Trainer(callbacks=callbacks, **kwargs)
 
@@ -167,7 +184,7 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     network.scaler.set(data.scaler)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
                           settings.max_epochs, settings.noise, settings.gain)
-    history, best = History(), BestWeights()
+    history, best = History(), BestWeights(settings.monitor)
     trainer = _trainer(settings, data.has_validation, stage, [history, best])
     trainer.fit(module, datamodule=data)
     network.eval()

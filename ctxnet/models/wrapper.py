@@ -20,7 +20,7 @@ from ctxnet.models.encoders import encoder_spec
 from ctxnet.models.heads import box_masks
 from ctxnet.models.network import Ensemble, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
-from ctxnet.models.training import TrainSettings, reproducible, train_network
+from ctxnet.models.training import MONITORS, TrainSettings, reproducible, train_network
 from ctxnet.recognizers.context import ContextRecognizer, Decision, as_structure
 
 BINDING_MODES = ("random", "optimised", "plain")
@@ -50,6 +50,8 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         Stratified share of the training data held out for early stopping.
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
+    monitor : {"val_loss", "val_acc"}
+        What early stopping and the kept (best) epoch go by, on the validation split.
     loss_weighting : "box", "window", "steps" or sequence of floats
         Weights of the boxes in the joint loss (:func:`ctxnet.models.network.box_weights`).
     log_scale : bool
@@ -92,9 +94,9 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
 
     def __init__(self, structure=None, encoder="mlp", encoder_params=None, head="per_box",
                  binding="random", max_epochs=150, batch_size=64, lr=2e-3, weight_decay=1e-2,
-                 val_fraction=0.2, patience=25, loss_weighting="box", log_scale=True, noise=0.0,
-                 gain=0.0, pretrained_encoder=None, inner_folds=1, n_repeats=20,
-                 max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=False,
+                 val_fraction=0.2, patience=25, monitor="val_loss", loss_weighting="box",
+                 log_scale=True, noise=0.0, gain=0.0, pretrained_encoder=None, inner_folds=1,
+                 n_repeats=20, max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=False,
                  trainer_params=None, log_dir=None, random_state=0):
         self.structure = structure
         self.encoder = encoder
@@ -107,6 +109,7 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         self.weight_decay = weight_decay
         self.val_fraction = val_fraction
         self.patience = patience
+        self.monitor = monitor
         self.loss_weighting = loss_weighting
         self.log_scale = log_scale
         self.noise = noise
@@ -142,11 +145,13 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         return X
 
     def _settings(self, stage_seed: int) -> TrainSettings:
+        if self.monitor not in MONITORS:
+            raise ValueError(f"monitor must be one of {sorted(MONITORS)}, not {self.monitor!r}")
         return TrainSettings(
             max_epochs=int(self.max_epochs), batch_size=int(self.batch_size), lr=float(self.lr),
             weight_decay=float(self.weight_decay), val_fraction=float(self.val_fraction),
-            patience=self.patience, noise=float(self.noise), gain=float(self.gain),
-            log_scale=bool(self.log_scale),
+            patience=self.patience, monitor=str(self.monitor), noise=float(self.noise),
+            gain=float(self.gain), log_scale=bool(self.log_scale),
             seed=stage_seed, trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
 
     def _train(self, X, y, masks, weights, per_box_mean, stage, seed, head=None):

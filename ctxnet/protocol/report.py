@@ -23,7 +23,7 @@ from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_mark
 
 CRITERIA = ("sqcov", "zo")
 LABELS = {"sqcov": "SqCov", "zo": "ZO", "plain": "Plain", "rctx": "RCtx", "octx": "OCtx",
-          "all": "All"}
+          "all": "All", "ctxnet": "CtxNet"}
 
 
 def paper_number(x: float) -> str:
