@@ -96,8 +96,8 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
                  binding="random", max_epochs=150, batch_size=64, lr=2e-3, weight_decay=1e-2,
                  val_fraction=0.2, patience=25, monitor="val_loss", loss_weighting="box",
                  log_scale=True, noise=0.0, gain=0.0, pretrained_encoder=None, inner_folds=1,
-                 n_repeats=20, max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=False,
-                 trainer_params=None, log_dir=None, random_state=0):
+                 n_repeats=20, max_exhaustive=5000, search_params=None, n_members=1,
+                 reuse_selection=False, trainer_params=None, log_dir=None, random_state=0):
         self.structure = structure
         self.encoder = encoder
         self.encoder_params = encoder_params
