@@ -8,7 +8,8 @@ batch_size: 64
 lr: 0.002                # AdamW, cosine schedule over max_epochs
 weight_decay: 0.01
 val_fraction: 0.2        # inner validation split (stratified) for early stopping
-patience: 25             # epochs without a better val_loss; null: train max_epochs
+patience: 25             # epochs without a better monitor value; null: train max_epochs
+monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc (ties: later)
 loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.models.network)
 log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs
