@@ -99,7 +99,11 @@ def ctxnet_rows(structure, parts, targets, inputs, encoder, pretrain, overrides,
                 cache: Path) -> pd.DataFrame:
     """(b): CtxNet OCtx cells of the ``targets`` (cached per subject); ``parts``: LOSO's pool."""
     params, loso, protocol = settings(encoder, overrides)
-    key = json.dumps([params, loso if pretrain else None, folds], sort_keys=True, default=str)
+    # Keyed by what differs from the wrapper's defaults: a new option left at its default
+    # does not invalidate earlier results.
+    defaults = CtxNetClassifier().get_params()
+    changed = {k: v for k, v in params.items() if k not in defaults or defaults[k] != v}
+    key = json.dumps([changed, loso if pretrain else None, folds], sort_keys=True, default=str)
     tag = hashlib.blake2b(key.encode(), digest_size=6).hexdigest()
     frames = []
     all_y = np.concatenate([p.y for p in parts.values()])
