@@ -42,7 +42,7 @@ from ctxnet.features import DWTFeatures  # noqa: E402
 from ctxnet.models import CtxNetClassifier  # noqa: E402
 from ctxnet.models.harness import RecognizerFactory, ctxnet_recognizer, network_params  # noqa: E402
 from ctxnet.models.pretrain import loso_pretrain  # noqa: E402
-from ctxnet.protocol.runner import evaluate_subject, outer_folds  # noqa: E402
+from ctxnet.protocol.runner import evaluate_subject, outer_folds, subject_inputs  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 CLASSES = [2, 3, 4, 5, 6, 7]
@@ -62,8 +62,7 @@ def settings(encoder: str, overrides: list[str]):
 def load(root: str, subjects=None):
     windows = ContractionIntensity(root=root, classes=CLASSES, subjects=subjects).windows()
     parts = {s: windows.for_subject(s) for s in windows.subjects}
-    inputs = {s: {"features": DWTFeatures().fit_transform(p.X), "windows": p.X}
-              for s, p in parts.items()}
+    inputs = {s: subject_inputs(DWTFeatures(), p.X) for s, p in parts.items()}
     return parts, inputs
 
 

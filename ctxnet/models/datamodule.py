@@ -75,18 +75,6 @@ class Standardizer:
             X = self._log(X, self.log_floor)
         return ((X - self.mean) / self.scale).astype(np.float32)
 
-    def state_dict(self) -> dict:
-        state = {"mean": torch.from_numpy(self.mean), "scale": torch.from_numpy(self.scale)}
-        if self.log_floor is not None:
-            state["log_floor"] = torch.from_numpy(self.log_floor)
-        return state
-
-    @classmethod
-    def from_state_dict(cls, state: dict) -> Standardizer:
-        floor = state.get("log_floor")
-        return cls(state["mean"].numpy(), state["scale"].numpy(),
-                   None if floor is None else floor.numpy())
-
 
 def _skew(X: np.ndarray) -> np.ndarray:
     """Sample skewness of every column (0 for constant columns)."""
@@ -123,21 +111,18 @@ class WindowDataModule(L.LightningDataModule):
     batch_size : int
     seed : int
         Seeds the split and the shuffling.
-    scaler : Standardizer or None
-        Use this one instead of fitting on the training split.
     log_scale : bool
         See :class:`Standardizer`.
     """
 
-    def __init__(self, X, y, val_fraction=0.2, batch_size=64, seed=0, scaler=None,
-                 log_scale=False):
+    def __init__(self, X, y, val_fraction=0.2, batch_size=64, seed=0, log_scale=False):
         super().__init__()
         self.X, self.y = np.asarray(X), np.asarray(y, dtype=np.int64)
         self.val_fraction = val_fraction
         self.batch_size = int(batch_size)
         self.seed = int(seed)
         self.train_index, self.val_index = stratified_split(self.y, val_fraction, self.seed)
-        self.scaler = scaler or Standardizer.fit(self.X[self.train_index], log_scale)
+        self.scaler = Standardizer.fit(self.X[self.train_index], log_scale)
 
     def _dataset(self, index: np.ndarray) -> TensorDataset:
         # Raw objects: the network scales them itself (ctxnet.models.network.InputScaler).

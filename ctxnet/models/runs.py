@@ -23,7 +23,7 @@ from ctxnet.models.harness import ctxnet_recognizer
 from ctxnet.models.pretrain import loso_pretrain
 from ctxnet.models.training import plot_curve
 from ctxnet.models.wrapper import CtxNetClassifier
-from ctxnet.protocol.runner import sklearn_recognizer
+from ctxnet.protocol.runner import check_classes, sklearn_recognizer, subject_inputs
 from ctxnet.protocol.scoring import SequenceDraws, score_binding, score_plain
 from ctxnet.protocol.sequences import movement_sequences
 
@@ -130,23 +130,19 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
     ``pool_source`` (all subjects of the dataset) is read only for LOSO pretraining.
     """
     windows = source.windows()
-    if len(windows.class_names) != structure.n_classes:
-        raise ValueError(
-            f"data and structure disagree: dataset {windows.dataset!r} has "
-            f"{len(windows.class_names)} classes {windows.class_names}, structure "
-            f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]")
+    check_classes(windows, structure)
     pool = None
     if spec.pretrain is not None:
         everyone = (pool_source or source).windows()
         parts = [everyone.for_subject(s) for s in everyone.subjects]
-        pool = ({"features": np.concatenate([_features(extractor, p.X) for p in parts]),
-                 "windows": np.concatenate([p.X for p in parts])},
+        inputs = [subject_inputs(extractor, p.X) for p in parts]
+        pool = ({kind: np.concatenate([i[kind] for i in inputs]) for kind in inputs[0]},
                 np.concatenate([p.y for p in parts]),
                 np.concatenate([p.subject for p in parts]).astype(str))
     rows = []
     for subject in windows.subjects:
         part = windows.for_subject(subject)
-        inputs = {"features": _features(extractor, part.X), "windows": part.X}
+        inputs = subject_inputs(extractor, part.X)
         row = train_subject(structure, inputs, part.y, subject, spec, method, protocol,
                             out_dir, test_fraction, pool)
         print(f"{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "
@@ -156,8 +152,3 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     frame.to_csv(Path(out_dir) / "metrics.csv", index=False)
     return frame
-
-
-def _features(extractor, X):
-    # Per subject, as in the protocol (ctxnet.protocol.experiment).
-    return extractor.fit(X).transform(X)

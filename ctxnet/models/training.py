@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from lightning.pytorch.callbacks import EarlyStopping, ModelCheckpoint
 
-from ctxnet.models.datamodule import Standardizer, WindowDataModule
+from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import CtxNetwork
 
@@ -138,10 +138,9 @@ class TrainSettings:
 
 @dataclass
 class TrainResult:
-    """A trained network (its input scaler inside), the scaler's statistics, what happened."""
+    """A trained network (its fitted input scaler inside) and what happened."""
 
     network: CtxNetwork
-    scaler: Standardizer
     history: list[dict]
     best_epoch: int | None
     seconds: float
@@ -171,16 +170,15 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
 
 
 def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
-                  settings: TrainSettings, stage: str = "final",
-                  scaler: Standardizer | None = None) -> TrainResult:
+                  settings: TrainSettings, stage: str = "final") -> TrainResult:
     """Fit ``network`` on one training part (inner split for early stopping) and return it.
 
-    ``stage`` names the run in logs (``final``, ``select0``, ...); ``scaler`` replaces the
-    Standardizer fitted on the inner training split. Either is copied into the network.
+    ``stage`` names the run in logs (``final``, ``select0``, ...). The Standardizer fitted
+    on the inner training split is copied into the network.
     """
     start = time.perf_counter()
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
-                            scaler=scaler, log_scale=settings.log_scale)
+                            log_scale=settings.log_scale)
     network.scaler.set(data.scaler)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
                           settings.max_epochs, settings.noise, settings.gain)
@@ -188,8 +186,7 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     trainer = _trainer(settings, data.has_validation, stage, [history, best])
     trainer.fit(module, datamodule=data)
     network.eval()
-    return TrainResult(network, data.scaler, history.epochs, best.best_epoch,
-                       time.perf_counter() - start)
+    return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
 
 
 def plot_curve(history: list[dict], path, title: str = "", best_epoch: int | None = None) -> Path:

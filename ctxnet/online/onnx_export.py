@@ -3,9 +3,10 @@
 :func:`export_onnx` writes the network of a fitted ``CtxNetClassifier`` as an ONNX graph:
 input ``z`` (the network's input, i.e. objects after the classifier's own preprocessing,
 float32, any batch size) -> encoder -> masked heads -> softmax -> output ``proba`` ``(n,
-n_boxes, C)``, exactly 0 outside each box. The preprocessing (the fitted standardiser)
-stays in numpy and is the classifier's own code (:func:`network_inputs`), so the ONNX
-path cannot drift from the torch one when the preprocessing changes. :class:`OnnxScorer`
+n_boxes, C)``, exactly 0 outside each box. ``CtxNetClassifier`` standardises inside its
+network, so the graph carries the fitted scaling; preprocessing a classifier does outside
+its network (a ``preprocess`` method) stays in numpy as the classifier's own code
+(:func:`network_inputs`), so the ONNX path cannot drift from the torch one. :class:`OnnxScorer`
 runs the graph with onnxruntime (CPU, one thread) behind the controller's scorer
 interface: ``Controller(recognizer, features,
 scorer=OnnxScorer.from_recognizer(recognizer))`` makes the decisions of the torch

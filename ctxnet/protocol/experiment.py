@@ -24,10 +24,12 @@ from tqdm.auto import tqdm
 from ctxnet.protocol.report import rank_plot, render_tables
 from ctxnet.protocol.runner import (
     ProtocolConfig,
+    check_classes,
     check_methods,
     evaluate_subject,
     known_recognizers,
     sklearn_recognizer,
+    subject_inputs,
 )
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
@@ -83,12 +85,7 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     """Run (or resume) the comparison and write every output; returns the results frame."""
     check_methods(methods, classifiers, known_classifiers or known_recognizers())
     windows = source.windows()
-    if len(windows.class_names) != structure.n_classes:
-        raise ValueError(
-            f"data and structure disagree: dataset {windows.dataset!r} has "
-            f"{len(windows.class_names)} classes {windows.class_names}, structure "
-            f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]"
-        )
+    check_classes(windows, structure)
     out = Path(out_dir)
     store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)})
     plan = {s: [(c, m, f) for c in classifiers for m in methods for f in range(protocol.n_folds)
@@ -100,7 +97,7 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         if not todo:
             continue
         part = windows.for_subject(subject)
-        X = {"features": extractor.fit(part.X).transform(part.X), "windows": part.X}
+        X = subject_inputs(extractor, part.X)
         bar.set_postfix(subject=subject)
 
         def persist(rows, subject=subject):

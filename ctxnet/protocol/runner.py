@@ -53,6 +53,24 @@ def check_methods(methods: Iterable[str], classifiers: Iterable[str], known_clas
             raise ValueError(f"unknown classifier {c!r}; choose from {', '.join(known_classifiers)}")
 
 
+def check_classes(windows, structure) -> None:
+    """Clear error when the dataset's classes do not match the structure's."""
+    if len(windows.class_names) != structure.n_classes:
+        raise ValueError(
+            f"data and structure disagree: dataset {windows.dataset!r} has "
+            f"{len(windows.class_names)} classes {windows.class_names}, structure "
+            f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]"
+        )
+
+
+def subject_inputs(extractor, X: np.ndarray) -> dict[str, np.ndarray]:
+    """What the cells of one subject read, by ``input_kind``: features and raw windows.
+
+    The feature extractor is fitted on the subject's own windows, as in the paper.
+    """
+    return {"features": extractor.fit_transform(X), "windows": X}
+
+
 def outer_folds(y: np.ndarray, cfg: ProtocolConfig) -> list[tuple[np.ndarray, np.ndarray]]:
     """The seeded stratified outer folds (error when a class is too small for them)."""
     from ctxnet.recognizers.octx import check_folds
