@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 # hard one), then train.py's CtxNet run (checkpoint, metrics, training curve).
 DEMO_OUT := outputs/demo
 demo: $(STAMP)
-	$(BIN)/python -m ctxnet.summary
+	$(BIN)/python -m ctxnet.jobs.summary
 	$(BIN)/python evaluate.py subjects=[A1,A9] 'classifiers=[svl,svr,nb,nn,rf,ctxnet]' n_jobs=2 out_dir=$(DEMO_OUT)
 	$(BIN)/python train.py model=ctxnet subjects=[A1,A9] out_dir=$(DEMO_OUT)/ctxnet
 	@echo "tables: $(DEMO_OUT)/tables.md  (LaTeX $(DEMO_OUT)/tables.tex, plots $(DEMO_OUT)/*.png)"

@@ -1,1 +1,4 @@
-"""Benchmark scripts; run them as modules from the repository root: ``python -m benchmarks.protocol``."""
+"""Benchmark scripts; run them as modules from the repository root.
+
+``python -m benchmarks.protocol`` (``make bench`` runs them all).
+"""

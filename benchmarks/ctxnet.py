@@ -15,7 +15,7 @@ CtxNet settings are those of ``conf/`` (``model/ctxnet.yaml``, ``encoder/*.yaml`
 (e.g. ``networks.ctxnet.n_members=3``). Finished (encoder, pretrain, subject) results are
 cached under ``--cache``, so an interrupted run resumes.
 
-    .venv/bin/python benchmarks/ctxnet.py [--quick] [--baseline results.csv] [--n-jobs 2]
+    .venv/bin/python -m benchmarks.ctxnet [--quick] [--baseline results.csv] [--n-jobs 2]
 """
 
 from __future__ import annotations
@@ -30,19 +30,23 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from hydra import compose, initialize_config_dir
-from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 # Run as a script, this file (benchmarks/ctxnet.py) would shadow the package `ctxnet`.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 from ctxnet.boxes import BoxStructure  # noqa: E402
+from ctxnet.conf import CONF_DIR  # noqa: E402
 from ctxnet.data import ContractionIntensity  # noqa: E402
 from ctxnet.features import DWTFeatures  # noqa: E402
-from ctxnet.models import CtxNetClassifier  # noqa: E402
-from ctxnet.models.harness import RecognizerFactory, ctxnet_recognizer, network_params  # noqa: E402
-from ctxnet.models.pretrain import loso_pretrain  # noqa: E402
-from ctxnet.protocol.runner import evaluate_subject, outer_folds, subject_inputs  # noqa: E402
+from ctxnet.jobs import (  # noqa: E402
+    RecognizerFactory,
+    ctxnet_recognizer,
+    network_params,
+    protocol_config,
+)
+from ctxnet.models import CtxNetClassifier, loso_pretrain  # noqa: E402
+from ctxnet.protocol import evaluate_subject, outer_folds, subject_inputs  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 CLASSES = [2, 3, 4, 5, 6, 7]
@@ -50,11 +54,10 @@ CLASSES = [2, 3, 4, 5, 6, 7]
 
 def settings(encoder: str, overrides: list[str]):
     """CtxNet parameters, LOSO settings and the protocol, composed from ``conf/``."""
-    with initialize_config_dir(config_dir=str(REPO / "conf"), version_base="1.3"):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose("evaluate", [f"encoder={encoder}", *overrides])
         pretrain = compose("train", ["pretrain=loso"]).pretrain
-    protocol = instantiate(cfg.protocol,
-                           search_params=OmegaConf.to_container(cfg.protocol.search_params))
+    protocol = protocol_config(cfg.protocol)
     loso = {k: v for k, v in OmegaConf.to_container(pretrain).items() if k != "name"}
     return network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer), loso, protocol
 
@@ -149,7 +152,7 @@ def baseline_rows(structure, parts, inputs, classifiers, folds, n_jobs, path,
         if not file.exists():
             cells = [(c, "octx", f) for c in classifiers for f in folds]
             rows = evaluate_subject(structure, inputs[subject]["features"], part.y, cells,
-                                    protocol, n_jobs=n_jobs)
+                                    protocol, RecognizerFactory(), n_jobs=n_jobs)
             cache.mkdir(parents=True, exist_ok=True)
             pd.DataFrame(rows).assign(subject=subject).to_csv(file, index=False)
         frames.append(pd.read_csv(file))
@@ -176,7 +179,7 @@ def main() -> None:
     if args.quick:
         args.subjects, args.folds, args.encoders, args.pretrain = "S1,S2", 3, "mlp", "none"
 
-    structure = BoxStructure.from_yaml(REPO / "conf/structure/signalset3.yaml")
+    structure = BoxStructure.from_yaml(CONF_DIR / "structure" / "signalset3.yaml")
     encoders = args.encoders.split(",")
     subjects = args.subjects.split(",") if args.subjects else None
     # LOSO pretraining needs every subject; the comparison covers the selected ones.

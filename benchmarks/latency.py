@@ -30,8 +30,8 @@ import os
 import time
 
 import numpy as np
-from benchmarks.features import cpu_name
 
+from benchmarks.features import cpu_name
 from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures

@@ -22,9 +22,11 @@ from pathlib import Path
 import pandas as pd
 
 from ctxnet.boxes import BoxStructure
+from ctxnet.conf import CONF_DIR
 from ctxnet.data import ContractionIntensity
 from ctxnet.features import DWTFeatures
-from ctxnet.protocol.runner import ProtocolConfig, evaluate_subject
+from ctxnet.jobs import RecognizerFactory
+from ctxnet.protocol import ProtocolConfig, evaluate_subject
 
 REPO = Path(__file__).resolve().parents[1]
 CLASSIFIERS = ["svl", "svr", "nb", "nn", "rf"]
@@ -34,7 +36,7 @@ METHODS = ["plain", "rctx", "octx"]
 def run(structure, X, y, folds, cfg, n_jobs=1):
     cells = [(c, m, f) for c in CLASSIFIERS for m in METHODS for f in folds]
     start = time.perf_counter()
-    rows = evaluate_subject(structure, X, y, cells, cfg, n_jobs=n_jobs)
+    rows = evaluate_subject(structure, X, y, cells, cfg, RecognizerFactory(), n_jobs=n_jobs)
     seconds = time.perf_counter() - start
     frame = pd.DataFrame(rows).sort_values(["classifier", "method", "fold"]).reset_index(drop=True)
     return frame.drop(columns=["fit_seconds"]), seconds
@@ -47,10 +49,11 @@ def main() -> None:
     parser.add_argument("--ref-folds", type=int, default=1)
     args = parser.parse_args()
 
-    source = ContractionIntensity(root=args.root, subjects=[args.subject], classes=[2, 3, 4, 5, 6, 7])
+    source = ContractionIntensity(root=args.root, subjects=[args.subject],
+                                  classes=[2, 3, 4, 5, 6, 7])
     windows = source.windows()
     X, y = DWTFeatures().fit_transform(windows.X), windows.y
-    structure = BoxStructure.from_yaml(REPO / "conf/structure/signalset3.yaml")
+    structure = BoxStructure.from_yaml(CONF_DIR / "structure" / "signalset3.yaml")
     print(f"subject {args.subject}: {len(y)} windows, {X.shape[1]} features, "
           f"{structure.n_feasible()} bindings, {len(structure.class_sets())} class sets")
 

@@ -8,7 +8,7 @@ from hydra.utils import instantiate
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.data import Source
-from ctxnet.summary import format_summary, summarise
+from ctxnet.jobs.summary import format_summary, summarise
 from tests.conftest import CONF
 
 DATA = sorted(p.stem for p in (CONF / "data").glob("*.yaml"))

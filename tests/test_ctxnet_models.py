@@ -11,18 +11,18 @@ import torch
 from sklearn.base import clone
 
 from ctxnet.boxes import BoxStructure
+from ctxnet.criteria.scoring import SequenceDraws, score_binding
+from ctxnet.criteria.sequences import movement_sequences
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures
+from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer
 from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, build_network
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
-from ctxnet.models.harness import RecognizerFactory, ctxnet_recognizer
 from ctxnet.models.heads import mask_logits
 from ctxnet.models.network import InputScaler, remask
 from ctxnet.models.octx import choose_binding_masked, inner_splits
 from ctxnet.models.pretrain import loso_pretrain
-from ctxnet.protocol.runner import ProtocolConfig, evaluate_subject
-from ctxnet.protocol.scoring import SequenceDraws, score_binding
-from ctxnet.protocol.sequences import movement_sequences
+from ctxnet.protocol import ProtocolConfig, evaluate_subject
 from tests.conftest import CONF
 
 SMALL = {"mlp": {"hidden": [32], "dropout": 0.1, "input_dropout": 0.0},
@@ -94,10 +94,11 @@ def test_wrapper_decodes_with_the_context_state_machine(structure, data, encoder
     boxes = clf.box_predictions(X)
     for b, classes in enumerate(clf.bound_.box_classes):
         assert set(boxes[b].tolist()) <= set(classes)
-    # predict == decoding one object at a time from the initial box.
+    # decode == deciding one object at a time from the initial box; predict is stateless.
     clf.reset()
     one_by_one = [clf.decide(x).predicted_class for x in X]
-    np.testing.assert_array_equal(clf.predict(X), one_by_one)
+    assert [d.predicted_class for d in clf.decode(X)] == one_by_one
+    np.testing.assert_array_equal(clf.predict(X), boxes[0])
     proba = clf.predict_proba(X)
     assert proba.shape == (len(X), 6)
     np.testing.assert_allclose(proba.sum(axis=1), 1.0, rtol=1e-5)
@@ -221,7 +222,7 @@ def test_protocol_factory_covers_the_three_methods(structure, data):
     part = one_subject(data)
     cfg = ProtocolConfig(n_folds=2, n_repeats=3, inner_folds=2)
     factory = RecognizerFactory({"ctxnet": {"encoder": "mlp", "encoder_params": SMALL["mlp"],
-                                            "max_epochs": 1}}).register()
+                                            "max_epochs": 1}})
     pickle.loads(pickle.dumps(factory))  # parallel folds need a picklable factory
     rctx = structure.sample_bindings(1, seed=0)[0]
     assert ctxnet_recognizer("rctx", structure, cfg, rctx).binding == rctx

@@ -14,8 +14,10 @@ from ctxnet.data import (
     SyntheticEMG,
 )
 
+MANIFEST = "name: study\nsampling_rate: 1000\nclasses: {rest: Rest, fist: Fist}\n"
 
-def make_folder(root, manifest="name: study\nsampling_rate: 1000\nclasses: {rest: Rest, fist: Fist}\n"):
+
+def make_folder(root, manifest=MANIFEST):
     (root / "dataset.yaml").write_text(manifest)
     rng = np.random.default_rng(1)
     for subject in ("P1", "P2"):

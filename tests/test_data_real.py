@@ -38,7 +38,8 @@ def test_contraction_intensity_windows_per_subject(contraction, contraction_root
 
 
 def test_contraction_intensity_active_classes_by_code(contraction_root):
-    source = ContractionIntensity(root=contraction_root, classes=[2, 3, 4, 5, 6, 7], subjects=["S2"])
+    source = ContractionIntensity(root=contraction_root, classes=[2, 3, 4, 5, 6, 7],
+                                  subjects=["S2"])
     windows = source.windows()
     assert windows.class_names[0] == "Wrist Flexion"
     assert set(np.unique(windows.y)) == set(range(6))

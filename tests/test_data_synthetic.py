@@ -112,5 +112,6 @@ def test_class_pairs_differ_in_confusability(default_features):
     for a in range(6):
         for b in range(a + 1, 6):
             mask = np.isin(y, [a, b])
-            pair_accuracy.append(cross_val_score(LinearDiscriminantAnalysis(), F[mask][:, ::4], y[mask], cv=5).mean())
+            pair_accuracy.append(cross_val_score(LinearDiscriminantAnalysis(), F[mask][:, ::4],
+                                                 y[mask], cv=5).mean())
     assert max(pair_accuracy) - min(pair_accuracy) > 0.1

@@ -12,12 +12,15 @@ import pytest
 from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures
+from ctxnet.jobs import RecognizerFactory, sklearn_recognizer
+from ctxnet.protocol import ProtocolConfig
 from ctxnet.protocol.experiment import COLUMNS, run_experiment
-from ctxnet.protocol.runner import ProtocolConfig, sklearn_recognizer
 from tests.conftest import CONF, REPO
 
 SMALL = ["data.n_subjects=2", "data.n_trials=3", "data.trial_seconds=4", "classifiers=[nb,svl]",
          "protocol.n_folds=3", "protocol.n_repeats=5"]
+
+FACTORY = RecognizerFactory()  # the scikit-learn recognizers
 
 
 def evaluate(*overrides, check=True):
@@ -79,8 +82,9 @@ def test_fresh_run_and_resume_give_identical_results(first_run, tmp_path):
 def test_interrupted_run_keeps_finished_cells(tmp_path):
     source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
     structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
-    kwargs = dict(classifiers=["nb"], methods=["plain", "rctx"], protocol=ProtocolConfig(n_folds=3, n_repeats=5),
-                  progress=False)
+    kwargs = dict(classifiers=["nb"], methods=["plain", "rctx"],
+                  protocol=ProtocolConfig(n_folds=3, n_repeats=5), progress=False,
+                  known_classifiers=FACTORY.names)
 
     def failing(classifier, method, structure, cfg, binding):
         if failing.calls == 4:  # the third fold's first cell
@@ -90,11 +94,14 @@ def test_interrupted_run_keeps_finished_cells(tmp_path):
 
     failing.calls = 0
     with pytest.raises(KeyboardInterrupt):
-        run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut", make_recognizer=failing, **kwargs)
+        run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut",
+                       make_recognizer=failing, **kwargs)
     cells = sorted((tmp_path / "cut" / "cells").rglob("*.json"))
     assert len(cells) == 4 and not list((tmp_path / "cut" / "cells").rglob("*.tmp"))
-    resumed = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut", **kwargs)
-    clean = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "clean", **kwargs)
+    resumed = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut",
+                             make_recognizer=FACTORY, **kwargs)
+    clean = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "clean",
+                           make_recognizer=FACTORY, **kwargs)
     pd.testing.assert_frame_equal(numbers(resumed), numbers(clean))
 
 
@@ -102,9 +109,12 @@ def test_n_jobs_does_not_change_results(tmp_path):
     source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
     structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
     kwargs = dict(classifiers=["nn"], methods=["rctx", "octx"], progress=False,
-                  protocol=ProtocolConfig(n_folds=3, n_repeats=5))
-    one = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "1", n_jobs=1, **kwargs)
-    two = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "2", n_jobs=2, **kwargs)
+                  protocol=ProtocolConfig(n_folds=3, n_repeats=5), make_recognizer=FACTORY,
+                  known_classifiers=FACTORY.names)
+    one = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "1", n_jobs=1,
+                         **kwargs)
+    two = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "2", n_jobs=2,
+                         **kwargs)
     pd.testing.assert_frame_equal(numbers(one), numbers(two))
     assert np.isfinite(one.sqcov).all()
 
@@ -137,6 +147,7 @@ def test_ctxnet_joins_the_baselines_in_one_results_file(tmp_path):
     by = results.set_index(["classifier", "method", "fold"])
     # RCtx draws the same binding for both recognizers in a fold; OCtx searches all 160.
     for fold in range(3):
-        assert by.loc[("nb", "rctx", fold), "binding"] == by.loc[("ctxnet", "rctx", fold), "binding"]
+        assert (by.loc[("nb", "rctx", fold), "binding"]
+                == by.loc[("ctxnet", "rctx", fold), "binding"])
     assert (results[results.method == "octx"].n_evaluations == 160).all()
     assert "| CtxNet |" in (out / "tables.md").read_text()

@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 from sklearn.svm import SVC
 
+from ctxnet.criteria.sequences import movement_sequences, step_classes
 from ctxnet.online import Controller, DetectorConfig, RestCalibration, RingBuffer
 from ctxnet.online.detector import Envelope, OnsetDetector
 from ctxnet.online.events import of_kind
 from ctxnet.online.scorers import fold_linear
 from ctxnet.online.scoring import WindowScores, combine, estimator_scores
 from ctxnet.online.simulate import perform_sequence, score_outcome
-from ctxnet.protocol.sequences import movement_sequences, step_classes
-from ctxnet.recognizers import ContextRecognizer
+from ctxnet.recognizers import BoxRecognizerMixin, ContextRecognizer
 from tests.test_online_fixtures import (
     FS,
     build_stream,
@@ -270,12 +270,8 @@ def test_clear_errors():
         make_controller("svl", score="proba")
 
 
-class ProbaRecognizer:
-    """A recognizer of another kind: ContextRecognizer's state machine, box_proba scores."""
-
-    reset = ContextRecognizer.reset
-    current_box = ContextRecognizer.current_box
-    apply = ContextRecognizer.apply
+class ProbaRecognizer(BoxRecognizerMixin):
+    """A recognizer of another kind: the shared state machine, box_proba scores."""
 
     def __init__(self, fitted):
         self.bound_, self.binding_, self.fitted = fitted.bound_, fitted.binding_, fitted

@@ -92,7 +92,7 @@ def enter(recognizer, box: int) -> None:
     while b is not None:
         chain.append(b)
         b = recognizer.bound_.structure.boxes[b].parent
-    recognizer.state = chain[::-1]
+    recognizer.state_ = chain[::-1]
 
 
 def valid_state(structure_, state) -> bool:

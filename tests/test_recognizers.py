@@ -14,9 +14,10 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from ctxnet.boxes import BoxStructure
-from ctxnet.protocol.runner import ProtocolConfig, run_fold, sklearn_recognizer
-from ctxnet.protocol.scoring import SequenceDraws, score_binding, score_plain
-from ctxnet.protocol.sequences import movement_sequences, step_classes
+from ctxnet.criteria.scoring import SequenceDraws, score_binding, score_plain
+from ctxnet.criteria.sequences import movement_sequences, step_classes
+from ctxnet.jobs import sklearn_recognizer
+from ctxnet.protocol import ProtocolConfig, run_fold
 from ctxnet.recognizers import ContextRecognizer, PlainRecognizer
 from tests.conftest import CONF
 
@@ -41,7 +42,8 @@ def test_plain_equals_the_same_sklearn_pipeline():
     ours = PlainRecognizer("svl").fit(X[train], y[train]).predict(X[test])
     reference = make_pipeline(
         StandardScaler(),
-        SelectKBest(lambda A, b: mutual_info_classif(A, b, random_state=0), k=math.ceil(0.5 * X.shape[1])),
+        SelectKBest(lambda A, b: mutual_info_classif(A, b, random_state=0),
+                    k=math.ceil(0.5 * X.shape[1])),
         SVC(kernel="linear", decision_function_shape="ovo"),
     ).fit(X[train], y[train]).predict(X[test])
     np.testing.assert_array_equal(ours, reference)
@@ -61,7 +63,7 @@ def test_state_machine_hand_traced(structure):
     X, y = blobs(spread=0.3)  # well separated: every prediction right
     binding = structure.feasible_bindings()[0]
     rec = ContextRecognizer(structure, "nn", binding=binding).fit(X, y)
-    cls = dict(zip(structure.secondary, binding))
+    cls = dict(zip(structure.secondary, binding, strict=True))
     cyl, pronation_box = structure.box_index("cylindrical"), structure.box_index("cyl_pronation")
     one_of = {c: X[y == c][0] for c in range(6)}
     trace = [
@@ -76,9 +78,9 @@ def test_state_machine_hand_traced(structure):
     rec.reset()
     for c, movement, state in trace:
         decision = rec.decide(one_of[c])
-        assert (decision.predicted_class, decision.movement, rec.state) == (c, movement, state)
+        assert (decision.predicted_class, decision.movement, rec.state_) == (c, movement, state)
     rec.reset()
-    assert rec.state == [0]
+    assert rec.state_ == [0]
 
 
 def test_box_classifiers_only_know_their_classes(structure):
@@ -92,7 +94,7 @@ def test_box_classifiers_only_know_their_classes(structure):
 def state_machine_scores(rec, structure, draws, X_test, y_test):
     """SqCov and ZO by running the real state machine, object by object."""
     zo, sq = [], []
-    for seq, u in zip(draws.sequences, draws.uniforms):
+    for seq, u in zip(draws.sequences, draws.uniforms, strict=True):
         classes = step_classes(structure, seq, rec.binding_)
         objects = draws.objects(classes, u, y_test)
         for r in range(len(objects)):
@@ -196,5 +198,6 @@ def test_errors(structure):
     small_y = y.copy()
     small_y[small_y == 2] = 3
     small_y[:2] = 2  # class 2 keeps two windows only
-    with pytest.raises(ValueError, match=r"class\(es\) \{2: 2\} have fewer windows than the 3 folds"):
+    with pytest.raises(ValueError,
+                       match=r"class\(es\) \{2: 2\} have fewer windows than the 3 folds"):
         ContextRecognizer(structure, binding="optimised").fit(X, small_y)

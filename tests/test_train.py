@@ -15,13 +15,13 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 
 from ctxnet.boxes import BoxStructure
-from ctxnet.data import SyntheticEMG
+from ctxnet.data import SyntheticEMG, stratified_split
 from ctxnet.features import DWTFeatures
+from ctxnet.jobs import network_params
+from ctxnet.jobs.train import ModelSpec, held_out_scores, train_subjects
+from ctxnet.models import ENCODERS as REGISTRY
 from ctxnet.models import CtxNetClassifier
-from ctxnet.models.datamodule import stratified_split
-from ctxnet.models.harness import network_params
-from ctxnet.models.runs import ModelSpec, held_out_scores, train_subjects
-from ctxnet.protocol.runner import ProtocolConfig
+from ctxnet.protocol import ProtocolConfig
 from ctxnet.recognizers import ContextRecognizer
 from tests.conftest import CONF, REPO
 
@@ -51,8 +51,11 @@ def test_encoder_and_trainer_configs_reach_the_network(encoder, config_name):
     model = cfg.model if config_name == "train" else cfg.networks.ctxnet
     params = network_params(model, cfg.encoder, cfg.trainer)
     clf = CtxNetClassifier(**params)
-    assert clf.encoder == encoder and clf.max_epochs == 7
-    assert clf.encoder_params == dict(cfg.encoder.params)
+    assert clf.encoder_name == encoder and clf.max_epochs == 7
+    # The encoder is the _target_ class with the config's keyword arguments.
+    keywords = {k: v for k, v in cfg.encoder.items() if not k.startswith("_")}
+    assert clf.encoder.keywords == keywords and clf.encoder_params is None
+    assert clf.input_kind == REGISTRY[encoder].input_kind
     if config_name == "train":
         assert params["trainer_params"]["accelerator"] == "gpu"
 
@@ -61,7 +64,7 @@ def test_sweep_composes_with_the_joblib_launcher():
     for encoder in ("mlp", "cnn1d", "tcn"):
         cfg = composed(overrides=[f"encoder={encoder}"], hydra_config=True)
         assert cfg.hydra.launcher._target_.endswith("JoblibLauncher")
-        assert cfg.encoder.name == encoder
+        assert cfg.encoder._target_.endswith(REGISTRY[encoder].build.__name__)
 
 
 def test_submitit_slurm_launcher_composes():
@@ -78,7 +81,7 @@ def test_train_py_end_to_end_and_reloaded_checkpoint_reproduces_its_metrics(tmp_
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, "train.py", *TINY, "subjects=[A1]", "trainer.max_epochs=1",
-         "encoder.params.hidden=[16]", "model.inner_folds=1", f"out_dir={out}"],
+         "encoder.hidden=[16]", "model.inner_folds=1", f"out_dir={out}"],
         cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     folder = out / "A1"
@@ -154,7 +157,7 @@ def test_train_py_reads_signalset3_files(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, "train.py", "model=ctxnet", "data=signalset3", f"data.root={root}",
-         "trainer.max_epochs=1", "encoder.params.hidden=[16]", "method=rctx", f"out_dir={out}"],
+         "trainer.max_epochs=1", "encoder.hidden=[16]", "method=rctx", f"out_dir={out}"],
         cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     frame = pd.read_csv(out / "metrics.csv")

@@ -9,9 +9,10 @@ from ctxnet.data.authors_csv import AuthorsCSV
 from ctxnet.data.contraction_intensity import ContractionIntensity
 from ctxnet.data.errors import DataError
 from ctxnet.data.folder import FolderDataset
-from ctxnet.data.recording import Recording, Windows, window_recordings
+from ctxnet.data.recording import Recording, Windows, cut_windows, ms_to_samples, window_recordings
 from ctxnet.data.signalset3 import Signalset3, write_signalset3_layout
 from ctxnet.data.source import Source
+from ctxnet.data.splits import stratified_split
 from ctxnet.data.synthetic import SyntheticEMG
 
 __all__ = [
@@ -24,6 +25,9 @@ __all__ = [
     "Source",
     "SyntheticEMG",
     "Windows",
+    "cut_windows",
+    "ms_to_samples",
+    "stratified_split",
     "window_recordings",
     "write_signalset3_layout",
 ]

@@ -48,7 +48,8 @@ class AuthorsCSV(Source):
         try:
             return float(int(text))
         except ValueError as exc:
-            raise DataError(f"{rate_file}: expected an integer sampling rate, got {text!r}") from exc
+            raise DataError(f"{rate_file}: expected an integer sampling rate, "
+                            f"got {text!r}") from exc
 
     def class_catalogue(self):
         root = self._resolved_root()

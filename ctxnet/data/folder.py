@@ -90,7 +90,8 @@ class FolderDataset(Source):
         classes = self.manifest["classes"]
         root = Path(self.root)
         entries = []
-        subjects = sorted((p for p in root.iterdir() if p.is_dir()), key=lambda p: natural_key(p.name))
+        subjects = sorted((p for p in root.iterdir() if p.is_dir()),
+                          key=lambda p: natural_key(p.name))
         for subject in subjects:
             for class_dir in sorted(p for p in subject.iterdir() if p.is_dir()):
                 if class_dir.name not in classes:

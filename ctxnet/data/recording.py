@@ -109,7 +109,40 @@ class Windows:
     def counts(self) -> dict[str, int]:
         """Number of windows per class name."""
         counts = np.bincount(self.y, minlength=len(self.class_names))
-        return {name: int(n) for name, n in zip(self.class_names, counts)}
+        return {name: int(n) for name, n in zip(self.class_names, counts, strict=True)}
+
+
+def ms_to_samples(ms: float, fs: float) -> int:
+    """``ms`` milliseconds at ``fs`` Hz in whole samples, rounded: the windowing's own rule.
+
+    Examples
+    --------
+    >>> ms_to_samples(500, 2000)
+    1000
+    >>> ms_to_samples(2.4, 1000)
+    2
+    """
+    return int(round(float(ms) * fs / 1000.0))
+
+
+def cut_windows(signal: np.ndarray, window_samples: int, step_samples: int) -> np.ndarray:
+    """Windows ``(n, window_samples, C)`` of a ``(n_samples, C)`` signal, as offline.
+
+    A window starts every ``step_samples`` from the first sample; the tail shorter than a
+    window is dropped; fewer samples than one window give no window. The result is a
+    read-only strided view (no copy).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> cut_windows(np.arange(10.0)[:, None], 4, 3)[:, :, 0]
+    array([[0., 1., 2., 3.],
+           [3., 4., 5., 6.],
+           [6., 7., 8., 9.]])
+    """
+    n = max(0, 1 + (len(signal) - window_samples) // step_samples)
+    view = np.lib.stride_tricks.sliding_window_view(signal, window_samples, axis=0)
+    return view[::step_samples][:n].transpose(0, 2, 1)
 
 
 def window_recordings(
@@ -142,16 +175,15 @@ def window_recordings(
     if window_samples < 1 or step < 1:
         raise DataError(f"dataset {dataset!r}: window and step must be positive samples")
     parts, ys, subjects, forces, trials = [], [], [], [], []
-    for rec, label in zip(recordings, labels):
+    for rec, label in zip(recordings, labels, strict=True):
         if rec.n_samples < window_samples:
             raise DataError(
                 f"{rec.origin}: recording of {rec.n_samples} samples is shorter than one "
                 f"window ({window_samples} samples)"
             )
-        n = 1 + (rec.n_samples - window_samples) // step
         # A strided view avoids one copy per window; the final stack copies once.
-        view = np.lib.stride_tricks.sliding_window_view(rec.signal, window_samples, axis=0)
-        parts.append(view[::step][:n].transpose(0, 2, 1))
+        parts.append(cut_windows(rec.signal, window_samples, step))
+        n = len(parts[-1])
         ys.append(np.full(n, label, dtype=np.int64))
         subjects += [rec.subject] * n
         forces += [rec.force] * n

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ctxnet.data.errors import DataError
-from ctxnet.data.recording import Recording, Windows, window_recordings
+from ctxnet.data.recording import Recording, Windows, ms_to_samples, window_recordings
 
 NONFINITE_POLICIES = ("error", "drop", "zero")
 
@@ -89,7 +89,8 @@ class Source:
         nonfinite: str = "error",
     ):
         if nonfinite not in NONFINITE_POLICIES:
-            raise DataError(f"data.nonfinite must be one of {NONFINITE_POLICIES}, not {nonfinite!r}")
+            raise DataError(f"data.nonfinite must be one of {NONFINITE_POLICIES}, "
+                            f"not {nonfinite!r}")
         if n_channels is not None and int(n_channels) < 1:
             raise DataError(f"data.n_channels must be a positive int or null, not {n_channels!r}")
         self.subjects = None if subjects is None else [str(s) for s in subjects]
@@ -217,7 +218,8 @@ class Source:
             except DataError:
                 raise
             except Exception as exc:  # the reader's own message says little about the file
-                raise DataError(f"{entry.origin}: unreadable ({type(exc).__name__}: {exc})") from exc
+                raise DataError(f"{entry.origin}: unreadable "
+                                f"({type(exc).__name__}: {exc})") from exc
             recs.append(
                 Recording(
                     signal=self._checked(entry, raw),
@@ -234,14 +236,15 @@ class Source:
         if len(counts) > 1:
             first = {c: next(r.origin for r in recs if r.n_channels == c) for c in counts}
             detail = "; ".join(f"{c} channels in {o}" for c, o in sorted(first.items()))
-            raise DataError(f"dataset {self.name!r}: channel counts differ between recordings: {detail}")
+            raise DataError(f"dataset {self.name!r}: channel counts differ between "
+                            f"recordings: {detail}")
         return recs, labels, names
 
     def windows(self) -> Windows:
         """Read, select and window: the array form every recognizer consumes."""
         recs, labels, names = self.recordings()
-        win = None if self.window_ms is None else _to_samples(self.window_ms, self.fs)
-        step = None if self.step_ms is None else _to_samples(self.step_ms, self.fs)
+        win = None if self.window_ms is None else ms_to_samples(self.window_ms, self.fs)
+        step = None if self.step_ms is None else ms_to_samples(self.step_ms, self.fs)
         out = window_recordings(
             recs, labels, names, win, step, dataset=self.name,
             channel_names=(self.channel_names or [])[: recs[0].n_channels],
@@ -249,10 +252,6 @@ class Source:
         if self.nonfinite == "drop":
             out = out.subset(np.isfinite(out.X).all(axis=(1, 2)))
         return out
-
-
-def _to_samples(ms: float, fs: float) -> int:
-    return int(round(float(ms) * fs / 1000.0))
 
 
 def _digits(name: str) -> str:

@@ -136,15 +136,16 @@ class SyntheticEMG(Source):
         return self.sampling_rate
 
     def class_catalogue(self):
-        return list(zip(self.class_codes, self.class_names))
+        return list(zip(self.class_codes, self.class_names, strict=True))
 
     def index(self) -> list[Entry]:
         entries = []
         for s in range(self.n_subjects):
             for c, (code, cname) in enumerate(self.class_catalogue()):
-                for f, force in enumerate(self.force_levels):
+                for force in self.force_levels:
                     for t in range(self.n_trials):
-                        origin = f"synthetic(seed={self.seed}, subject=A{s + 1}, class={code}, force={force}, trial={t + 1})"
+                        origin = (f"synthetic(seed={self.seed}, subject=A{s + 1}, "
+                                  f"class={code}, force={force}, trial={t + 1})")
                         entries.append(
                             Entry(f"A{s + 1}", code, cname, force, str(t + 1), origin,
                                   partial(self.generate, s, c, force, t))
@@ -216,8 +217,10 @@ class SyntheticEMG(Source):
 
         # Volume conduction onto the electrode ring; electrodes shift a little per trial.
         k = self.n_generated_channels
-        electrode = p["ring_offset"] + 2 * np.pi * np.arange(k) / k + rng.normal(0, 0.15 * (1 + 2 * jitter))
-        mixing = np.exp(p["spread"][None, :] * (np.cos(electrode[:, None] - p["muscle_angle"][None, :]) - 1))
+        electrode = (p["ring_offset"] + 2 * np.pi * np.arange(k) / k
+                     + rng.normal(0, 0.15 * (1 + 2 * jitter)))
+        mixing = np.exp(p["spread"][None, :]
+                        * (np.cos(electrode[:, None] - p["muscle_angle"][None, :]) - 1))
         gains = np.exp(rng.normal(0, jitter, k))
         signal = (mixing * gains[:, None]) @ muscles  # channels x samples
 

@@ -11,6 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from joblib import effective_n_jobs
+from scipy import sparse
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
@@ -38,17 +39,39 @@ def check_windows(X, *, name="X", check_finite=True):
 
     Raises
     ------
+    TypeError
+        If ``X`` is sparse, or an object array holding something that is not
+        a number (as ``float()`` raises).
     ValueError
         If ``X`` is not numeric, not 3-D, empty, or holds NaN or infinity.
     """
+    if sparse.issparse(X):
+        # np.asarray would wrap it in a 0-d object array; say what is wrong instead.
+        raise TypeError(
+            f"Sparse input is not supported: {name} must be a dense array "
+            "(n_windows, n_samples, n_channels); use X.toarray()"
+        )
     try:
         X = np.asarray(X)
     except Exception as exc:  # ragged lists and the like
         raise ValueError(f"{name} must be a numeric array: {exc}") from exc
+    if X.dtype == object:
+        # Numbers held as objects (e.g. from mixed Python types) are numbers,
+        # as in sklearn's check_array; anything else keeps float()'s error type.
+        try:
+            X = X.astype(np.float64)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"{name} must hold real numbers: {exc}") from exc
+    if X.dtype.kind == "c":
+        raise ValueError(f"Complex data not supported: {name} must hold real numbers")
     if X.dtype.kind not in "biuf":
         raise ValueError(f"{name} must hold real numbers; got dtype {X.dtype}")
     if X.ndim != 3:
-        hint = " (for one window use X[np.newaxis])" if X.ndim == 2 else ""
+        hints = {
+            1: " (Reshape your data: one single-channel window is X.reshape(1, -1, 1))",
+            2: " (for one window use X[np.newaxis])",
+        }
+        hint = hints.get(X.ndim, "")
         raise ValueError(
             f"{name} must be 3-D (n_windows, n_samples, n_channels); "
             f"got ndim={X.ndim} with shape {X.shape}{hint}"
@@ -120,10 +143,25 @@ def run_chunks(process, n_items, step, n_jobs):
 class WindowFeatures(TransformerMixin, BaseEstimator):
     """Common fit/transform plumbing for extractors over ``(n_windows, n_samples, n_channels)``.
 
-    Subclasses implement ``_validate_params(n_samples)`` and ``_transform(X)``
-    (X checked, C-contiguous float64); this base records ``n_channels_in_``
-    and ``n_samples_in_`` and checks later inputs against them.
+    Subclasses implement ``_validate_params(n_samples)``, ``_transform(X)``
+    (X checked, C-contiguous float64) and ``_stat_names()``, the statistics
+    computed per channel, in column order; extractors whose columns come in
+    groups that each repeat all channels (the DWT bands) also override
+    ``_name_prefixes()``. This base records ``n_channels_in_`` and
+    ``n_samples_in_``, checks later inputs against them, and names the
+    output columns ``<prefix><channel>_<stat>``.
+
+    The input is 3-D, which the scikit-learn tags declare (``two_d_array`` is
+    False, ``three_d_array`` True); ``n_features_in_`` is the number of
+    channels, the input features that ``get_feature_names_out`` names.
     """
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        # Batches of windows, never a 2-D table (sklearn skips its 2-D checks).
+        tags.input_tags.two_d_array = False
+        tags.input_tags.three_d_array = True
+        return tags
 
     def fit(self, X, y=None):
         """Validate the parameters and record the window shape.
@@ -177,6 +215,8 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
         self._validate_params(X.shape[1])
         self.n_samples_in_ = X.shape[1]
         self.n_channels_in_ = X.shape[2]
+        # Channels are what input_features of get_feature_names_out names.
+        self.n_features_in_ = X.shape[2]
 
     def _checked_transform(self, X):
         out = self._transform(X)
@@ -186,6 +226,43 @@ class WindowFeatures(TransformerMixin, BaseEstimator):
             check_finite_windows(X)
             raise ValueError("X has values too large: the features overflow float64")
         return out
+
+    def _stat_names(self):
+        """Names of the statistics computed per channel, in column order."""
+        raise NotImplementedError
+
+    def _name_prefixes(self):
+        """Prefixes of the column groups that each repeat all channels; one empty group here."""
+        return [""]
+
+    def get_feature_names_out(self, input_features=None):
+        """Names of the output columns, such as ``ch1_mav`` or ``cA3_ch1_mav``.
+
+        Parameters
+        ----------
+        input_features : sequence of str, optional
+            Channel names to use instead of ``ch1 .. chC``.
+
+        Returns
+        -------
+        ndarray of str, shape (n_features_out,)
+            ``<prefix><channel>_<stat>`` for each prefix, then channel, then
+            statistic: the column order of :meth:`transform`.
+
+        Raises
+        ------
+        ValueError
+            If ``input_features`` does not name ``n_channels_in_`` channels.
+        """
+        channels = self._channel_names(input_features)
+        stats = self._stat_names()
+        names = [
+            f"{prefix}{ch}_{stat}"
+            for prefix in self._name_prefixes()
+            for ch in channels
+            for stat in stats
+        ]
+        return np.asarray(names, dtype=object)
 
     def _channel_names(self, input_features):
         check_is_fitted(self, "n_channels_in_")

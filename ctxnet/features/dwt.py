@@ -58,6 +58,9 @@ class DWTFeatures(WindowFeatures):
         Window length seen in ``fit``.
     n_channels_in_ : int
         Number of channels seen in ``fit``.
+    n_features_in_ : int
+        Same as ``n_channels_in_``: the channels are the input features that
+        ``get_feature_names_out(input_features)`` names.
 
     Notes
     -----
@@ -121,30 +124,13 @@ class DWTFeatures(WindowFeatures):
     def _band_names(self):
         return [f"cA{self.level}"] + [f"cD{j}" for j in range(self.level, 0, -1)]
 
+    def _name_prefixes(self):
+        # Band-major columns: each band repeats all channels.
+        return [f"{band}_" for band in self._band_names()]
+
     def _stat_names(self):
         first = 0 if self.ar_intercept else 1
         return ["mav", "ssc"] + [f"ar{k}" for k in range(first, self.ar_order + 1)]
-
-    def get_feature_names_out(self, input_features=None):
-        """Names of the output columns, such as ``cA3_ch1_mav``.
-
-        Parameters
-        ----------
-        input_features : sequence of str, optional
-            Channel names to use instead of ``ch1 .. chC``.
-
-        Returns
-        -------
-        ndarray of str, shape (n_features_out,)
-        """
-        channels = self._channel_names(input_features)
-        names = [
-            f"{band}_{ch}_{stat}"
-            for band in self._band_names()
-            for ch in channels
-            for stat in self._stat_names()
-        ]
-        return np.asarray(names, dtype=object)
 
     def _transform(self, X):
         wavelet, level, order, lengths = self._validate_params(X.shape[1])

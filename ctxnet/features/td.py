@@ -40,6 +40,8 @@ class TimeDomainFeatures(WindowFeatures):
         Window length seen in ``fit``.
     n_channels_in_ : int
         Number of channels seen in ``fit``.
+    n_features_in_ : int
+        Same as ``n_channels_in_`` (see :class:`DWTFeatures`).
 
     Notes
     -----
@@ -70,23 +72,6 @@ class TimeDomainFeatures(WindowFeatures):
 
     def _stat_names(self):
         return ["mav", "wl", "zc", "ssc"]
-
-    def get_feature_names_out(self, input_features=None):
-        """Names of the output columns, such as ``ch1_mav``.
-
-        Parameters
-        ----------
-        input_features : sequence of str, optional
-            Channel names to use instead of ``ch1 .. chC``.
-
-        Returns
-        -------
-        ndarray of str, shape (n_features_out,)
-        """
-        channels = self._channel_names(input_features)
-        return np.asarray(
-            [f"{ch}_{stat}" for ch in channels for stat in self._stat_names()], dtype=object
-        )
 
     def _transform(self, X):
         self._validate_params(X.shape[1])

@@ -9,6 +9,8 @@ wrapper (:mod:`~ctxnet.models.wrapper`) puts CtxNet into the protocol beside the
 from ctxnet.models.encoders import ENCODERS, build_encoder, register_encoder
 from ctxnet.models.heads import HEADS, box_masks, mask_logits, masked_argmax
 from ctxnet.models.network import CtxNetwork, build_network
+from ctxnet.models.pretrain import Pretrained, loso_pretrain
+from ctxnet.models.training import TrainSettings, plot_curve
 from ctxnet.models.wrapper import CtxNetClassifier
 
 __all__ = [
@@ -16,10 +18,14 @@ __all__ = [
     "HEADS",
     "CtxNetClassifier",
     "CtxNetwork",
+    "Pretrained",
+    "TrainSettings",
     "box_masks",
     "build_encoder",
     "build_network",
+    "loso_pretrain",
     "mask_logits",
     "masked_argmax",
+    "plot_curve",
     "register_encoder",
 ]

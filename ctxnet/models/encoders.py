@@ -1,7 +1,7 @@
 """Encoders of CtxNet: a registry of networks mapping one input to an embedding.
 
 Every encoder maps a batch to ``(batch, out_dim)``; its ``input_kind`` says which input the
-harness feeds it (``ctxnet.protocol.experiment`` passes both per subject):
+protocol feeds it (:func:`ctxnet.protocol.subject_inputs` gives both per subject):
 
 ============ ============ ======================= ==========================================
 name         input_kind   input shape             what it is
@@ -14,14 +14,18 @@ name         input_kind   input shape             what it is
 The window encoders share a front end (:class:`WindowFrontEnd`): per-window DC removal
 (the signal's own high-pass), an optional RMS normalisation of each window (force-level
 invariance) and a strided stem convolution; they pool with mean and log-energy, the two
-statistics EMG amplitude features are built on. Register more with
-:func:`register_encoder`; each registered name gets a ``conf/encoder/<name>.yaml``.
+statistics EMG amplitude features are built on. Any ``nn.Module`` class with an
+``input_kind`` attribute, taking the object shape first, can be passed as the encoder
+(``conf/encoder/<name>.yaml`` is a ``_target_`` node with ``_partial_: true``), or
+registered by name with :func:`register_encoder`.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import torch
 from torch import nn
@@ -50,22 +54,73 @@ def register_encoder(name: str, build: Callable[..., nn.Module], input_kind: str
     ENCODERS[name] = EncoderSpec(build, input_kind)
 
 
-def encoder_spec(name: str) -> EncoderSpec:
-    """The registry entry of ``name`` (clear error for unknown names)."""
-    try:
-        return ENCODERS[name]
-    except KeyError:
-        raise ValueError(f"unknown encoder {name!r}; choose from {', '.join(ENCODERS)}") from None
+def encoder_spec(encoder) -> EncoderSpec:
+    """The build function and input kind of ``encoder``.
+
+    ``encoder`` is a registered name, or (as braindecode's ``module=``) an ``nn.Module``
+    class or a ``functools.partial`` of one (what a Hydra ``_target_`` node with
+    ``_partial_: true`` gives) whose class has an ``input_kind`` attribute; it is called
+    with the object shape first.
+    """
+    if isinstance(encoder, str):
+        try:
+            return ENCODERS[encoder]
+        except KeyError:
+            raise ValueError(f"unknown encoder {encoder!r}; choose from "
+                             f"{', '.join(ENCODERS)}") from None
+    kind = getattr(_encoder_class(encoder), "input_kind", None)
+    if kind not in INPUT_KINDS:
+        raise ValueError(f"encoder {encoder!r}: its class needs an input_kind attribute, one "
+                         f"of {INPUT_KINDS}")
+    return EncoderSpec(encoder, kind)
 
 
-def build_encoder(name: str, input_shape: Sequence[int], params: dict | None = None) -> nn.Module:
-    """Instantiate encoder ``name`` for objects of ``input_shape``."""
-    spec = encoder_spec(name)
+def encoder_name(encoder) -> str:
+    """A short name for tables and titles: the registry name where there is one."""
+    if isinstance(encoder, str):
+        return encoder
+    cls = _encoder_class(encoder)
+    for name, spec in ENCODERS.items():
+        if spec.build is cls:
+            return name
+    return getattr(cls, "__name__", str(cls))
+
+
+def encoder_to_dict(encoder, params: dict | None) -> dict:
+    """``encoder`` (name, class or partial) and its ``params`` as plain data, for files."""
+    if isinstance(encoder, str):
+        return {"name": encoder, "params": dict(params or {})}
+    cls = _encoder_class(encoder)
+    keywords = dict(getattr(encoder, "keywords", None) or {})
+    return {"target": f"{cls.__module__}.{cls.__qualname__}", "params": {**keywords,
+                                                                         **(params or {})}}
+
+
+def encoder_from_dict(spec: dict):
+    """Inverse of :func:`encoder_to_dict`: ``(encoder, params)``; only ``nn.Module`` classes."""
+    if "name" in spec:
+        return spec["name"], spec["params"] or None
+    module, _, name = spec["target"].rpartition(".")
+    cls = getattr(importlib.import_module(module), name, None)
+    if not (isinstance(cls, type) and issubclass(cls, nn.Module)):
+        raise ValueError(f"encoder {spec['target']!r} is not an nn.Module class")
+    return partial(cls, **spec["params"]), None
+
+
+def _encoder_class(encoder):
+    while isinstance(encoder, partial):
+        encoder = encoder.func
+    return encoder
+
+
+def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = None) -> nn.Module:
+    """Instantiate ``encoder`` (see :func:`encoder_spec`) for objects of ``input_shape``."""
+    spec = encoder_spec(encoder)
     expected = 1 if spec.input_kind == "features" else 2
     if len(input_shape) != expected:
         raise ValueError(
-            f"encoder {name!r} takes {spec.input_kind} of {expected}-D objects, got objects "
-            f"of shape {tuple(input_shape)}"
+            f"encoder {encoder_name(encoder)!r} takes {spec.input_kind} of {expected}-D "
+            f"objects, got objects of shape {tuple(input_shape)}"
         )
     return spec.build(tuple(int(s) for s in input_shape), **dict(params or {}))
 
@@ -83,6 +138,8 @@ class MLPEncoder(nn.Module):
     input_dropout : float
         Dropout on the input features (a cheap augmentation for small training sets).
     """
+
+    input_kind = "features"
 
     def __init__(self, input_shape, hidden=(256, 256), dropout=0.2, input_dropout=0.1):
         super().__init__()
@@ -155,6 +212,8 @@ class CNN1DEncoder(nn.Module):
     out_dim : int
     """
 
+    input_kind = "windows"
+
     def __init__(self, input_shape, channels=(32, 64, 64), kernel=9, stem_stride=4,
                  rms_norm=True, dropout=0.2, out_dim=128):
         super().__init__()
@@ -212,6 +271,8 @@ class TCNEncoder(nn.Module):
     dropout : float
     out_dim : int
     """
+
+    input_kind = "windows"
 
     def __init__(self, input_shape, width=48, levels=4, kernel=3, stem_stride=8,
                  rms_norm=True, dropout=0.2, out_dim=128):

@@ -1,4 +1,4 @@
-"""The LightningModule of CtxNet: joint masked loss, AdamW, cosine schedule, light augmentation."""
+"""The LightningModule of CtxNet: joint masked loss, configurable optimiser and schedule."""
 
 from __future__ import annotations
 
@@ -19,14 +19,18 @@ class CtxNetModule(L.LightningModule):
     per_box_mean : bool
         See :func:`~ctxnet.models.heads.joint_loss`.
     lr, weight_decay : float
-        AdamW.
+        Passed to ``optimizer``.
     max_epochs : int
-        Length of the cosine learning-rate schedule.
+        Length of the default cosine learning-rate schedule.
     noise : float
         Gaussian noise added to the (network-)standardised inputs during training (0: off).
     gain : float
         Multiplicative jitter of each input channel (windows) or feature: ``x * (1 + g)``
         with ``g ~ N(0, gain^2)`` per object (0: off); mimics electrode-contact changes.
+    optimizer : callable
+        ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default AdamW).
+    scheduler : callable or None
+        ``scheduler(optimizer)``, stepped per epoch; ``None``: cosine over ``max_epochs``.
 
     Logged: ``train_loss``, ``train_acc``, ``val_loss``, ``val_acc`` per epoch, where the
     accuracy is over (window, box) pairs whose box contains the window's class.
@@ -34,11 +38,13 @@ class CtxNetModule(L.LightningModule):
 
     def __init__(self, network: CtxNetwork, box_weights: torch.Tensor, per_box_mean: bool = True,
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
-                 noise: float = 0.0, gain: float = 0.0):
+                 noise: float = 0.0, gain: float = 0.0, optimizer=torch.optim.AdamW,
+                 scheduler=None):
         super().__init__()
         self.network = network
+        self.optimizer, self.scheduler = optimizer, scheduler
         self.register_buffer("box_weights", torch.as_tensor(box_weights, dtype=torch.float32))
-        self.save_hyperparameters(ignore=["network", "box_weights"])
+        self.save_hyperparameters(ignore=["network", "box_weights", "optimizer", "scheduler"])
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.network(x)
@@ -74,7 +80,10 @@ class CtxNetModule(L.LightningModule):
 
     def configure_optimizers(self):
         hp = self.hparams
-        optimizer = torch.optim.AdamW(self.parameters(), lr=hp.lr, weight_decay=hp.weight_decay)
-        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer,
-                                                              T_max=max(1, hp.max_epochs))
+        optimizer = self.optimizer(self.parameters(), lr=hp.lr, weight_decay=hp.weight_decay)
+        if self.scheduler is None:
+            schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer,
+                                                                  T_max=max(1, hp.max_epochs))
+        else:
+            schedule = self.scheduler(optimizer)
         return {"optimizer": optimizer, "lr_scheduler": schedule}

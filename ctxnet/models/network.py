@@ -146,7 +146,7 @@ def box_weights(weighting, structure=None, n_boxes: int = 1) -> tuple[torch.Tens
             raise ValueError(f"loss_weighting must be one of {LOSS_WEIGHTINGS} or a sequence "
                              f"of box weights, not {weighting!r}")
         if weighting == "steps" and structure is not None and n_boxes > 1:
-            from ctxnet.protocol.sequences import movement_sequences
+            from ctxnet.criteria.sequences import movement_sequences
 
             counts = torch.zeros(n_boxes)
             for seq in movement_sequences(structure):

@@ -14,7 +14,7 @@ Strategy (cost in brackets):
    logits on the inner validation objects once;
 3. per class set of the structure (``signalset3``: 21), the masked argmax of those logits;
 4. score every candidate binding by lookup with the protocol's own
-   :func:`~ctxnet.protocol.scoring.score_binding` (mean inner SqCov; exhaustive search up
+   :func:`~ctxnet.criteria.search_binding` (mean inner SqCov; exhaustive search up
    to ``max_exhaustive`` feasible bindings, else the evolutionary algorithm) - *no
    network is run again* (160 candidates cost a few milliseconds);
 5. the caller then trains the final network (per-box heads) once, for the winner; with
@@ -32,12 +32,9 @@ import numpy as np
 import torch
 from sklearn.model_selection import StratifiedKFold
 
-from ctxnet.boxes import optimise
-from ctxnet.models.datamodule import stratified_split
+from ctxnet.criteria import BindingChoice, check_folds, inner_draws, search_binding
+from ctxnet.data import stratified_split
 from ctxnet.models.heads import box_masks, masked_argmax
-from ctxnet.protocol.scoring import SequenceDraws, score_binding
-from ctxnet.protocol.sequences import movement_sequences
-from ctxnet.recognizers.octx import BindingChoice, check_folds
 
 
 def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int):
@@ -73,25 +70,14 @@ def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_fold
     BindingChoice
         ``n_fits`` is the number of selection trainings.
     """
-    sequences = movement_sequences(structure)
     class_sets = sorted(structure.class_sets())
     masks = box_masks(class_sets, structure.n_classes)
-    parts = []
+    lookups, y_val = [], []
     for k, (train, val) in enumerate(inner_splits(y, inner_folds, val_fraction, random_state)):
         logits = torch.as_tensor(np.asarray(train_logits(X[train], y[train], X[val], k)))
         preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)
-        lookup = {s: preds[:, i] for i, s in enumerate(class_sets)}
-        parts.append((lookup, y[val], SequenceDraws(sequences, n_repeats, seed=[random_state, k])))
-
-    def objective(binding) -> float:
-        box_classes = structure.box_classes(binding)
-        return float(np.mean([
-            score_binding(structure, binding, draws, y_val,
-                          lambda b, lookup=lookup: lookup[box_classes[b]])[1]
-            for lookup, y_val, draws in parts]))
-
-    method = "exhaustive" if structure.n_feasible() <= max_exhaustive else "evolutionary"
-    params = dict(search_params or {}) if method == "evolutionary" else {}
-    result = optimise(structure, objective, method=method, seed=random_state, **params)
-    return BindingChoice(tuple(int(c) for c in result.binding), float(result.score),
-                         int(result.n_evaluations), method, len(parts))
+        lookups.append({s: preds[:, i] for i, s in enumerate(class_sets)}.__getitem__)
+        y_val.append(y[val])
+    draws = inner_draws(structure, n_repeats, random_state, len(lookups))
+    return search_binding(structure, lookups, y_val, draws, max_exhaustive=max_exhaustive,
+                          search_params=search_params, seed=random_state, n_fits=len(lookups))

@@ -16,8 +16,9 @@ import os
 import random
 import time
 import warnings
+from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import lightning as L
@@ -117,22 +118,70 @@ class BestWeights(L.Callback):
             pl_module.network.load_state_dict(self.state)
 
 
+#: Lightning Trainer arguments of a CtxNet training unless ``trainer_params`` says otherwise
+#: (``conf/trainer/default.yaml`` holds the same, tested).
+TRAINER_DEFAULTS = {"accelerator": "cpu", "devices": 1, "precision": "32-true",
+                    "gradient_clip_val": None, "log_every_n_steps": 5,
+                    "enable_progress_bar": False}
+
+# What makes a training silent and self-contained: set by the code, not a user default.
+_QUIET = {"logger": False, "enable_checkpointing": False, "enable_model_summary": False,
+          "num_sanity_val_steps": 0}
+
+
 @dataclass
 class TrainSettings:
-    """Optimisation settings of one training (the wrapper's parameters)."""
+    """Optimisation settings of one training: the one set of defaults.
 
-    max_epochs: int = 100
+    :class:`ctxnet.models.CtxNetClassifier`'s parameters of the same names default to these,
+    and ``conf/model/ctxnet.yaml`` / ``conf/trainer/default.yaml`` hold the same values
+    (tested).
+
+    Attributes
+    ----------
+    max_epochs, batch_size : int
+    lr, weight_decay : float
+        Passed to ``optimizer``.
+    val_fraction : float
+        Stratified share of the training part held out for early stopping.
+    patience : int or None
+        Early-stopping patience in epochs (``None``: train ``max_epochs``).
+    monitor : {"val_loss", "val_acc"}
+    noise, gain : float
+        Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
+    log_scale : bool
+        See :class:`ctxnet.models.datamodule.Standardizer`.
+    optimizer : callable
+        ``optimizer(parameters, lr=..., weight_decay=...)``: a torch optimizer class or a
+        partial of one (Hydra ``_partial_: true``).
+    scheduler : callable or None
+        ``scheduler(optimizer)`` -> a learning-rate scheduler stepped once per epoch (a
+        Hydra partial); ``None``: cosine annealing over ``max_epochs``.
+    callbacks : list of callables or None
+        Each called with no argument gives a fresh Lightning callback for every training
+        (Hydra partials), added to the trainer.
+    seed : int
+    trainer_params : dict or None
+        :class:`lightning.Trainer` arguments over :data:`TRAINER_DEFAULTS`.
+    log_dir : str or None
+        Where CSV logs and checkpoints of every stage go (``None``: nothing written).
+    """
+
+    max_epochs: int = 150
     batch_size: int = 64
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
+    lr: float = 2e-3
+    weight_decay: float = 1e-2
     val_fraction: float = 0.2
-    patience: int | None = 20
+    patience: int | None = 25
     monitor: str = "val_loss"
     noise: float = 0.0
     gain: float = 0.0
     log_scale: bool = True
+    optimizer: Callable = torch.optim.AdamW
+    scheduler: Callable | None = None
+    callbacks: list | None = None
     seed: int = 0
-    trainer_params: dict = field(default_factory=dict)
+    trainer_params: dict | None = None
     log_dir: str | None = None
 
 
@@ -147,10 +196,9 @@ class TrainResult:
 
 
 def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list) -> L.Trainer:
-    kwargs = dict(max_epochs=settings.max_epochs, accelerator="cpu", devices=1, logger=False,
-                  enable_checkpointing=False, enable_progress_bar=False,
-                  enable_model_summary=False, num_sanity_val_steps=0)
-    kwargs.update(settings.trainer_params or {})
+    kwargs = {"max_epochs": settings.max_epochs, **TRAINER_DEFAULTS, **_QUIET,
+              **(settings.trainer_params or {})}
+    callbacks += [make() for make in settings.callbacks or ()]
     if not has_val:
         kwargs["limit_val_batches"] = 0
     if settings.patience and has_val:
@@ -181,7 +229,8 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                             log_scale=settings.log_scale)
     network.scaler.set(data.scaler)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
-                          settings.max_epochs, settings.noise, settings.gain)
+                          settings.max_epochs, settings.noise, settings.gain,
+                          settings.optimizer, settings.scheduler)
     history, best = History(), BestWeights(settings.monitor)
     trainer = _trainer(settings, data.has_validation, stage, [history, best])
     trainer.fit(module, datamodule=data)
@@ -194,13 +243,11 @@ def plot_curve(history: list[dict], path, title: str = "", best_epoch: int | Non
 
     ``best_epoch`` (the weights kept by early stopping) is marked by a dotted line.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     path = Path(path)
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig = Figure(figsize=(9, 3.4))  # no pyplot: no global backend, nothing to close
+    axes = fig.subplots(1, 2)
     epochs = [row["epoch"] for row in history]
     for ax, metric in zip(axes, ("loss", "acc"), strict=True):
         for stage in ("train", "val"):
@@ -218,5 +265,4 @@ def plot_curve(history: list[dict], path, title: str = "", best_epoch: int | Non
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

@@ -2,9 +2,11 @@
 
 One object is one row of ``X``: a DWT feature vector for ``encoder="mlp"``, a raw window
 ``(T, C)`` for ``cnn1d``/``tcn`` (:attr:`CtxNetClassifier.input_kind` tells which, before
-fitting). The box state machine (``reset``, ``apply``, ``state``) is the very one of
-:class:`ctxnet.recognizers.ContextRecognizer`, borrowed, not rewritten, so decoding and
-the online controller behave identically for both recognizers.
+fitting). Binding resolution and the box state machine (``reset``, ``decide``, ``apply``,
+``decode``, ``state_``, the stateless ``predict``) come from
+:class:`ctxnet.recognizers.BoxRecognizerMixin`, shared with
+:class:`ctxnet.recognizers.ContextRecognizer`, so decoding and the online controller
+behave identically for both recognizers.
 """
 
 from __future__ import annotations
@@ -14,30 +16,41 @@ from pathlib import Path
 import numpy as np
 import torch
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils.validation import check_is_fitted
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import (
+    check_array,
+    check_consistent_length,
+    check_is_fitted,
+    column_or_1d,
+    validate_data,
+)
 
-from ctxnet.models.encoders import encoder_spec
+from ctxnet.criteria import BindingChoice
+from ctxnet.models.encoders import encoder_from_dict, encoder_name, encoder_spec, encoder_to_dict
 from ctxnet.models.heads import box_masks
 from ctxnet.models.network import Ensemble, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.training import MONITORS, TrainSettings, reproducible, train_network
-from ctxnet.recognizers.context import ContextRecognizer, Decision, as_structure
+from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
-BINDING_MODES = ("random", "optimised", "plain")
-_FORMAT = "ctxnet-classifier/1"
+_FORMAT = "ctxnet-classifier/2"
+_DEFAULTS = TrainSettings()  # the one set of training defaults
 
 
-class CtxNetClassifier(ClassifierMixin, BaseEstimator):
+class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     """Shared encoder with masked per-box heads, trained jointly (see ``ctxnet.models``).
 
     Parameters
     ----------
     structure : BoxStructure, YAML path, mapping or None
         Needed for every binding mode but ``"plain"``.
-    encoder : str
-        Registered encoder (:mod:`ctxnet.models.encoders`): ``mlp``, ``cnn1d``, ``tcn``.
+    encoder : str, nn.Module class or partial
+        A registered name (:mod:`ctxnet.models.encoders`: ``mlp``, ``cnn1d``, ``tcn``), or
+        as braindecode's ``module=``, an ``nn.Module`` class (or ``functools.partial`` of
+        one, e.g. from a Hydra ``_target_`` node with ``_partial_: true``) taking the
+        object shape first and having an ``input_kind`` attribute.
     encoder_params : dict or None
-        Keyword arguments of the encoder.
+        Further keyword arguments of the encoder.
     head : {"per_box", "shared"}
         One linear head per box, or one head seen through a mask per box.
     binding : "random", "optimised", "plain" or tuple
@@ -45,7 +58,10 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         (OCtx): chosen through a shared masked head (:mod:`ctxnet.models.octx`), then the
         final network is trained for it; ``"plain"``: one head over all classes (no
         context); a tuple: that binding.
-    max_epochs, batch_size, lr, weight_decay : optimisation (AdamW, cosine schedule).
+    max_epochs, batch_size, lr, weight_decay : optimisation.
+    optimizer, scheduler, callbacks : see :class:`ctxnet.models.TrainSettings`
+        (default: AdamW with ``lr`` and ``weight_decay``, cosine annealing over
+        ``max_epochs``, no extra Lightning callbacks).
     val_fraction : float
         Stratified share of the training data held out for early stopping.
     patience : int or None
@@ -61,8 +77,9 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
     pretrained_encoder : dict, path or None
         Encoder weights to start from (e.g. :func:`ctxnet.models.pretrain.loso_pretrain`).
-    inner_folds : int
-        OCtx selection: ``<= 1`` one validation split, ``k`` k-fold (k selection trainings).
+    inner_folds : int or None
+        OCtx selection: ``<= 1`` one validation split, ``k`` k-fold (k selection
+        trainings); ``None``: the paper's 3 (the protocol passes its own).
     n_repeats, max_exhaustive, search_params : OCtx's protocol and search settings.
     n_members : int
         Final networks trained (each with its own seed and validation split) and averaged
@@ -89,15 +106,23 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
     member_heads_ : list of str
         Head kind of every member (``per_box``/``shared``; selection members ``shared``).
     history_ : list of dict, the final training's epochs (first member's)
-    state : list of open boxes (the state machine), initial box first
+    state_ : list of open boxes (the state machine), initial box first
     """
 
+    binding_modes = (*BINDING_MODES, "plain")
+
     def __init__(self, structure=None, encoder="mlp", encoder_params=None, head="per_box",
-                 binding="random", max_epochs=150, batch_size=64, lr=2e-3, weight_decay=1e-2,
-                 val_fraction=0.2, patience=25, monitor="val_loss", loss_weighting="box",
-                 log_scale=True, noise=0.0, gain=0.0, pretrained_encoder=None, inner_folds=1,
-                 n_repeats=20, max_exhaustive=5000, search_params=None, n_members=1,
-                 reuse_selection=False, trainer_params=None, log_dir=None, random_state=0):
+                 binding="random", max_epochs=_DEFAULTS.max_epochs,
+                 batch_size=_DEFAULTS.batch_size, lr=_DEFAULTS.lr,
+                 weight_decay=_DEFAULTS.weight_decay, optimizer=_DEFAULTS.optimizer,
+                 scheduler=_DEFAULTS.scheduler, callbacks=_DEFAULTS.callbacks,
+                 val_fraction=_DEFAULTS.val_fraction, patience=_DEFAULTS.patience,
+                 monitor=_DEFAULTS.monitor, loss_weighting="box",
+                 log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
+                 pretrained_encoder=None, inner_folds=None, n_repeats=20, max_exhaustive=5000,
+                 search_params=None, n_members=1, reuse_selection=True,
+                 trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
+                 random_state=0):
         self.structure = structure
         self.encoder = encoder
         self.encoder_params = encoder_params
@@ -107,6 +132,9 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         self.batch_size = batch_size
         self.lr = lr
         self.weight_decay = weight_decay
+        self.optimizer = optimizer
+        self.scheduler = scheduler
+        self.callbacks = callbacks
         self.val_fraction = val_fraction
         self.patience = patience
         self.monitor = monitor
@@ -125,23 +153,33 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         self.log_dir = log_dir
         self.random_state = random_state
 
-    # -- the state machine of ContextRecognizer, shared -----------------------------------
-    reset = ContextRecognizer.reset
-    current_box = ContextRecognizer.current_box
-    apply = ContextRecognizer.apply
-
     @property
     def input_kind(self) -> str:
-        """``"features"`` or ``"windows"``: what ``X`` must hold (from the encoder registry)."""
+        """``"features"`` or ``"windows"``: what ``X`` must hold (from the encoder)."""
         return encoder_spec(self.encoder).input_kind
 
+    @property
+    def encoder_name(self) -> str:
+        """Short name of the encoder for tables and titles (``mlp``, ``cnn1d``...)."""
+        return encoder_name(self.encoder)
+
     # -- fitting ---------------------------------------------------------------------------
-    def _check_X(self, X) -> np.ndarray:
-        X = np.asarray(X, dtype=np.float32)
-        ndim = 2 if self.input_kind == "features" else 3
-        if X.ndim != ndim:
-            shape = "(n, F) features" if ndim == 2 else "(n, T, C) windows"
-            raise ValueError(f"encoder {self.encoder!r} takes {shape}, got X of shape {X.shape}")
+    def _check_X(self, X, reset: bool = False) -> np.ndarray:
+        """``X`` as float32 objects of the encoder's input kind, validated as scikit-learn does.
+
+        Sparse, complex, NaN/inf and wrongly shaped input are refused with a clear message;
+        after fitting, objects must have the shape seen in ``fit``.
+        """
+        if self.input_kind == "features":
+            return validate_data(self, X, reset=reset, dtype=np.float32,
+                                 ensure_min_samples=1 if reset else 0)
+        X = check_array(X, dtype=np.float32, allow_nd=True, ensure_min_samples=1 if reset else 0)
+        if X.ndim != 3:
+            raise ValueError(f"encoder {self.encoder_name!r} takes (n, T, C) windows, got X of "
+                             f"shape {X.shape}")
+        if not reset and tuple(X.shape[1:]) != self.input_shape_:
+            raise ValueError(f"X has windows of shape {X.shape[1:]}, but {type(self).__name__} "
+                             f"was fitted on windows of shape {self.input_shape_}")
         return X
 
     def _settings(self, stage_seed: int) -> TrainSettings:
@@ -151,8 +189,9 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
             max_epochs=int(self.max_epochs), batch_size=int(self.batch_size), lr=float(self.lr),
             weight_decay=float(self.weight_decay), val_fraction=float(self.val_fraction),
             patience=self.patience, monitor=str(self.monitor), noise=float(self.noise),
-            gain=float(self.gain), log_scale=bool(self.log_scale),
-            seed=stage_seed, trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
+            gain=float(self.gain), log_scale=bool(self.log_scale), optimizer=self.optimizer,
+            scheduler=self.scheduler, callbacks=self.callbacks, seed=stage_seed,
+            trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
 
     def _train(self, X, y, masks, weights, per_box_mean, stage, seed, head=None):
         network = build_network(self.encoder, self.encoder_params, X.shape[1:],
@@ -166,46 +205,45 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
 
     def fit(self, X, y):
         """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``."""
-        X = self._check_X(X)
-        y = np.asarray(y, dtype=np.int64)
-        plain = isinstance(self.binding, str) and self.binding == "plain"
-        if isinstance(self.binding, str) and self.binding not in BINDING_MODES:
-            raise ValueError(f"binding must be one of {BINDING_MODES} or a tuple, "
+        X = self._check_X(X, reset=True)
+        y = column_or_1d(y, warn=True)
+        check_classification_targets(y)
+        check_consistent_length(X, y)
+        if not np.issubdtype(y.dtype, np.number) or not np.array_equal(y, np.round(y)):
+            raise ValueError("CtxNetClassifier takes integer class labels 0..C-1 (the "
+                             f"structure's classes), got {np.unique(y)[:5].tolist()}")
+        y = y.astype(np.int64)
+        if isinstance(self.binding, str) and self.binding not in self.binding_modes:
+            raise ValueError(f"binding must be one of {self.binding_modes} or a tuple, "
                              f"not {self.binding!r}")
+        plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
+        if structure is not None:
+            check_class_range(y, structure)
         n_classes = structure.n_classes if structure is not None else int(y.max()) + 1
-        if not set(np.unique(y).tolist()) <= set(range(n_classes)):
-            raise ValueError(f"classes {np.unique(y).tolist()} do not fit the {n_classes} "
-                             f"classes 0..{n_classes - 1} of the structure")
-        self.structure_, self.classes_, self.choice_ = structure, np.arange(n_classes), None
-        all_classes = box_masks([range(n_classes)], n_classes)
+        self.structure_, self.classes_ = structure, np.arange(n_classes)
+        self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
         self._selection_networks = []
         with reproducible(seed, quiet=self.log_dir is None):
-            if plain:
-                self.bound_, self.binding_, masks = None, None, all_classes
-            else:
-                if self.binding == "random":
-                    binding = structure.sample_bindings(1, seed=seed)[0]
-                elif self.binding == "optimised":
-                    self.choice_ = choose_binding_masked(
-                        structure, X, y, self._selection_logits(all_classes, seed),
-                        inner_folds=int(self.inner_folds), val_fraction=float(self.val_fraction),
-                        n_repeats=int(self.n_repeats), random_state=seed,
-                        max_exhaustive=int(self.max_exhaustive), search_params=self.search_params)
-                    binding = self.choice_.binding
-                else:
-                    binding = tuple(int(c) for c in self.binding)
-                self.bound_ = structure.bind(binding)
-                self.binding_ = self.bound_.binding
-                masks = box_masks(self.bound_.box_classes, n_classes)
+            self._bind(structure, self._resolve_binding(structure, X, y))
+            masks = (self._all_classes if self.bound_ is None
+                     else box_masks(self.bound_.box_classes, n_classes))
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
             self._fit_final(X, y, masks, weights, per_box_mean, seed)
-        del self._selection_networks
-        self.n_features_in_ = int(np.prod(X.shape[1:]))
+        del self._selection_networks, self._all_classes
         self.input_shape_ = tuple(int(s) for s in X.shape[1:])
+        self.n_features_in_ = int(np.prod(self.input_shape_))
         self.reset()
         return self
+
+    def _choose_binding(self, structure, X, y):
+        return choose_binding_masked(
+            structure, X, y, self._selection_logits(self._all_classes, int(self.random_state)),
+            inner_folds=3 if self.inner_folds is None else int(self.inner_folds),
+            val_fraction=float(self.val_fraction),
+            n_repeats=int(self.n_repeats), random_state=int(self.random_state),
+            max_exhaustive=int(self.max_exhaustive), search_params=self.search_params)
 
     def _fit_final(self, X, y, masks, weights, per_box_mean, seed) -> None:
         """The final network(s), each with its own seed and validation split."""
@@ -239,9 +277,13 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         return _logits(self.network_, self._check_X(X))
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
-        """Every box's prediction for every object (argmax of its masked logits)."""
+        """Every box's prediction for every object (argmax of its masked logits, one pass)."""
         preds = self.box_logits(X).argmax(dim=-1).numpy()
         return {b: preds[:, b] for b in range(preds.shape[1])}
+
+    def predict_box(self, box: int, X) -> np.ndarray:
+        """Predictions of ``box`` (argmax of its masked logits) for every object."""
+        return self.box_logits(X)[:, box].argmax(dim=-1).numpy()
 
     def box_proba(self, X) -> np.ndarray:
         """Class probabilities of every box ``(n, n_boxes, C)``; exactly 0 outside the box."""
@@ -251,29 +293,6 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         """Probabilities of the initial box (plain: the only head) over all classes."""
         return self.box_proba(X)[:, 0, :]
 
-    def decide(self, x) -> Decision:
-        """Classify one object in the current box and apply the transition."""
-        if self.bound_ is None:
-            raise ValueError("binding='plain' has no boxes to decide in; use predict")
-        box = self.current_box
-        logits = self.box_logits(np.asarray(x, dtype=np.float32)[None])
-        return self.apply(box, int(logits[0, box].argmax()))
-
-    def predict_sequence(self, X) -> list[Decision]:
-        """Decode the rows of ``X`` as one sequence from the initial box."""
-        if self.bound_ is None:
-            raise ValueError("binding='plain' has no boxes to decode; use predict")
-        preds = self.box_predictions(X)  # all boxes at once: same decisions, one pass
-        self.reset()
-        return [self.apply(self.current_box, int(preds[self.current_box][i]))
-                for i in range(len(preds[0]))]
-
-    def predict(self, X) -> np.ndarray:
-        """Plain: argmax over all classes; context modes: state-machine decoding."""
-        if self.bound_ is None:
-            return self.box_predictions(X)[0]
-        return np.array([d.predicted_class for d in self.predict_sequence(X)], dtype=np.int64)
-
     # -- persistence -----------------------------------------------------------------------
     def save(self, path) -> Path:
         """Write weights (input scaling included), binding and parameters to ``path``."""
@@ -281,6 +300,11 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
         params = self.get_params(deep=False)
         params["structure"] = None if self.structure_ is None else self.structure_.to_dict()
         params["pretrained_encoder"] = None  # its weights are in the state dict
+        # Plain data only (the file is read with weights_only): the encoder as a name or
+        # class path; optimiser, schedule and callbacks matter for training, not prediction.
+        params["encoder"] = encoder_to_dict(self.encoder, self.encoder_params)
+        params["encoder_params"] = None
+        params["optimizer"] = params["scheduler"] = params["callbacks"] = None
         if isinstance(params["binding"], tuple):
             params["binding"] = list(params["binding"])
         choice = None if self.choice_ is None else {
@@ -299,21 +323,19 @@ class CtxNetClassifier(ClassifierMixin, BaseEstimator):
     @classmethod
     def load(cls, path) -> CtxNetClassifier:
         """Rebuild a fitted classifier written by :meth:`save` (identical predictions)."""
-        from ctxnet.recognizers.octx import BindingChoice
-
         blob = torch.load(path, map_location="cpu", weights_only=True)
         if blob.get("format") != _FORMAT:
             raise ValueError(f"{path}: not a CtxNetClassifier file")
-        self = cls(**blob["params"])
+        params = dict(blob["params"])
+        params["encoder"], params["encoder_params"] = encoder_from_dict(params["encoder"])
+        params["optimizer"] = _DEFAULTS.optimizer
+        self = cls(**params)
         n_classes = blob["n_classes"]
         self.structure_ = None if self.structure is None else as_structure(self.structure)
         self.classes_ = np.arange(n_classes)
-        if blob["binding"] is None:
-            self.bound_, self.binding_, masks = None, None, box_masks([range(n_classes)], n_classes)
-        else:
-            self.bound_ = self.structure_.bind(blob["binding"])
-            self.binding_ = self.bound_.binding
-            masks = box_masks(self.bound_.box_classes, n_classes)
+        self._bind(self.structure_, blob["binding"])
+        masks = box_masks([range(n_classes)] if self.bound_ is None else self.bound_.box_classes,
+                          n_classes)
         self.input_shape_ = tuple(blob["input_shape"])
         self.n_features_in_ = int(np.prod(self.input_shape_))
         self.member_heads_ = list(blob["member_heads"])

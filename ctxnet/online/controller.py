@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ctxnet.data.source import _to_samples
+from ctxnet.data import cut_windows, ms_to_samples
 from ctxnet.online.buffer import RingBuffer
 from ctxnet.online.detector import DetectorConfig, Envelope, OnsetDetector, calibrate_rest
 from ctxnet.online.events import (
@@ -48,6 +48,7 @@ from ctxnet.online.events import (
 )
 from ctxnet.online.scorers import make_scorer
 from ctxnet.online.scoring import COMBINE, combine
+from ctxnet.online.serialize import load_controller, save_controller
 
 LOW_CONFIDENCE, TOO_SHORT = "low_confidence", "too_short"
 
@@ -165,7 +166,7 @@ class Controller:
 
     # -- set-up ------------------------------------------------------------------------
     def _samples(self, ms: float) -> int:
-        n = _to_samples(ms, self.fs)  # the rounding of ctxnet.data's windowing
+        n = ms_to_samples(ms, self.fs)  # the rounding of ctxnet.data's windowing
         if n < 1:
             raise ValueError(f"{ms} ms is less than one sample at {self.fs} Hz")
         return n
@@ -198,11 +199,11 @@ class Controller:
     @property
     def state(self) -> list[int]:
         """The stack of open boxes, initial box first (a copy)."""
-        return list(self.recognizer.state)
+        return list(self.recognizer.state_)
 
     @property
     def current_box(self) -> int:
-        return int(self.recognizer.state[-1])
+        return int(self.recognizer.state_[-1])
 
     @property
     def n_channels(self) -> int | None:
@@ -241,9 +242,8 @@ class Controller:
         if segment.ndim != 2 or segment.shape[0] < self.window:
             raise ValueError(f"a segment must be (n_samples >= {self.window}, n_channels); got "
                              f"shape {segment.shape}")
-        n = 1 + (segment.shape[0] - self.window) // self.step
-        view = np.lib.stride_tricks.sliding_window_view(segment, self.window, axis=0)
-        windows = view[::self.step][:n].transpose(0, 2, 1)
+        windows = cut_windows(segment, self.window, self.step)  # exactly as offline
+        n = len(windows)
         if valid is not None:
             bad = np.concatenate([[0], np.cumsum(~np.asarray(valid, dtype=bool))])
             starts = np.arange(n) * self.step
@@ -334,7 +334,7 @@ class Controller:
         return out
 
     def _event(self, kind: str, sample: int, **fields) -> Event:
-        return Event(kind, int(sample), sample / self.fs, tuple(self.recognizer.state), **fields)
+        return Event(kind, int(sample), sample / self.fs, tuple(self.recognizer.state_), **fields)
 
     # -- persistence -------------------------------------------------------------------
     def settings(self) -> dict:
@@ -346,13 +346,9 @@ class Controller:
 
     def save(self, path):
         """Write the fitted controller to the folder ``path`` (see :mod:`.serialize`)."""
-        from ctxnet.online.serialize import save_controller
-
         return save_controller(self, path)
 
     @classmethod
     def load(cls, path) -> Controller:
         """A controller written by :meth:`save`, behaving identically (fresh stream)."""
-        from ctxnet.online.serialize import load_controller
-
-        return load_controller(path)
+        return load_controller(path, cls)

@@ -39,7 +39,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy import signal
 
-from ctxnet.data.source import _to_samples
+from ctxnet.data import ms_to_samples
 from ctxnet.online.events import OFFSET, ONSET, TIMEOUT
 
 LISTEN, ACTIVE, WAIT_REST = "listen", "active", "wait_rest"
@@ -100,7 +100,7 @@ class DetectorConfig:
 
     def samples(self, ms: float, fs: float) -> int:
         """``ms`` milliseconds in samples (rounded, at least 1 for positive times)."""
-        return max(_to_samples(ms, fs), 1 if ms > 0 else 0)
+        return max(ms_to_samples(ms, fs), 1 if ms > 0 else 0)
 
 
 @dataclass(frozen=True)

@@ -86,10 +86,12 @@ def _read_json(path: Path) -> dict:
     return doc
 
 
-def load_controller(path):
-    """Rebuild a controller written by :func:`save_controller` (fresh stream, initial box)."""
-    from ctxnet.online.controller import Controller
+def load_controller(path, controller_class):
+    """Rebuild a controller written by :func:`save_controller` (fresh stream, initial box).
 
+    ``controller_class`` is :class:`ctxnet.online.Controller` (or a subclass), passed in
+    so that this module and the controller's do not import each other.
+    """
     folder = Path(path)
     doc = _read_json(folder / JSON_FILE)
     model_path = folder / MODEL_FILE
@@ -118,7 +120,7 @@ def load_controller(path):
             raise ControllerFileError(f"{onnx_path}: cannot be loaded ({type(exc).__name__}: "
                                       f"{exc})") from exc
     cal = doc["calibration"]
-    return Controller(recognizer, features, **doc["settings"],
-                      detector=DetectorConfig(**doc["detector"]),
-                      calibration=None if cal is None else RestCalibration.from_dict(cal),
-                      scorer=scorer)
+    return controller_class(recognizer, features, **doc["settings"],
+                            detector=DetectorConfig(**doc["detector"]),
+                            calibration=None if cal is None else RestCalibration.from_dict(cal),
+                            scorer=scorer)

@@ -4,13 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ctxnet.online.events import DECISION, OFFSET, REJECTED, TIMEOUT  # noqa: E402
+from ctxnet.online.events import DECISION, OFFSET, REJECTED, TIMEOUT
 
 
 def plot_timeline(controller, outcome, path, title: str | None = None) -> Path:
@@ -29,8 +26,9 @@ def plot_timeline(controller, outcome, path, title: str | None = None) -> Path:
     structure = controller.recognizer.bound_.structure
     env = outcome.envelope
     t = np.arange(env.size) / fs
-    fig, (ax_env, ax_dec, ax_box) = plt.subplots(
-        3, 1, figsize=(12, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2, 2]})
+    fig = Figure(figsize=(12, 7))  # no pyplot: no global backend, nothing to close
+    ax_env, ax_dec, ax_box = fig.subplots(3, 1, sharex=True,
+                                          gridspec_kw={"height_ratios": [3, 2, 2]})
     on, off = outcome.thresholds
     for begin, end, *_ in outcome.contractions:
         ax_env.axvspan(begin / fs, end / fs, color="0.88", lw=0)
@@ -74,5 +72,4 @@ def plot_timeline(controller, outcome, path, title: str | None = None) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path

@@ -1,14 +1,34 @@
-"""Evaluation protocol: sequences, ZO / SqCov, cross-validation, statistics and tables."""
+"""The experiment: outer folds, cells, resume, statistics and tables.
 
-from ctxnet.protocol.metrics import first_error_positions, sequence_scores, zo_sqcov
+The sequence criteria it scores with (movement sequences, ZO/SqCov, scoring by lookup,
+the binding search) live one layer down, in :mod:`ctxnet.criteria`; which recognizer a
+cell holds is the caller's (``make_recognizer``, e.g. :class:`ctxnet.jobs.RecognizerFactory`).
+The whole run with its files is :func:`ctxnet.protocol.experiment.run_experiment`.
+"""
+
+from ctxnet.protocol.cells import (
+    check_classes,
+    evaluate_subject,
+    outer_folds,
+    run_fold,
+    score_recognizer,
+    subject_inputs,
+)
+from ctxnet.protocol.config import METHODS, ProtocolConfig, check_methods
 from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_marks, wilcoxon_p
 
 __all__ = [
+    "METHODS",
+    "ProtocolConfig",
     "block_ranks",
-    "first_error_positions",
+    "check_classes",
+    "check_methods",
+    "evaluate_subject",
+    "outer_folds",
     "pairwise_tests",
-    "sequence_scores",
+    "run_fold",
+    "score_recognizer",
     "significance_marks",
+    "subject_inputs",
     "wilcoxon_p",
-    "zo_sqcov",
 ]

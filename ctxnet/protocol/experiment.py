@@ -21,16 +21,9 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from ctxnet.protocol.cells import check_classes, evaluate_subject, subject_inputs
+from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables
-from ctxnet.protocol.runner import (
-    ProtocolConfig,
-    check_classes,
-    check_methods,
-    evaluate_subject,
-    known_recognizers,
-    sklearn_recognizer,
-    subject_inputs,
-)
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
            "binding", "fit_seconds", "n_evaluations"]
@@ -79,11 +72,16 @@ class CellStore:
 
 
 def run_experiment(source, structure, extractor, *, classifiers, methods, out_dir,
-                   protocol: ProtocolConfig, correction="holm", alpha=0.05, n_jobs=1,
-                   make_recognizer: Callable = sklearn_recognizer, known_classifiers=None,
-                   settings: dict | None = None, progress=True) -> pd.DataFrame:
-    """Run (or resume) the comparison and write every output; returns the results frame."""
-    check_methods(methods, classifiers, known_classifiers or known_recognizers())
+                   protocol: ProtocolConfig, make_recognizer: Callable, known_classifiers,
+                   correction="holm", alpha=0.05, n_jobs=1, settings: dict | None = None,
+                   progress=True) -> pd.DataFrame:
+    """Run (or resume) the comparison and write every output; returns the results frame.
+
+    ``make_recognizer`` gives the recognizer of a cell (see
+    :func:`ctxnet.protocol.cells.evaluate_subject`); ``known_classifiers`` are the names it
+    answers for, checked with the methods before any work starts.
+    """
+    check_methods(methods, classifiers, known_classifiers)
     windows = source.windows()
     check_classes(windows, structure)
     out = Path(out_dir)
@@ -124,7 +122,8 @@ def ordered(results: pd.DataFrame, subjects, classifiers, methods) -> pd.DataFra
         "s": rank(results.subject, subjects), "c": rank(results.classifier, classifiers),
         "m": rank(results.method, methods), "f": results.fold,
     })
-    return results.loc[key.sort_values(["s", "c", "m", "f"], kind="stable").index].reset_index(drop=True)
+    order = key.sort_values(["s", "c", "m", "f"], kind="stable").index
+    return results.loc[order].reset_index(drop=True)
 
 
 def write_outputs(results: pd.DataFrame, structure, methods, out: Path, correction, alpha,

@@ -12,14 +12,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_marks  # noqa: E402
+from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_marks
 
 CRITERIA = ("sqcov", "zo")
 LABELS = {"sqcov": "SqCov", "zo": "ZO", "plain": "Plain", "rctx": "RCtx", "octx": "OCtx",
@@ -41,12 +38,14 @@ def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05)
     rows = []
     for (subject, clf), part in results.groupby(["subject", "classifier"], sort=False):
         for crit in CRITERIA:
-            values = {m: part[part.method == m].sort_values("fold")[crit].to_numpy() for m in methods}
+            values = {m: part[part.method == m].sort_values("fold")[crit].to_numpy()
+                      for m in methods}
             values = {m: v for m, v in values.items() if len(v)}
             marks = significance_marks(list(values), pairwise_tests(values, correction, alpha))
             for m, v in values.items():
-                rows.append({"subject": subject, "classifier": clf, "criterion": crit, "method": m,
-                             "mean": float(v.mean()), "std": float(v.std(ddof=0)), "marks": marks[m]})
+                rows.append({"subject": subject, "classifier": clf, "criterion": crit,
+                             "method": m, "mean": float(v.mean()),
+                             "std": float(v.std(ddof=0)), "marks": marks[m]})
     return pd.DataFrame(rows)
 
 
@@ -61,7 +60,8 @@ def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> p
                 index=["subject", "classifier"], columns="method", values="mean", sort=False)
             means = means[[m for m in methods if m in means.columns]]
             ranks = block_ranks(means).mean()
-            tests = pairwise_tests({m: means[m].to_numpy() for m in means.columns}, correction, alpha)
+            tests = pairwise_tests({m: means[m].to_numpy() for m in means.columns},
+                                   correction, alpha)
             marks = significance_marks(list(means.columns), tests)
             for m in means.columns:
                 rows.append({"classifier": clf, "criterion": crit, "method": m,
@@ -130,11 +130,12 @@ def render_tables(results: pd.DataFrame, methods, correction="holm", alpha=0.05,
 
 def rank_plot(ranks: pd.DataFrame, methods, path: str | Path) -> Path:
     """Average rank per classifier and method, one panel per criterion (PNG)."""
-    fig, axes = plt.subplots(1, len(CRITERIA), figsize=(10, 3.8), sharey=True)
+    fig = Figure(figsize=(10, 3.8))  # no pyplot: no global backend, nothing to close
+    axes = fig.subplots(1, len(CRITERIA), sharey=True)
     classifiers = list(dict.fromkeys(ranks.classifier))
     x = np.arange(len(classifiers))
     width = 0.8 / len(methods)
-    for ax, crit in zip(np.atleast_1d(axes), CRITERIA):
+    for ax, crit in zip(np.atleast_1d(axes), CRITERIA, strict=True):
         part = ranks[ranks.criterion == crit]
         for i, m in enumerate(methods):
             values = [part[(part.classifier == c) & (part.method == m)]["rank"].mean()
@@ -149,5 +150,4 @@ def rank_plot(ranks: pd.DataFrame, methods, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path

@@ -32,6 +32,11 @@ def array_key(*arrays: np.ndarray) -> str:
     return digest.hexdigest()
 
 
+def class_key(class_set: Sequence) -> tuple:
+    """A class set as a sorted tuple of plain Python values (ints, or labels of any kind)."""
+    return tuple(sorted(c.item() if isinstance(c, np.generic) else c for c in class_set))
+
+
 class PrefixCache:
     """Fitted ``scaler -> selector`` prefixes keyed by (training part, class set, params)."""
 
@@ -85,13 +90,14 @@ class ClassifierBank:
 
     def pipeline(self, class_set: Sequence[int]) -> Pipeline:
         """The fitted classifier of a class set (trained on those classes' windows only)."""
-        class_set = tuple(sorted(int(c) for c in class_set))
+        class_set = class_key(class_set)
         if self.memoise and class_set in self._fitted:
             return self._fitted[class_set]
         mask = np.isin(self.y, class_set)
         missing = sorted(set(class_set) - set(np.unique(self.y[mask]).tolist()))
         if missing:
-            raise ValueError(f"no training windows of class(es) {missing} for box classes {class_set}")
+            raise ValueError(f"no training windows of class(es) {missing} for box classes "
+                             f"{class_set}")
         X, y = self.X[mask], self.y[mask]
         if self.prefix_cache is not None:
             key = (self._train_key, class_set, self._params_key)
@@ -110,7 +116,7 @@ class ClassifierBank:
 
     def predict(self, class_set: Sequence[int], X_test: np.ndarray, test_key: str) -> np.ndarray:
         """Predictions of a class set's classifier for every object of a test part."""
-        class_set = tuple(sorted(int(c) for c in class_set))
+        class_set = class_key(class_set)
         key = (class_set, test_key)
         if self.memoise and key in self._predicted:
             return self._predicted[key]

@@ -55,6 +55,7 @@ def box_pipeline(base_estimator, selection_ratio: float = 0.5, standardize: bool
              else clone(base_estimator))
     steps = [("scale", StandardScaler())] if standardize else []
     if selection_ratio < 1.0:
-        steps.append(("select", MutualInfoSelector(ratio=selection_ratio, random_state=random_state)))
+        steps.append(("select", MutualInfoSelector(ratio=selection_ratio,
+                                                   random_state=random_state)))
     steps.append(("model", model))
     return Pipeline(steps)

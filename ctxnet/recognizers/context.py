@@ -4,32 +4,19 @@
 with the same pipeline (scaling, mutual-information selection) as the initial classifier,
 so Plain and RCtx differ only by context. :class:`ContextRecognizer` is the paper's
 multi-classifier system: the initial classifier plus one classifier per box, decoded by the
-box state machine.
+box state machine of :class:`ctxnet.recognizers.base.BoxRecognizerMixin`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
-from sklearn.utils.validation import check_is_fitted
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
 
-from ctxnet.boxes import BoxStructure
 from ctxnet.recognizers.bank import ClassifierBank, PrefixCache
+from ctxnet.recognizers.base import BoxRecognizerMixin, as_structure, check_class_range
 from ctxnet.recognizers.octx import choose_binding
-
-BINDING_MODES = ("random", "optimised")
-
-
-def as_structure(structure) -> BoxStructure:
-    """Accept a BoxStructure, a YAML path or a mapping (e.g. a Hydra config)."""
-    if isinstance(structure, BoxStructure):
-        return structure
-    if isinstance(structure, (str, Path)):
-        return BoxStructure.from_yaml(structure)
-    return BoxStructure.from_dict(structure)
 
 
 class PlainRecognizer(ClassifierMixin, BaseEstimator):
@@ -52,40 +39,33 @@ class PlainRecognizer(ClassifierMixin, BaseEstimator):
         self.standardize = standardize
         self.random_state = random_state
 
-    def fit(self, X, y, bank: ClassifierBank | None = None, prefix_cache: PrefixCache | None = None):
+    def fit(self, X, y, bank: ClassifierBank | None = None,
+            prefix_cache: PrefixCache | None = None):
         """Fit on features ``X`` and classes ``y``.
 
         ``bank`` (fitted box classifiers of this training part) and ``prefix_cache`` let the
         protocol share fits between methods and classifiers; users leave them out.
         """
-        X, y = np.asarray(X), np.asarray(y)
+        X, y = validate_data(self, X, y)
+        check_classification_targets(y)
         bank = bank or ClassifierBank(self.base_estimator, X, y, prefix_cache=prefix_cache,
-                                      **self._pipeline_params())
+                                      **self.pipeline_params())
         self.classes_ = np.unique(y)
         self.pipeline_ = bank.pipeline(tuple(self.classes_))
         return self
 
     def predict(self, X):
+        """The class of every row of features ``X``."""
         check_is_fitted(self, "pipeline_")
-        return self.pipeline_.predict(np.asarray(X))
+        return self.pipeline_.predict(validate_data(self, X, reset=False))
 
-    def _pipeline_params(self) -> dict:
+    def pipeline_params(self) -> dict:
+        """The box pipeline settings of this recognizer (see ``box_pipeline``)."""
         return {"selection_ratio": self.selection_ratio, "standardize": self.standardize,
                 "random_state": self.random_state}
 
 
-@dataclass(frozen=True)
-class Decision:
-    """One decision of the state machine."""
-
-    box: int  # box whose classifier decided
-    predicted_class: int
-    movement: str
-    opened: int | None  # box entered by this decision
-    closed: int | None  # box left by this decision
-
-
-class ContextRecognizer(PlainRecognizer):
+class ContextRecognizer(BoxRecognizerMixin, PlainRecognizer):
     """The context-dependent multi-classifier system (Plain's pipeline in every box).
 
     Parameters
@@ -107,15 +87,18 @@ class ContextRecognizer(PlainRecognizer):
 
     Attributes
     ----------
+    structure_ : BoxStructure
     binding_, bound_ : the binding and its state-machine tables.
+    choice_ : BindingChoice or None (only for ``"optimised"``)
     classifiers_ : dict box index -> fitted pipeline.
-    state : list of open box indices, the initial box first.
+    state_ : list of open box indices, the initial box first.
 
     Notes
     -----
-    ``predict(X)`` decodes the rows of ``X`` as *one sequence* of contractions starting in
-    the initial box, and returns the predicted classes; :meth:`decide` takes one object at
-    a time from the current state and :meth:`reset` returns to the initial box.
+    ``predict(X)`` is stateless (every row decided by the initial classifier, over all
+    classes); :meth:`decode` reads the rows as *one sequence* of contractions from the
+    initial box; :meth:`decide` takes one object at a time from the current state and
+    :meth:`reset` returns to the initial box (see :mod:`ctxnet.recognizers.base`).
     """
 
     def __init__(self, structure=None, base_estimator="svl", binding="random",
@@ -130,82 +113,44 @@ class ContextRecognizer(PlainRecognizer):
         self.search_params = search_params
         self.reuse_fits = reuse_fits
 
-    def fit(self, X, y, bank: ClassifierBank | None = None, prefix_cache: PrefixCache | None = None):
-        X, y = np.asarray(X), np.asarray(y)
+    def fit(self, X, y, bank: ClassifierBank | None = None,
+            prefix_cache: PrefixCache | None = None):
+        """Fit on features ``X`` and classes ``y`` (``bank``, ``prefix_cache``: as for Plain)."""
+        X, y = validate_data(self, X, y)
+        check_classification_targets(y)
         structure = as_structure(self.structure)
-        n_classes = structure.n_classes
-        present = np.unique(y)
-        if not set(present.tolist()) <= set(range(n_classes)):
-            raise ValueError(
-                f"classes {present.tolist()} do not fit structure {structure.name!r} with "
-                f"{n_classes} classes 0..{n_classes - 1}: data and structure must agree in number"
-            )
+        check_class_range(y, structure)
         self.structure_ = structure
-        self.choice_ = None
-        if isinstance(self.binding, str):
-            if self.binding not in BINDING_MODES:
-                raise ValueError(f"binding must be one of {BINDING_MODES} or a tuple, not {self.binding!r}")
-            if self.binding == "random":
-                binding = structure.sample_bindings(1, seed=self.random_state)[0]
-            else:
-                self.choice_ = choose_binding(
-                    structure, self.base_estimator, X, y, inner_folds=self.inner_folds,
-                    n_repeats=self.n_repeats, random_state=self.random_state,
-                    max_exhaustive=self.max_exhaustive, search_params=self.search_params,
-                    pipeline_params=self._pipeline_params(), prefix_cache=prefix_cache,
-                    reuse=self.reuse_fits,
-                )
-                binding = self.choice_.binding
-        else:
-            binding = tuple(self.binding)
-        self.bound_ = structure.bind(binding)
-        self.binding_ = self.bound_.binding
+        self._bind(structure, self._resolve_binding(structure, X, y, prefix_cache=prefix_cache))
         bank = bank or ClassifierBank(self.base_estimator, X, y, prefix_cache=prefix_cache,
-                                      **self._pipeline_params())
-        self.classifiers_ = {b: bank.pipeline(classes) for b, classes in enumerate(self.bound_.box_classes)}
-        self.classes_ = np.arange(n_classes)
+                                      **self.pipeline_params())
+        self.classifiers_ = {b: bank.pipeline(classes)
+                             for b, classes in enumerate(self.bound_.box_classes)}
+        self.classes_ = np.arange(structure.n_classes)
         self.pipeline_ = self.classifiers_[0]
         self.reset()
         return self
 
-    # -- the state machine -------------------------------------------------------------
-    def reset(self) -> None:
-        """Back to the initial box."""
-        self.state = [0]
+    def _choose_binding(self, structure, X, y, prefix_cache=None):
+        return choose_binding(
+            structure, self.base_estimator, X, y, inner_folds=self.inner_folds,
+            n_repeats=self.n_repeats, random_state=self.random_state,
+            max_exhaustive=self.max_exhaustive, search_params=self.search_params,
+            pipeline_params=self.pipeline_params(), prefix_cache=prefix_cache,
+            reuse=self.reuse_fits,
+        )
 
-    @property
-    def current_box(self) -> int:
-        return self.state[-1]
-
-    def decide(self, x) -> Decision:
-        """Classify one object with the current box's classifier and apply the transition."""
+    def predict_box(self, box: int, X) -> np.ndarray:
+        """Predictions of ``box``'s classifier for every row of ``X``."""
         check_is_fitted(self, "classifiers_")
-        box = self.current_box
-        predicted = int(self.classifiers_[box].predict(np.asarray(x).reshape(1, -1))[0])
-        return self.apply(box, predicted)
-
-    def apply(self, box: int, predicted: int) -> Decision:
-        """Apply the transition of class ``predicted`` in ``box`` (must be the current box)."""
-        if box != self.current_box:
-            raise ValueError(f"box {box} is not the current box {self.current_box}")
-        transition = self.bound_.transitions[box][predicted]
-        if transition.is_close:
-            self.state.pop()
-            return Decision(box, predicted, transition.movement, None, box)
-        if transition.child is not None:
-            self.state.append(transition.child)
-        return Decision(box, predicted, transition.movement, transition.child, None)
-
-    def predict_sequence(self, X) -> list[Decision]:
-        """Decode a sequence of objects from the initial box."""
-        self.reset()
-        return [self.decide(x) for x in np.asarray(X)]
-
-    def predict(self, X):
-        return np.array([d.predicted_class for d in self.predict_sequence(X)])
+        return self.classifiers_[box].predict(np.asarray(X))
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
-        """Every box classifier's predictions for every object (the protocol's lookup)."""
+        """Every box classifier's predictions for every row (the protocol's lookup)."""
         check_is_fitted(self, "classifiers_")
-        X = np.asarray(X)
-        return {b: clf.predict(X) for b, clf in self.classifiers_.items()}
+        return super().box_predictions(validate_data(self, X, reset=False))
+
+    def predict(self, X) -> np.ndarray:
+        """Stateless: every row decided by the initial classifier (over all classes)."""
+        check_is_fitted(self, "classifiers_")
+        return self.predict_box(0, validate_data(self, X, reset=False))

@@ -19,15 +19,7 @@ from sklearn.feature_selection import SelectorMixin
 from sklearn.preprocessing import scale
 from sklearn.utils import check_random_state
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_is_fitted, check_X_y
-
-try:  # scikit-learn >= 1.6
-    from sklearn.utils.validation import validate_data
-except ImportError:  # pragma: no cover - older scikit-learn
-
-    def validate_data(estimator, X, y, **kwargs):
-        return estimator._validate_data(X, y, **kwargs)
-
+from sklearn.utils.validation import check_is_fitted, check_X_y, validate_data
 
 __all__ = ["MutualInfoSelector", "mutual_info_classif_fast"]
 
@@ -206,12 +198,22 @@ class MutualInfoSelector(SelectorMixin, BaseEstimator):
         Number of features seen in :meth:`fit`.
     support_ : ndarray of shape (n_features,), dtype bool
         Kept features: the top scores, ties broken by the lower index.
+    feature_names_in_ : ndarray of str, shape (n_features,)
+        Column names of ``X`` in :meth:`fit`, where ``X`` had string column names.
     """
 
     def __init__(self, ratio: float = 0.5, n_neighbors: int = 3, random_state=0):
         self.ratio = ratio
         self.n_neighbors = n_neighbors
         self.random_state = random_state
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        # The scores are against the class: fit(X, None) must say so, not fail to unpack.
+        tags.target_tags.required = True
+        # transform only picks columns (SelectorMixin validates it with dtype=None).
+        tags.transformer_tags.preserves_dtype = ["float64", "float32"]
+        return tags
 
     def fit(self, X, y):
         """Score the features and choose the kept ones.
@@ -227,6 +229,12 @@ class MutualInfoSelector(SelectorMixin, BaseEstimator):
         -------
         self : MutualInfoSelector
             The fitted selector.
+
+        Raises
+        ------
+        ValueError
+            If ``ratio`` is not in (0, 1], ``y`` is None or not class labels, or
+            ``X`` is not a finite 2-D array (see also :func:`mutual_info_classif_fast`).
         """
         ratio = self.ratio
         if isinstance(ratio, bool) or not isinstance(ratio, Real) or not 0 < ratio <= 1:

@@ -1,0 +1,29 @@
+# python evaluate.py data=contraction_intensity structure=signalset3 data.classes=[2,3,4,5,6,7]
+# Every selected subject x base classifier x method x outer fold (the paper's protocol).
+defaults:
+  - data: synthetic
+  - structure: signalset3
+  - features: dwt
+  - model@networks.ctxnet: ctxnet   # CtxNet, used when `ctxnet` is in classifiers
+  - encoder: mlp                    # CtxNet's encoder (conf/encoder/)
+  - trainer: default                # CtxNet's Lightning Trainer (conf/trainer/)
+  - protocol: default               # the paper's protocol (conf/protocol/default.yaml)
+  - _self_
+
+seed: 0                             # folds, draws, RCtx's binding and every model
+subjects: null                       # e.g. [S1,S2] or [1,2]; null = all
+classifiers: [svl, svr, nb, nn, rf]  # the paper's base classifiers; add ctxnet for CtxNet
+methods: [plain, rctx, octx]         # numbered 1, 2, 3 in the tables
+n_jobs: 1                            # outer folds in parallel (results identical)
+correction: holm                     # FWER correction (statsmodels name): holm, hommel, ...
+alpha: 0.05
+out_dir: outputs/evaluate/${hydra:runtime.choices.data}-${hydra:runtime.choices.structure}
+
+
+hydra:
+  run:
+    dir: ${out_dir}
+  sweep:
+    dir: multirun/evaluate
+  job:
+    chdir: false

@@ -1,0 +1,29 @@
+# CtxNet (ctxnet.models.CtxNetClassifier): shared encoder -> masked per-box heads, trained
+# jointly. The encoder comes from conf/encoder/ (encoder=mlp|cnn1d|tcn), max_epochs and the
+# other Lightning Trainer arguments from conf/trainer/; the binding from the method
+# (plain | rctx | octx) of train.py or of the protocol in evaluate.py. Every value here is
+# the wrapper's own default (tested), so the config and the Python API agree.
+_target_: ctxnet.models.CtxNetClassifier
+head: per_box            # per_box (one linear head per box) | shared (one head, a mask per box)
+batch_size: 64
+lr: 0.002                # passed to the optimizer
+weight_decay: 0.01
+optimizer:               # called as optimizer(parameters, lr=..., weight_decay=...)
+  _target_: torch.optim.AdamW
+  _partial_: true
+scheduler: null          # null: cosine annealing over max_epochs; or a partial taking the
+                         # optimizer, e.g. {_target_: torch.optim.lr_scheduler.StepLR,
+                         # _partial_: true, step_size: 50}
+callbacks: null          # extra Lightning callbacks, each a partial (a fresh one per training),
+                         # e.g. [{_target_: lightning.pytorch.callbacks.StochasticWeightAveraging,
+                         # _partial_: true, swa_lrs: 0.001}]
+val_fraction: 0.2        # inner validation split (stratified) for early stopping
+patience: 25             # epochs without a better monitor value; null: train max_epochs
+monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc (ties: later)
+loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.models.network)
+log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
+noise: 0.0               # training augmentation: Gaussian noise on standardised inputs
+gain: 0.0                # training augmentation: per-channel gain jitter
+inner_folds: null        # OCtx selection trainings; null: the protocol's inner_folds
+reuse_selection: true    # OCtx: the selection networks join the final ensemble (no extra cost)
+n_members: 1             # final networks trained and averaged (more: n x the final training)

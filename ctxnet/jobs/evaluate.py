@@ -1,0 +1,44 @@
+"""The job of ``evaluate.py``: the paper's comparison from a composed config."""
+
+from __future__ import annotations
+
+import pandas as pd
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from ctxnet.boxes import BoxStructure
+from ctxnet.jobs.factory import RecognizerFactory, network_params, protocol_config
+from ctxnet.protocol.experiment import run_experiment
+
+
+def run_evaluation(cfg) -> pd.DataFrame:
+    """Every selected subject x classifier x method x fold of ``cfg`` (``conf/evaluate.yaml``).
+
+    Networks named in ``classifiers`` (``ctxnet``: ``networks.ctxnet`` in the config, with
+    the ``encoder`` and ``trainer`` groups) join the scikit-learn models in the same cells;
+    torch is imported only then.
+    """
+    source = instantiate(cfg.data)
+    structure = BoxStructure.from_dict(cfg.structure)
+    extractor = instantiate(cfg.features)
+    protocol = protocol_config(cfg.protocol)
+    # What determines the numbers of a cell; subjects, classifiers and methods may change
+    # between resumed runs (cells are kept per subject, classifier and method).
+    settings = {key: OmegaConf.to_container(cfg[key], resolve=True)
+                for key in ("data", "structure", "features")}
+    settings["data"].pop("subjects", None)
+    networks = {name: node for name, node in (cfg.get("networks") or {}).items()
+                if name in cfg.classifiers}
+    factory = RecognizerFactory({name: network_params(node, cfg.encoder, cfg.trainer)
+                                 for name, node in networks.items()})
+    if networks:
+        settings["networks"] = {
+            name: OmegaConf.to_container(OmegaConf.create(
+                {"model": node, "encoder": cfg.encoder, "trainer": cfg.trainer}), resolve=True)
+            for name, node in networks.items()}
+    return run_experiment(
+        source, structure, extractor, classifiers=list(cfg.classifiers),
+        methods=list(cfg.methods), out_dir=cfg.out_dir, protocol=protocol,
+        make_recognizer=factory, known_classifiers=factory.names, correction=cfg.correction,
+        alpha=cfg.alpha, n_jobs=cfg.n_jobs, settings=settings,
+    )

@@ -1,0 +1,132 @@
+"""The recognizer of a protocol cell, from its names: the factory ``evaluate.py`` passes down.
+
+``ctxnet.protocol`` asks ``make_recognizer(classifier, method, structure, cfg,
+rctx_binding)`` for the unfitted recognizer of a cell and never needs to know which kind
+it scores. :func:`sklearn_recognizer` answers for the paper's base classifiers (Plain,
+RCtx, OCtx over ``svl``, ``svr``, ``nb``, ``nn``, ``rf``); :func:`ctxnet_recognizer` for
+CtxNet (``plain`` -> one head over all classes with the same encoder, ``rctx`` -> the
+subject's RCtx binding, ``octx`` -> ``binding="optimised"`` with the protocol's
+``n_repeats``, ``max_exhaustive``, search parameters, seed and, unless the model config
+sets its own, ``inner_folds``). :class:`RecognizerFactory` is the picklable
+``make_recognizer`` that sends network names to the latter and the rest to the former, so
+parallel folds (``n_jobs > 1``) work too; :attr:`RecognizerFactory.names` are the names it
+knows, checked before any work starts. torch is imported only when a network is built.
+"""
+
+from __future__ import annotations
+
+from ctxnet.protocol import ProtocolConfig
+from ctxnet.recognizers import CLASSIFIERS, ContextRecognizer, PlainRecognizer
+
+#: CtxNetClassifier parameters that may be given as Hydra ``_target_`` nodes.
+_INSTANTIATED = ("encoder", "optimizer", "scheduler", "callbacks")
+
+
+def sklearn_recognizer(classifier, method: str, structure, cfg: ProtocolConfig, rctx_binding):
+    """The recognizer of a cell: Plain, RCtx or OCtx over a scikit-learn base classifier."""
+    common = {"base_estimator": classifier, "selection_ratio": cfg.selection_ratio,
+              "standardize": cfg.standardize, "random_state": cfg.seed}
+    if method == "plain":
+        return PlainRecognizer(**common)
+    binding = tuple(rctx_binding) if method == "rctx" else "optimised"
+    return ContextRecognizer(structure, binding=binding, inner_folds=cfg.inner_folds,
+                             n_repeats=cfg.n_repeats, max_exhaustive=cfg.max_exhaustive,
+                             search_params=cfg.search_params or None, reuse_fits=cfg.reuse,
+                             **common)
+
+
+def ctxnet_recognizer(method: str, structure, cfg: ProtocolConfig, rctx_binding, **params):
+    """The CtxNet recognizer of one protocol cell (``params``: CtxNetClassifier's)."""
+    from ctxnet.models import CtxNetClassifier
+
+    if method == "rctx":
+        binding = tuple(int(c) for c in rctx_binding)
+    else:
+        binding = "plain" if method == "plain" else "optimised"
+    params = dict(params)
+    if params.get("inner_folds") is None:
+        params["inner_folds"] = cfg.inner_folds
+    return CtxNetClassifier(structure=structure, binding=binding, n_repeats=cfg.n_repeats,
+                            max_exhaustive=cfg.max_exhaustive,
+                            search_params=dict(cfg.search_params or {}) or None,
+                            random_state=cfg.seed, **params)
+
+
+class RecognizerFactory:
+    """``make_recognizer`` for the protocol: networks by name, the rest to scikit-learn.
+
+    Parameters
+    ----------
+    networks : dict or None
+        Name (as used in ``classifiers=[...]``) -> CtxNetClassifier parameters
+        (:func:`network_params`).
+    """
+
+    def __init__(self, networks: dict[str, dict] | None = None):
+        self.networks = {name: dict(params) for name, params in (networks or {}).items()}
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every classifier name this factory answers for."""
+        return (*CLASSIFIERS, *self.networks)
+
+    def __call__(self, classifier, method, structure, cfg, rctx_binding):
+        if isinstance(classifier, str) and classifier in self.networks:
+            return ctxnet_recognizer(method, structure, cfg, rctx_binding,
+                                     **self.networks[classifier])
+        return sklearn_recognizer(classifier, method, structure, cfg, rctx_binding)
+
+
+def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None) -> dict:
+    """CtxNetClassifier parameters from the Hydra groups ``model``, ``encoder``, ``trainer``.
+
+    ``model`` holds the classifier's own keys (``_target_`` and ``structure`` dropped;
+    ``optimizer``, ``scheduler`` and ``callbacks`` may be ``_target_``/``_partial_``
+    nodes, instantiated here); ``encoder`` is a ``_target_`` node (an ``nn.Module`` class
+    taking the object shape first, as a partial) or a registry ``name`` with ``params``;
+    ``trainer`` gives ``max_epochs`` and the other :class:`lightning.Trainer` arguments.
+    """
+    params = {k: _instantiated(v) if k in _INSTANTIATED else v
+              for k, v in _plain(model_cfg).items() if k not in ("_target_", "structure")}
+    encoder = _plain(encoder_cfg)
+    if encoder:
+        if "_target_" in encoder:
+            params["encoder"] = _instantiated(encoder)
+            params["encoder_params"] = None
+        else:
+            params["encoder"] = encoder["name"]
+            params["encoder_params"] = encoder.get("params") or None
+    trainer = _plain(trainer_cfg)
+    if trainer:
+        if "max_epochs" in trainer:
+            params["max_epochs"] = trainer.pop("max_epochs")
+        params["trainer_params"] = {**(params.get("trainer_params") or {}), **trainer} or None
+    return params
+
+
+def protocol_config(node) -> ProtocolConfig:
+    """The :class:`ctxnet.protocol.ProtocolConfig` of a ``protocol`` config node."""
+    from hydra.utils import instantiate
+
+    return instantiate(node, search_params=_plain(node.search_params))
+
+
+def _plain(node) -> dict:
+    from omegaconf import OmegaConf
+
+    if node is None:
+        return {}
+    if OmegaConf.is_config(node):
+        return OmegaConf.to_container(node, resolve=True)
+    return dict(node)
+
+
+def _instantiated(value):
+    """A ``_target_`` node (or a list of them) as the object Hydra builds from it."""
+    if isinstance(value, list):
+        return [_instantiated(v) for v in value] or None
+    if isinstance(value, dict) and "_target_" in value:
+        from hydra.utils import instantiate
+
+        return instantiate(value, _convert_="all")
+    return value

@@ -1,0 +1,193 @@
+"""The job of ``train.py``: per subject split, fit, score with the protocol, save.
+
+Every model goes through the protocol's own factories (:func:`ctxnet_recognizer` for
+networks, :func:`~ctxnet.jobs.factory.sklearn_recognizer` for the classical ones), so
+``train.py`` trains exactly what ``evaluate.py`` compares. The held-out split is scored
+like an outer fold: the movement sequences of the structure, ``n_repeats`` draws per
+sequence, SqCov and ZO (Plain on the class sequences of RCtx's binding).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import joblib
+import numpy as np
+import pandas as pd
+
+from ctxnet.boxes import BoxStructure
+from ctxnet.criteria import SequenceDraws, movement_sequences
+from ctxnet.data import stratified_split
+from ctxnet.jobs.factory import (
+    ctxnet_recognizer,
+    network_params,
+    protocol_config,
+    sklearn_recognizer,
+)
+from ctxnet.protocol import check_classes, score_recognizer, subject_inputs
+from ctxnet.recognizers import PlainRecognizer
+
+
+@dataclass
+class ModelSpec:
+    """Which model ``train.py`` trains.
+
+    Attributes
+    ----------
+    name : str
+        ``ctxnet`` (or another network name) or a classical base classifier (``svl``...).
+    network : dict or None
+        CtxNetClassifier parameters for a network; ``None`` for a classical model.
+    pretrain : dict or None
+        LOSO pretraining settings (CtxNetClassifier parameters overriding ``network``
+        for the pretraining run); ``None``: no pretraining.
+    """
+
+    name: str
+    network: dict | None = None
+    pretrain: dict | None = field(default=None)
+
+
+def held_out_scores(structure, recognizer, method, rctx_binding, X_test, y_test, n_repeats,
+                    seed) -> dict:
+    """SqCov, ZO and per-box window accuracy of a fitted recognizer on a held-out split."""
+    draws = SequenceDraws(movement_sequences(structure), n_repeats, seed=[seed, 0])
+    zo, sqcov, _, preds = score_recognizer(structure, recognizer, method, rctx_binding, draws,
+                                           X_test, y_test)
+    if method == "plain":
+        return {"sqcov": sqcov, "zo": zo, "box_accuracy": float(np.mean(preds == y_test))}
+    # Accuracy over (object, box) pairs whose box holds the object's class.
+    hits = total = 0
+    for b, classes in enumerate(recognizer.bound_.box_classes):
+        inside = np.isin(y_test, classes)
+        hits += int((preds[b][inside] == y_test[inside]).sum())
+        total += int(inside.sum())
+    return {"sqcov": sqcov, "zo": zo, "box_accuracy": hits / max(total, 1)}
+
+
+def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, method: str,
+                  protocol, out_dir, test_fraction: float = 0.2, pool=None) -> dict:
+    """Train and score one subject; write its artefacts to ``<out_dir>/<subject>/``.
+
+    Parameters
+    ----------
+    inputs : dict
+        ``{"features": (n, F), "windows": (n, T, C)}`` of the subject.
+    pool : tuple or None
+        ``(inputs, y, subjects)`` of all subjects of the dataset, for LOSO pretraining.
+    """
+    folder = Path(out_dir) / str(subject)
+    folder.mkdir(parents=True, exist_ok=True)
+    y = np.asarray(y)
+    train, test = stratified_split(y, test_fraction, protocol.seed)
+    rctx_binding = structure.sample_bindings(1, seed=protocol.seed)[0]
+    start = time.perf_counter()
+    if spec.network is None:
+        recognizer = sklearn_recognizer(spec.name, method, structure, protocol, rctx_binding)
+        kind = "features"
+    else:
+        from ctxnet.models import loso_pretrain
+
+        recognizer = ctxnet_recognizer(method, structure, protocol, rctx_binding, **spec.network)
+        recognizer.set_params(log_dir=str(folder / "logs"))
+        kind = recognizer.input_kind
+        if spec.pretrain is not None:
+            pool_inputs, pool_y, pool_subjects = pool
+            pre = loso_pretrain(pool_inputs[kind], pool_y, pool_subjects, subject,
+                                **{**spec.network, **spec.pretrain,
+                                   "log_dir": str(folder / "logs" / "pretrain")})
+            recognizer.set_params(pretrained_encoder=pre.encoder_state)
+    X = inputs[kind]
+    recognizer.fit(X[train], y[train])
+    fit_seconds = time.perf_counter() - start
+    scores = held_out_scores(structure, recognizer, method, rctx_binding, X[test], y[test],
+                             protocol.n_repeats, protocol.seed)
+    binding = getattr(recognizer, "binding_", None) if method != "plain" else rctx_binding
+    choice = getattr(recognizer, "choice_", None)
+    row = {"subject": str(subject), "model": spec.name, "method": method,
+           "encoder": recognizer.encoder_name if spec.network is not None else "",
+           "pretrain": "loso" if spec.pretrain is not None else "none",
+           **scores, "binding": "-".join(str(c) for c in binding),
+           "n_evaluations": choice.n_evaluations if choice is not None else 0,
+           "n_train": int(len(train)), "n_test": int(len(test)), "fit_seconds": fit_seconds}
+    if spec.network is not None:
+        from ctxnet.models import plot_curve
+
+        recognizer.set_params(pretrained_encoder=None)  # its weights are in the network now
+        recognizer.save(folder / "model.ckpt")
+        plot_curve(recognizer.history_, folder / "curve.png",
+                   f"{spec.name} ({recognizer.encoder_name}), subject {subject}",
+                   recognizer.best_epoch_)
+        row["best_epoch"] = recognizer.best_epoch_
+    else:
+        joblib.dump(recognizer, folder / "model.joblib")
+    (folder / "metrics.json").write_text(json.dumps(row, indent=2))
+    pd.DataFrame([row]).to_csv(folder / "metrics.csv", index=False)
+    return row
+
+
+def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, protocol,
+                   out_dir, test_fraction: float = 0.2, pool_source=None) -> pd.DataFrame:
+    """:func:`train_subject` for every selected subject; writes ``<out_dir>/metrics.csv``.
+
+    ``pool_source`` (all subjects of the dataset) is read only for LOSO pretraining.
+    """
+    windows = source.windows()
+    check_classes(windows, structure)
+    pool = None
+    if spec.pretrain is not None:
+        everyone = (pool_source or source).windows()
+        parts = [everyone.for_subject(s) for s in everyone.subjects]
+        inputs = [subject_inputs(extractor, p.X) for p in parts]
+        pool = ({kind: np.concatenate([i[kind] for i in inputs]) for kind in inputs[0]},
+                np.concatenate([p.y for p in parts]),
+                np.concatenate([p.subject for p in parts]).astype(str))
+    rows = []
+    for subject in windows.subjects:
+        part = windows.for_subject(subject)
+        inputs = subject_inputs(extractor, part.X)
+        row = train_subject(structure, inputs, part.y, subject, spec, method, protocol,
+                            out_dir, test_fraction, pool)
+        print(f"{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "
+              f"({row['fit_seconds']:.1f} s)", flush=True)
+        rows.append(row)
+    frame = pd.DataFrame(rows)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    frame.to_csv(Path(out_dir) / "metrics.csv", index=False)
+    return frame
+
+
+def model_spec(cfg, choice: str = "ctxnet") -> ModelSpec:
+    """Classical model or network (with its encoder, trainer and pretraining settings).
+
+    ``choice`` is the ``model`` group's option name (``ctxnet``, ``svl``...).
+    """
+    from hydra.utils import get_class
+    from omegaconf import OmegaConf
+
+    if issubclass(get_class(cfg.model._target_), PlainRecognizer):
+        return ModelSpec(cfg.model.base_estimator)
+    pretrain = OmegaConf.to_container(cfg.pretrain, resolve=True)
+    kind = pretrain.pop("name", "none")
+    if kind not in ("none", "loso"):
+        raise ValueError(f"unknown pretrain {kind!r}; choose none or loso")
+    return ModelSpec(choice, network_params(cfg.model, cfg.encoder, cfg.trainer),
+                     pretrain if kind == "loso" else None)
+
+
+def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
+    """The job of ``train.py``: every selected subject of ``cfg``; returns the metrics."""
+    from hydra.utils import instantiate
+
+    spec = model_spec(cfg, model_choice)
+    source = instantiate(cfg.data)
+    # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
+    pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None
+    structure = BoxStructure.from_dict(cfg.structure)
+    extractor = instantiate(cfg.features)
+    return train_subjects(source, structure, extractor, spec, cfg.method,
+                          protocol_config(cfg.protocol), out_dir, cfg.test_fraction,
+                          pool_source)

@@ -1,0 +1,160 @@
+"""The paper's comparison for one subject: outer CV x base classifier x method.
+
+Stratified 10-fold outer cross-validation (seeded). In each fold every method is scored on
+the same draws of test objects (common random numbers, see
+:mod:`ctxnet.criteria.scoring`): Plain on the class sequences of RCtx's binding, as in the
+paper. RCtx draws its feasible binding once per subject from ``seed``, so all folds and
+base classifiers share it. One result row per (classifier, method, fold) *cell*.
+
+With ``reuse=True`` (the default) a fold's box classifiers are fitted once per class set
+and shared by Plain, RCtx and OCtx, and the scaler/selector fits are shared by all base
+classifiers; ``reuse=False`` refits for every binding. Both give identical rows.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.model_selection import StratifiedKFold
+from threadpoolctl import threadpool_limits
+
+from ctxnet.criteria import (
+    SequenceDraws,
+    check_folds,
+    movement_sequences,
+    score_binding,
+    score_plain,
+)
+from ctxnet.protocol.config import ProtocolConfig
+from ctxnet.recognizers import ClassifierBank, PlainRecognizer, PrefixCache
+
+
+def check_classes(windows, structure) -> None:
+    """Clear error when the dataset's classes do not match the structure's."""
+    if len(windows.class_names) != structure.n_classes:
+        raise ValueError(
+            f"data and structure disagree: dataset {windows.dataset!r} has "
+            f"{len(windows.class_names)} classes {windows.class_names}, structure "
+            f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]"
+        )
+
+
+def subject_inputs(extractor, X: np.ndarray) -> dict[str, np.ndarray]:
+    """What the cells of one subject read, by ``input_kind``: features and raw windows.
+
+    The feature extractor is fitted on the subject's own windows, as in the paper.
+    """
+    return {"features": extractor.fit_transform(X), "windows": X}
+
+
+def outer_folds(y: np.ndarray, cfg: ProtocolConfig) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The seeded stratified outer folds (error when a class is too small for them)."""
+    check_folds(y, cfg.n_folds, "outer cross-validation")
+    splitter = StratifiedKFold(cfg.n_folds, shuffle=True, random_state=cfg.seed)
+    return list(splitter.split(np.zeros(len(y)), y))
+
+
+def run_fold(structure, X, y, train, test, fold: int, cells: list[tuple[str, str]],
+             cfg: ProtocolConfig, make_recognizer: Callable) -> list[dict]:
+    """Score the requested (classifier, method) cells of one outer fold.
+
+    Runs with one BLAS/OpenMP thread: the models are small, so thread start-up costs more
+    than it saves (1-NN prediction is about 8x faster), and folds run in parallel instead.
+    """
+    with threadpool_limits(limits=1):
+        return _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer)
+
+
+def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer) -> list[dict]:
+    sequences = movement_sequences(structure)
+    draws = SequenceDraws(sequences, cfg.n_repeats, seed=[cfg.seed, fold])
+    rctx_binding = structure.sample_bindings(1, seed=cfg.seed)[0]
+    y_train, y_test = y[train], y[test]
+    cache = PrefixCache()
+    banks: dict[str, ClassifierBank] = {}
+    rows = []
+    for classifier, method in cells:
+        start = time.perf_counter()
+        recognizer = make_recognizer(classifier, method, structure, cfg, rctx_binding)
+        # Inputs by kind: features for the classical models, raw windows for networks.
+        inputs = X[getattr(recognizer, "input_kind", "features")] if isinstance(X, dict) else X
+        X_train, X_test = inputs[train], inputs[test]
+        if isinstance(recognizer, PlainRecognizer) and cfg.reuse:
+            # Plain, RCtx and OCtx of one classifier share the fold's box classifiers.
+            if classifier not in banks:
+                banks[classifier] = ClassifierBank(
+                    recognizer.base_estimator, X_train, y_train, prefix_cache=cache,
+                    **recognizer.pipeline_params())
+            recognizer.fit(X_train, y_train, bank=banks[classifier], prefix_cache=cache)
+        else:
+            recognizer.fit(X_train, y_train)
+        fit_seconds = time.perf_counter() - start
+        zo, sqcov, binding, _ = score_recognizer(structure, recognizer, method, rctx_binding,
+                                                 draws, X_test, y_test)
+        choice = getattr(recognizer, "choice_", None)
+        rows.append({
+            "classifier": classifier, "method": method, "fold": fold,
+            "sqcov": sqcov, "zo": zo, "seed": cfg.seed,
+            "binding": "-".join(str(c) for c in binding),
+            "fit_seconds": fit_seconds,
+            "n_evaluations": choice.n_evaluations if choice is not None else 0,
+        })
+    return rows
+
+
+def score_recognizer(structure, recognizer, method: str, rctx_binding, draws: SequenceDraws,
+                     X_test, y_test):
+    """ZO, SqCov, binding and predictions of a fitted recognizer on one test part.
+
+    Plain is scored on the class sequences of RCtx's binding (as in the paper) from its
+    predictions; RCtx and OCtx by lookup of their box predictions (a dict box -> array).
+
+    Returns
+    -------
+    zo, sqcov : float
+    binding : tuple of int
+    predictions : ndarray (plain) or dict of ndarray (box predictions)
+    """
+    if method == "plain":
+        preds = recognizer.predict(X_test)
+        zo, sqcov = score_plain(structure, rctx_binding, draws, y_test, preds)
+        return zo, sqcov, tuple(rctx_binding), preds
+    boxes = recognizer.box_predictions(X_test)
+    zo, sqcov = score_binding(structure, recognizer.binding_, draws, y_test, boxes.__getitem__)
+    return zo, sqcov, tuple(recognizer.binding_), boxes
+
+
+def evaluate_subject(structure, X, y, cells: list[tuple[str, str, int]], cfg: ProtocolConfig,
+                     make_recognizer: Callable, n_jobs: int = 1,
+                     on_rows: Callable[[list[dict]], None] | None = None) -> list[dict]:
+    """Run the requested (classifier, method, fold) cells of one subject.
+
+    ``make_recognizer(classifier, method, structure, cfg, rctx_binding)`` gives the
+    unfitted recognizer of a cell (e.g. :class:`ctxnet.jobs.RecognizerFactory`); it must
+    be picklable for ``n_jobs > 1``. The recognizer must offer ``fit(X, y)`` and
+    ``predict(X)``; for ``rctx``/``octx`` also ``binding_`` and ``box_predictions(X)``
+    after fitting (``choice_.n_evaluations`` where it searched), and ``input_kind``
+    (``"features"`` or ``"windows"``) says which input it takes.
+
+    ``X`` is the feature matrix, or a dict of inputs by kind (``{"features": F,
+    "windows": W}``) when some recognizer takes raw windows.
+
+    Folds run in parallel with ``n_jobs`` (results identical for any ``n_jobs``);
+    ``on_rows`` receives each fold's rows as soon as the fold is done, so that a caller can
+    persist finished cells before the next fold ends.
+    """
+    folds = outer_folds(y, cfg)
+    by_fold: dict[int, list[tuple[str, str]]] = {}
+    for classifier, method, fold in cells:
+        by_fold.setdefault(fold, []).append((classifier, method))
+    jobs = (delayed(run_fold)(structure, X, y, *folds[f], f, todo, cfg, make_recognizer)
+            for f, todo in sorted(by_fold.items()))
+    rows = []
+    for fold_rows in Parallel(n_jobs=n_jobs, return_as="generator")(jobs):
+        if on_rows is not None:
+            on_rows(fold_rows)
+        rows += fold_rows
+    return rows

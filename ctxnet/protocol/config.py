@@ -1,0 +1,68 @@
+"""The protocol's settings and the names of its methods, validated before any work."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+METHODS = ("plain", "rctx", "octx")
+
+
+@dataclass
+class ProtocolConfig:
+    """Settings of the protocol (defaults: the paper's).
+
+    Attributes
+    ----------
+    n_folds : int
+        Stratified outer folds.
+    n_repeats : int
+        R: object draws per movement sequence.
+    inner_folds : int
+        OCtx's inner cross-validation on the training part.
+    seed : int
+        Seeds folds, draws, RCtx's binding and every model.
+    selection_ratio : float
+        Share of features kept by mutual-information selection.
+    standardize : bool
+        Scale features before every base classifier.
+    max_exhaustive : int
+        OCtx: exhaustive search up to this many feasible bindings, else the EA.
+    search_params : dict
+        Parameters of the evolutionary algorithm (:class:`ctxnet.boxes.EAParams`).
+    reuse : bool
+        Fit each box class set once per training part (identical results, much faster).
+    """
+
+    n_folds: int = 10
+    n_repeats: int = 20
+    inner_folds: int = 3
+    seed: int = 0
+    selection_ratio: float = 0.5
+    standardize: bool = True
+    max_exhaustive: int = 5000
+    search_params: dict[str, Any] = field(default_factory=dict)
+    reuse: bool = True
+
+
+def check_methods(methods: Iterable[str], classifiers: Iterable[str],
+                  known_classifiers: Iterable[str]) -> None:
+    """Clear errors for unknown method or classifier names.
+
+    Examples
+    --------
+    >>> check_methods(["plain", "octx"], ["svl"], ["svl", "rf"])
+    >>> check_methods(["octx"], ["svm"], ["svl", "rf"])
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown classifier 'svm'; choose from svl, rf
+    """
+    known_classifiers = tuple(known_classifiers)
+    for m in methods:
+        if m not in METHODS:
+            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+    for c in classifiers:
+        if c not in known_classifiers:
+            raise ValueError(f"unknown classifier {c!r}; choose from "
+                             f"{', '.join(known_classifiers)}")
