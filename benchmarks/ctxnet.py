@@ -35,18 +35,18 @@ from omegaconf import OmegaConf
 # Run as a script, this file (benchmarks/ctxnet.py) would shadow the package `ctxnet`.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
-from ctxnet.boxes import BoxStructure  # noqa: E402
-from ctxnet.conf import CONF_DIR  # noqa: E402
-from ctxnet.data import ContractionIntensity  # noqa: E402
-from ctxnet.features import DWTFeatures  # noqa: E402
-from ctxnet.jobs import (  # noqa: E402
+from ctxnet.boxes import BoxStructure
+from ctxnet.conf import CONF_DIR
+from ctxnet.data import ContractionIntensity
+from ctxnet.features import DWTFeatures
+from ctxnet.jobs import (
     RecognizerFactory,
     ctxnet_recognizer,
     network_params,
     protocol_config,
 )
-from ctxnet.models import CtxNetClassifier, loso_pretrain  # noqa: E402
-from ctxnet.protocol import evaluate_subject, outer_folds, subject_inputs  # noqa: E402
+from ctxnet.models import CtxNetClassifier, loso_pretrain
+from ctxnet.protocol import evaluate_subject, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
 CLASSES = [2, 3, 4, 5, 6, 7]

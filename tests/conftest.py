@@ -6,9 +6,12 @@ from pathlib import Path
 
 import pytest
 
+import ctxnet.jobs  # noqa: F401  (registers the structured configs the groups build on)
+from ctxnet.conf import CONF_DIR
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
-CONF = REPO / "conf"
+CONF = CONF_DIR
 
 
 def shared_path(*parts: str) -> Path:

@@ -70,3 +70,76 @@ def test_summary_main_job():
     assert rows[0]["feature_shape"] == (6 * 2 * 4, 192)
     text = format_summary(source.name, source.fs, list(rows[0]["counts"]), rows)
     assert "| A2 | 8 | 8 | 8 | 8 | 8 | 8 | 48 x 1000 x 8 | 48 x 192 |" in text
+
+
+# -- one set of defaults: the configs hold the code's own defaults ----------------------------
+def test_ctxnet_model_config_equals_the_wrapper_defaults():
+    from ctxnet.jobs import network_params
+    from ctxnet.models import CtxNetClassifier
+
+    node = composed("train").model
+    defaults = CtxNetClassifier().get_params()
+    params = network_params(node)
+    assert params, "conf/model/ctxnet.yaml sets no parameter"
+    for key, value in params.items():
+        assert key in defaults, f"conf/model/ctxnet.yaml: {key} is no CtxNetClassifier parameter"
+        if key == "optimizer":  # a Hydra partial of the default class, without arguments
+            assert value.func is defaults[key] and not value.args and not value.keywords
+        else:
+            assert value == defaults[key], f"conf/model/ctxnet.yaml: {key}={value!r}, " \
+                                           f"the wrapper's default is {defaults[key]!r}"
+
+
+def test_trainer_config_equals_the_training_defaults():
+    from ctxnet.models import TrainSettings
+    from ctxnet.models.training import TRAINER_DEFAULTS
+
+    trainer = dict(composed("train", ["trainer=default"]).trainer)
+    trainer.pop("enable_progress_bar")  # train.py turns the bar on
+    expected = {k: v for k, v in TRAINER_DEFAULTS.items() if k != "enable_progress_bar"}
+    assert trainer == {"max_epochs": TrainSettings.max_epochs, **expected}
+    with initialize_config_dir(config_dir=str(CONF / "trainer"), version_base="1.3"):
+        assert dict(compose(config_name="default")) == {
+            "max_epochs": TrainSettings.max_epochs, **TRAINER_DEFAULTS}
+
+
+def test_protocol_and_detector_configs_equal_their_dataclasses():
+    from dataclasses import asdict
+
+    from ctxnet.online import DetectorConfig
+    from ctxnet.protocol import ProtocolConfig
+
+    protocol = instantiate(composed().protocol, search_params={})
+    assert protocol == ProtocolConfig()
+    detector = composed("replay").online.detector
+    assert dict(detector) == asdict(DetectorConfig())
+
+
+@pytest.mark.parametrize("override, key", [("protocol.n_folds=ten", "n_folds"),
+                                           ("protocol.reuse=maybe", "reuse"),
+                                           ("protocol.n_fold=3", "n_fold")])
+def test_a_wrong_protocol_setting_fails_at_composition_naming_the_key(override, key):
+    from hydra.errors import ConfigCompositionException
+
+    with pytest.raises(ConfigCompositionException, match=key):
+        composed(overrides=[override])
+
+
+def test_a_wrong_online_setting_fails_at_composition_naming_the_key():
+    from hydra.errors import ConfigCompositionException
+
+    with pytest.raises(ConfigCompositionException, match="on_ratio"):
+        composed("replay", ["online.detector.on_ratio=high"])
+    with pytest.raises(ConfigCompositionException, match="reject_below"):
+        composed("replay", ["online.controller.reject_below=often"])
+
+
+def test_every_data_config_shares_the_selection_defaults():
+    shared = {"subjects", "classes", "n_channels", "step_ms", "nonfinite"}
+    for name in DATA:
+        text = (CONF / "data" / f"{name}.yaml").read_text()
+        assert "/data_selection@_here_: default" in text
+        assert not any(f"\n{key}:" in text for key in shared - {"n_channels"}), name
+        cfg = composed(overrides=[f"data={name}", "data.root=/x"] if "synthetic" not in name
+                       else [f"data={name}"])
+        assert shared <= set(cfg.data), name

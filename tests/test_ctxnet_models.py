@@ -4,7 +4,9 @@ checkpoints and LOSO pretraining (tiny synthetic data, 1-3 epochs)."""
 from __future__ import annotations
 
 import pickle
+from functools import partial
 
+import lightning as L
 import numpy as np
 import pytest
 import torch
@@ -18,6 +20,7 @@ from ctxnet.features import DWTFeatures
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer
 from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, build_network
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
+from ctxnet.models.encoders import MLPEncoder
 from ctxnet.models.heads import mask_logits
 from ctxnet.models.network import InputScaler, remask
 from ctxnet.models.octx import choose_binding_masked, inner_splits
@@ -149,7 +152,7 @@ def test_reloaded_checkpoint_predicts_identically(structure, data, tmp_path, enc
     again = CtxNetClassifier.load(clf.save(tmp_path / "model.ckpt"))
     assert torch.equal(again.box_logits(X), clf.box_logits(X))
     np.testing.assert_array_equal(again.predict(X), clf.predict(X))
-    assert again.binding_ == clf.binding_ and again.get_params()["encoder"] == encoder
+    assert again.binding_ == clf.binding_ and again.encoder_name == encoder
     if binding == "optimised":
         assert again.choice_ == clf.choice_
 
@@ -276,3 +279,44 @@ def test_unknown_monitor_is_refused(data):
     part = one_subject(data)
     with pytest.raises(ValueError, match="monitor must be one of"):
         small(binding="plain", monitor="val_f1").fit(part["features"], part["y"])
+
+
+class CountEpochs(L.Callback):
+    """A user callback: counts the epochs of every training it is given to."""
+
+    epochs = 0
+
+    def on_train_epoch_end(self, trainer, pl_module):
+        CountEpochs.epochs += 1
+
+
+def test_encoder_optimizer_scheduler_and_callbacks_as_config(structure, data, tmp_path):
+    """What Hydra's _target_/_partial_ nodes give: classes and partials, used as given."""
+    part = one_subject(data)
+    seen_lr = []
+
+    class RecordLR(L.Callback):
+        def on_train_epoch_start(self, trainer, pl_module):
+            seen_lr.append(trainer.optimizers[0].param_groups[0]["lr"])
+
+    CountEpochs.epochs = 0
+    clf = CtxNetClassifier(
+        structure, encoder=partial(MLPEncoder, hidden=[16]), binding="random", max_epochs=3,
+        patience=None, lr=0.01, optimizer=partial(torch.optim.SGD, momentum=0.5),
+        scheduler=partial(torch.optim.lr_scheduler.StepLR, step_size=1, gamma=0.5),
+        callbacks=[CountEpochs, RecordLR]).fit(part["features"], part["y"])
+    assert CountEpochs.epochs == 3 and seen_lr == pytest.approx([0.01, 0.005, 0.0025])
+    assert clf.encoder_name == "mlp" and clf.input_kind == "features"
+    assert clf.network_.encoder.out_dim == 16
+    again = CtxNetClassifier.load(clf.save(tmp_path / "m.ckpt"))  # the partial survives a file
+    assert torch.equal(again.box_logits(part["features"]), clf.box_logits(part["features"]))
+    assert again.encoder.func is MLPEncoder and again.encoder.keywords == {"hidden": [16]}
+
+
+def test_an_encoder_class_needs_an_input_kind():
+    class Bare(torch.nn.Module):
+        def __init__(self, input_shape):
+            super().__init__()
+
+    with pytest.raises(ValueError, match="input_kind"):
+        _ = CtxNetClassifier(encoder=Bare).input_kind
