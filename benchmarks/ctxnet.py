@@ -125,7 +125,8 @@ def ctxnet_rows(structure, parts, targets, inputs, encoder, pretrain, overrides,
             subject_params["pretrained_encoder"] = pre.encoder_state
         cells = [("ctxnet", "octx", f) for f in folds]
         rows = evaluate_subject(structure, inputs[subject], part.y, cells, protocol,
-                                RecognizerFactory({"ctxnet": subject_params}), n_jobs=n_jobs)
+                                RecognizerFactory({"ctxnet": subject_params}), n_jobs=n_jobs,
+                                subject=subject, groups=part.repetition)
         frame = pd.DataFrame(rows).assign(subject=subject, encoder=encoder,
                                           pretrain="loso" if pretrain else "none")
         cache.mkdir(parents=True, exist_ok=True)
@@ -152,7 +153,8 @@ def baseline_rows(structure, parts, inputs, classifiers, folds, n_jobs, path,
         if not file.exists():
             cells = [(c, "octx", f) for c in classifiers for f in folds]
             rows = evaluate_subject(structure, inputs[subject]["features"], part.y, cells,
-                                    protocol, RecognizerFactory(), n_jobs=n_jobs)
+                                    protocol, RecognizerFactory(), n_jobs=n_jobs,
+                                    subject=subject, groups=part.repetition)
             cache.mkdir(parents=True, exist_ok=True)
             pd.DataFrame(rows).assign(subject=subject).to_csv(file, index=False)
         frames.append(pd.read_csv(file))

@@ -157,7 +157,8 @@ def test_octx_inner_cv_never_sees_the_outer_test_fold(structure):
         return rec.set_params(base_estimator=RecordingClassifier())
 
     RecordingClassifier.seen = []
-    rows = run_fold(structure, X, y, train, test, 0, [("rec", "octx")], cfg, make)
+    rows = run_fold(structure, X, y, train, test, 0, [("rec", "octx")], cfg, make,
+                    structure.sample_bindings(1, seed=0)[0])
     assert rows[0]["n_evaluations"] == structure.n_feasible()
     seen = set(RecordingClassifier.seen)
     assert seen, "the recording classifier was trained"

@@ -17,13 +17,16 @@ methods: [plain, rctx, octx]         # numbered 1, 2, 3 in the tables
 n_jobs: 1                            # outer folds in parallel (results identical)
 correction: holm                     # FWER correction (statsmodels name): holm, hommel, ...
 alpha: 0.05
-out_dir: outputs/evaluate/${hydra:runtime.choices.data}-${hydra:runtime.choices.structure}
+report_only: false                   # true: build results.csv/tables/plots from out_dir's cells
+out_dir: outputs/evaluate/${hydra:runtime.choices.data}-${hydra:runtime.choices.structure}-${protocol.cv}
 
 
 hydra:
   run:
     dir: ${out_dir}
   sweep:
-    dir: multirun/evaluate
+    # Sharded runs (-m subjects=[S1],[S2],...) all write their cells into the one out_dir;
+    # each job's own log goes here. Then: python evaluate.py ... report_only=true
+    dir: multirun/evaluate/${now:%Y-%m-%d_%H-%M-%S}
   job:
     chdir: false

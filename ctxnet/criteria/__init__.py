@@ -11,14 +11,13 @@ scikit-learn one and CtxNet's) and the protocol use one objective:
 
 from ctxnet.criteria.metrics import first_error_positions, sequence_scores, zo_sqcov
 from ctxnet.criteria.scoring import SequenceDraws, score_binding, score_plain
-from ctxnet.criteria.search import BindingChoice, check_folds, inner_draws, search_binding
+from ctxnet.criteria.search import BindingChoice, inner_draws, search_binding
 from ctxnet.criteria.sequences import Step, format_sequence, movement_sequences, step_classes
 
 __all__ = [
     "BindingChoice",
     "SequenceDraws",
     "Step",
-    "check_folds",
     "first_error_positions",
     "format_sequence",
     "inner_draws",

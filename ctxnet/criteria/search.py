@@ -53,27 +53,6 @@ class BindingChoice:
     n_fits: int
 
 
-def check_folds(y: np.ndarray, n_folds: int, what: str) -> None:
-    """Clear error when a class has fewer windows than folds.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> check_folds(np.array([0, 0, 1, 1]), 2, "outer cross-validation")
-    >>> check_folds(np.array([0, 0, 1]), 2, "outer cross-validation")  # doctest: +ELLIPSIS
-    Traceback (most recent call last):
-    ...
-    ValueError: outer cross-validation: class(es) {1: 1} have fewer windows than the 2 folds ...
-    """
-    classes, counts = np.unique(y, return_counts=True)
-    few = {int(c): int(n) for c, n in zip(classes, counts, strict=True) if n < n_folds}
-    if few:
-        raise ValueError(
-            f"{what}: class(es) {few} have fewer windows than the {n_folds} folds "
-            "(window counts per class shown); lower the number of folds or add data"
-        )
-
-
 def inner_draws(structure, n_repeats: int, seed: int, n_parts: int) -> list[SequenceDraws]:
     """The common random numbers of every inner part ``k``: seeded by ``(seed, k)``."""
     sequences = movement_sequences(structure)

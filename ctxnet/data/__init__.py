@@ -12,8 +12,15 @@ from ctxnet.data.folder import FolderDataset
 from ctxnet.data.recording import Recording, Windows, cut_windows, ms_to_samples, window_recordings
 from ctxnet.data.signalset3 import Signalset3, write_signalset3_layout
 from ctxnet.data.source import Source
-from ctxnet.data.splits import stratified_split
+from ctxnet.data.splits import (
+    CV_MODES,
+    check_folds,
+    kfold_splits,
+    repetition_folds,
+    stratified_split,
+)
 from ctxnet.data.synthetic import SyntheticEMG
+from ctxnet.data.threedc import ThreeDC
 
 __all__ = [
     "AuthorsCSV",
@@ -24,10 +31,15 @@ __all__ = [
     "Signalset3",
     "Source",
     "SyntheticEMG",
+    "ThreeDC",
     "Windows",
     "cut_windows",
     "ms_to_samples",
     "stratified_split",
+    "CV_MODES",
+    "check_folds",
+    "kfold_splits",
+    "repetition_folds",
     "window_recordings",
     "write_signalset3_layout",
 ]

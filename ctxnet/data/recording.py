@@ -63,6 +63,9 @@ class Windows:
     subject, force, trial : ndarray of shape (n_windows,), object
         Group metadata per window; ``trial`` is unique per (subject, class, force, trial)
         recording, so it can serve as a grouping variable for leave-trial-out splits.
+    repetition : ndarray of shape (n_windows,), object
+        The source's repetition (trial) label alone, shared by every class and force level
+        recorded in that repetition: the groups of repetition-wise validation.
     class_names : list of str
     fs : float
     """
@@ -76,6 +79,11 @@ class Windows:
     fs: float
     dataset: str = ""
     channel_names: list[str] = field(default_factory=list)
+    repetition: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.repetition is None:  # one repetition per recording when none is known
+            self.repetition = self.trial
 
     def __len__(self) -> int:
         return int(self.y.shape[0])
@@ -94,6 +102,7 @@ class Windows:
             subject=self.subject[mask],
             force=self.force[mask],
             trial=self.trial[mask],
+            repetition=self.repetition[mask],
         )
 
     def for_subject(self, subject: str) -> Windows:
@@ -174,7 +183,7 @@ def window_recordings(
     step = step_samples or window_samples
     if window_samples < 1 or step < 1:
         raise DataError(f"dataset {dataset!r}: window and step must be positive samples")
-    parts, ys, subjects, forces, trials = [], [], [], [], []
+    parts, ys, subjects, forces, trials, repetitions = [], [], [], [], [], []
     for rec, label in zip(recordings, labels, strict=True):
         if rec.n_samples < window_samples:
             raise DataError(
@@ -188,12 +197,14 @@ def window_recordings(
         subjects += [rec.subject] * n
         forces += [rec.force] * n
         trials += [f"{rec.subject}/{rec.code}/{rec.force}/{rec.trial}"] * n
+        repetitions += [str(rec.trial)] * n
     return Windows(
         X=np.ascontiguousarray(np.concatenate(parts), dtype=np.float64),
         y=np.concatenate(ys),
         subject=np.asarray(subjects, dtype=object),
         force=np.asarray(forces, dtype=object),
         trial=np.asarray(trials, dtype=object),
+        repetition=np.asarray(repetitions, dtype=object),
         class_names=list(class_names),
         fs=float(fs),
         dataset=dataset,

@@ -8,7 +8,7 @@ from omegaconf import OmegaConf
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.jobs.factory import RecognizerFactory, network_params, protocol_config
-from ctxnet.protocol.experiment import run_experiment
+from ctxnet.protocol.experiment import describe_missing, report, run_experiment
 
 
 def run_evaluation(cfg) -> pd.DataFrame:
@@ -16,7 +16,9 @@ def run_evaluation(cfg) -> pd.DataFrame:
 
     Networks named in ``classifiers`` (``ctxnet``: ``networks.ctxnet`` in the config, with
     the ``encoder`` and ``trainer`` groups) join the scikit-learn models in the same cells;
-    torch is imported only then.
+    torch is imported only then. With ``report_only=true`` nothing is fitted: results.csv,
+    the tables and plots are built from the cells in ``out_dir`` (e.g. after a sweep over
+    subjects) and the cells still missing are listed.
     """
     source = instantiate(cfg.data)
     structure = BoxStructure.from_dict(cfg.structure)
@@ -36,6 +38,15 @@ def run_evaluation(cfg) -> pd.DataFrame:
             name: OmegaConf.to_container(OmegaConf.create(
                 {"model": node, "encoder": cfg.encoder, "trainer": cfg.trainer}), resolve=True)
             for name, node in networks.items()}
+    if cfg.get("report_only", False):
+        results, missing = report(source, structure, classifiers=list(cfg.classifiers),
+                                  methods=list(cfg.methods), out_dir=cfg.out_dir,
+                                  protocol=protocol, correction=cfg.correction, alpha=cfg.alpha,
+                                  settings=settings)
+        if missing:
+            print(f"{len(missing)} planned cell(s) missing from {cfg.out_dir} (the tables "
+                  f"cover the {len(results)} that exist):\n{describe_missing(missing)}")
+        return results
     return run_experiment(
         source, structure, extractor, classifiers=list(cfg.classifiers),
         methods=list(cfg.methods), out_dir=cfg.out_dir, protocol=protocol,

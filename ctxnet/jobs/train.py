@@ -28,6 +28,7 @@ from ctxnet.jobs.factory import (
     sklearn_recognizer,
 )
 from ctxnet.protocol import check_classes, score_recognizer, subject_inputs
+from ctxnet.protocol.cells import subject_rctx_binding
 from ctxnet.recognizers import PlainRecognizer
 
 
@@ -69,7 +70,8 @@ def held_out_scores(structure, recognizer, method, rctx_binding, X_test, y_test,
 
 
 def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, method: str,
-                  protocol, out_dir, test_fraction: float = 0.2, pool=None) -> dict:
+                  protocol, out_dir, test_fraction: float = 0.2, pool=None,
+                  groups=None) -> dict:
     """Train and score one subject; write its artefacts to ``<out_dir>/<subject>/``.
 
     Parameters
@@ -78,12 +80,17 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
         ``{"features": (n, F), "windows": (n, T, C)}`` of the subject.
     pool : tuple or None
         ``(inputs, y, subjects)`` of all subjects of the dataset, for LOSO pretraining.
+    groups : array-like or None
+        Each window's repetition; used with ``protocol.cv=repetitions``.
     """
     folder = Path(out_dir) / str(subject)
     folder.mkdir(parents=True, exist_ok=True)
     y = np.asarray(y)
-    train, test = stratified_split(y, test_fraction, protocol.seed)
-    rctx_binding = structure.sample_bindings(1, seed=protocol.seed)[0]
+    # Repetition-wise (protocol.cv=repetitions): whole repetitions are held out, and every
+    # split inside the fit keeps repetitions together too.
+    groups = None if protocol.cv == "windows" or groups is None else np.asarray(groups)
+    train, test = stratified_split(y, test_fraction, protocol.seed, groups)
+    rctx_binding = subject_rctx_binding(structure, protocol.seed, subject)
     start = time.perf_counter()
     if spec.network is None:
         recognizer = sklearn_recognizer(spec.name, method, structure, protocol, rctx_binding)
@@ -101,7 +108,7 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
                                    "log_dir": str(folder / "logs" / "pretrain")})
             recognizer.set_params(pretrained_encoder=pre.encoder_state)
     X = inputs[kind]
-    recognizer.fit(X[train], y[train])
+    recognizer.fit(X[train], y[train], **({} if groups is None else {"groups": groups[train]}))
     fit_seconds = time.perf_counter() - start
     scores = held_out_scores(structure, recognizer, method, rctx_binding, X[test], y[test],
                              protocol.n_repeats, protocol.seed)
@@ -150,7 +157,7 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
         part = windows.for_subject(subject)
         inputs = subject_inputs(extractor, part.X)
         row = train_subject(structure, inputs, part.y, subject, spec, method, protocol,
-                            out_dir, test_fraction, pool)
+                            out_dir, test_fraction, pool, groups=part.repetition)
         print(f"{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "
               f"({row['fit_seconds']:.1f} s)", flush=True)
         rows.append(row)

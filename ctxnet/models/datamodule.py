@@ -98,15 +98,19 @@ class WindowDataModule(L.LightningDataModule):
         Seeds the split and the shuffling.
     log_scale : bool
         See :class:`Standardizer`.
+    groups : array-like or None
+        The windows' repetitions: whole repetitions are held out (repetition-wise).
     """
 
-    def __init__(self, X, y, val_fraction=0.2, batch_size=64, seed=0, log_scale=False):
+    def __init__(self, X, y, val_fraction=0.2, batch_size=64, seed=0, log_scale=False,
+                 groups=None):
         super().__init__()
         self.X, self.y = np.asarray(X), np.asarray(y, dtype=np.int64)
         self.val_fraction = val_fraction
         self.batch_size = int(batch_size)
         self.seed = int(seed)
-        self.train_index, self.val_index = stratified_split(self.y, val_fraction, self.seed)
+        self.train_index, self.val_index = stratified_split(self.y, val_fraction, self.seed,
+                                                            groups)
         self.scaler = Standardizer.fit(self.X[self.train_index], log_scale)
 
     def _dataset(self, index: np.ndarray) -> TensorDataset:

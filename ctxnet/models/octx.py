@@ -30,29 +30,30 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
-from sklearn.model_selection import StratifiedKFold
 
-from ctxnet.criteria import BindingChoice, check_folds, inner_draws, search_binding
-from ctxnet.data import stratified_split
+from ctxnet.criteria import BindingChoice, inner_draws, search_binding
+from ctxnet.data import kfold_splits, stratified_split
 from ctxnet.models.heads import box_masks, masked_argmax
 
 
-def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int):
-    """The (train, validation) index pairs of the selection (see the module docstring)."""
+def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int,
+                 groups=None):
+    """The (train, validation) index pairs of the selection (see the module docstring).
+
+    ``groups`` (the windows' repetitions) keeps every repetition on one side.
+    """
     if inner_folds <= 1:
-        train, val = stratified_split(y, val_fraction, seed)
+        train, val = stratified_split(y, val_fraction, seed, groups)
         if not len(val):
             raise ValueError("OCtx needs validation objects: set val_fraction > 0 or "
                              "inner_folds >= 2")
         return [(train, val)]
-    check_folds(y, inner_folds, "CtxNet OCtx inner cross-validation")
-    splitter = StratifiedKFold(inner_folds, shuffle=True, random_state=seed)
-    return list(splitter.split(np.zeros(len(y)), y))
+    return kfold_splits(y, inner_folds, seed, "CtxNet OCtx inner cross-validation", groups)
 
 
 def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_folds=1,
                           val_fraction=0.2, n_repeats=20, random_state=0, max_exhaustive=5000,
-                          search_params=None) -> BindingChoice:
+                          search_params=None, groups=None) -> BindingChoice:
     """The binding maximising inner SqCov, scored through one shared head per inner fold.
 
     Parameters
@@ -60,10 +61,13 @@ def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_fold
     structure : BoxStructure
     X, y : the training part
     train_logits : callable
-        ``train_logits(X_train, y_train, X_val, fold) -> (n_val, C)`` all-class logits of a
-        network trained on ``X_train`` only.
+        ``train_logits(X_train, y_train, X_val, fold, groups_train) -> (n_val, C)``
+        all-class logits of a network trained on ``X_train`` only (``groups_train``: its
+        repetitions, for its own validation split, or ``None``).
     inner_folds, val_fraction : see :func:`inner_splits`
     n_repeats, random_state, max_exhaustive, search_params : as for the sklearn OCtx.
+    groups : array-like or None
+        The windows' repetitions: every split repetition-wise.
 
     Returns
     -------
@@ -73,8 +77,11 @@ def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_fold
     class_sets = sorted(structure.class_sets())
     masks = box_masks(class_sets, structure.n_classes)
     lookups, y_val = [], []
-    for k, (train, val) in enumerate(inner_splits(y, inner_folds, val_fraction, random_state)):
-        logits = torch.as_tensor(np.asarray(train_logits(X[train], y[train], X[val], k)))
+    splits = inner_splits(y, inner_folds, val_fraction, random_state, groups)
+    for k, (train, val) in enumerate(splits):
+        inner_groups = None if groups is None else np.asarray(groups)[train]
+        logits = torch.as_tensor(np.asarray(train_logits(X[train], y[train], X[val], k,
+                                                         inner_groups)))
         preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)
         lookups.append({s: preds[:, i] for i, s in enumerate(class_sets)}.__getitem__)
         y_val.append(y[val])

@@ -218,15 +218,16 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
 
 
 def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
-                  settings: TrainSettings, stage: str = "final") -> TrainResult:
+                  settings: TrainSettings, stage: str = "final", groups=None) -> TrainResult:
     """Fit ``network`` on one training part (inner split for early stopping) and return it.
 
-    ``stage`` names the run in logs (``final``, ``select0``, ...). The Standardizer fitted
+    ``stage`` names the run in logs (``final``, ``select0``, ...); ``groups`` (the windows'
+    repetitions) makes the validation split repetition-wise. The Standardizer fitted
     on the inner training split is copied into the network.
     """
     start = time.perf_counter()
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
-                            log_scale=settings.log_scale)
+                            log_scale=settings.log_scale, groups=groups)
     network.scaler.set(data.scaler)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
                           settings.max_epochs, settings.noise, settings.gain,

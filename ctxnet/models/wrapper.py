@@ -193,7 +193,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             scheduler=self.scheduler, callbacks=self.callbacks, seed=stage_seed,
             trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
 
-    def _train(self, X, y, masks, weights, per_box_mean, stage, seed, head=None):
+    def _train(self, X, y, masks, weights, per_box_mean, stage, seed, head=None, groups=None):
         network = build_network(self.encoder, self.encoder_params, X.shape[1:],
                                 head or self.head, masks)
         if self.pretrained_encoder is not None:
@@ -201,10 +201,15 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             if isinstance(state, (str, Path)):
                 state = torch.load(state, map_location="cpu", weights_only=True)
             network.encoder.load_state_dict(state)
-        return train_network(network, X, y, weights, per_box_mean, self._settings(seed), stage)
+        return train_network(network, X, y, weights, per_box_mean, self._settings(seed), stage,
+                             groups)
 
-    def fit(self, X, y):
-        """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``."""
+    def fit(self, X, y, groups=None):
+        """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``.
+
+        ``groups`` (each window's repetition) makes every split of the fit repetition-wise:
+        OCtx's inner folds and the early-stopping validation split of every training.
+        """
         X = self._check_X(X, reset=True)
         y = column_or_1d(y, warn=True)
         check_classification_targets(y)
@@ -213,6 +218,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             raise ValueError("CtxNetClassifier takes integer class labels 0..C-1 (the "
                              f"structure's classes), got {np.unique(y)[:5].tolist()}")
         y = y.astype(np.int64)
+        groups = None if groups is None else column_or_1d(groups)
         if isinstance(self.binding, str) and self.binding not in self.binding_modes:
             raise ValueError(f"binding must be one of {self.binding_modes} or a tuple, "
                              f"not {self.binding!r}")
@@ -226,30 +232,32 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         seed = int(self.random_state)
         self._selection_networks = []
         with reproducible(seed, quiet=self.log_dir is None):
-            self._bind(structure, self._resolve_binding(structure, X, y))
+            self._bind(structure, self._resolve_binding(structure, X, y, groups=groups))
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
-            self._fit_final(X, y, masks, weights, per_box_mean, seed)
+            self._fit_final(X, y, masks, weights, per_box_mean, seed, groups)
         del self._selection_networks, self._all_classes
         self.input_shape_ = tuple(int(s) for s in X.shape[1:])
         self.n_features_in_ = int(np.prod(self.input_shape_))
         self.reset()
         return self
 
-    def _choose_binding(self, structure, X, y):
+    def _choose_binding(self, structure, X, y, groups=None):
         return choose_binding_masked(
             structure, X, y, self._selection_logits(self._all_classes, int(self.random_state)),
             inner_folds=3 if self.inner_folds is None else int(self.inner_folds),
             val_fraction=float(self.val_fraction),
             n_repeats=int(self.n_repeats), random_state=int(self.random_state),
-            max_exhaustive=int(self.max_exhaustive), search_params=self.search_params)
+            max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,
+            groups=groups)
 
-    def _fit_final(self, X, y, masks, weights, per_box_mean, seed) -> None:
+    def _fit_final(self, X, y, masks, weights, per_box_mean, seed, groups=None) -> None:
         """The final network(s), each with its own seed and validation split."""
         n = int(self.n_members)
         results = [self._train(X, y, masks, weights, per_box_mean,
-                               "final" if n == 1 else f"final{m}", seed + 1000 * m)
+                               "final" if n == 1 else f"final{m}", seed + 1000 * m,
+                               groups=groups)
                    for m in range(n)]
         members = [r.network for r in results]
         self.member_heads_ = [self.head] * n
@@ -262,10 +270,10 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
 
     def _selection_logits(self, all_classes, seed):
         """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold."""
-        def train_logits(X_train, y_train, X_val, fold):
+        def train_logits(X_train, y_train, X_val, fold, groups=None):
             ones = torch.ones(1)
             result = self._train(X_train, y_train, all_classes, ones, True, f"select{fold}",
-                                 seed + 1 + fold, head="shared")
+                                 seed + 1 + fold, head="shared", groups=groups)
             self._selection_networks.append(result.network)
             return _logits(result.network, X_val, masked=False)[:, 0, :]
         return train_logits

@@ -1,10 +1,12 @@
 """The paper's comparison for one subject: outer CV x base classifier x method.
 
-Stratified 10-fold outer cross-validation (seeded). In each fold every method is scored on
-the same draws of test objects (common random numbers, see
+Outer cross-validation: the paper's stratified 10-fold over windows (seeded), or one fold
+per repetition (``cv=repetitions``, every inner split grouped the same way). In each fold
+every method is scored on the same draws of test objects (common random numbers, see
 :mod:`ctxnet.criteria.scoring`): Plain on the class sequences of RCtx's binding, as in the
-paper. RCtx draws its feasible binding once per subject from ``seed``, so all folds and
-base classifiers share it. One result row per (classifier, method, fold) *cell*.
+paper. RCtx draws its feasible binding per subject from ``(seed, subject)``, so all folds
+and base classifiers of a subject share it. One result row per (classifier, method, fold)
+*cell*.
 
 With ``reuse=True`` (the default) a fold's box classifiers are fitted once per class set
 and shared by Plain, RCtx and OCtx, and the scaler/selector fits are shared by all base
@@ -14,20 +16,15 @@ classifiers; ``reuse=False`` refits for every binding. Both give identical rows.
 from __future__ import annotations
 
 import time
+import zlib
 from collections.abc import Callable
 
 import numpy as np
 from joblib import Parallel, delayed
-from sklearn.model_selection import StratifiedKFold
 from threadpoolctl import threadpool_limits
 
-from ctxnet.criteria import (
-    SequenceDraws,
-    check_folds,
-    movement_sequences,
-    score_binding,
-    score_plain,
-)
+from ctxnet.criteria import SequenceDraws, movement_sequences, score_binding, score_plain
+from ctxnet.data import check_folds, kfold_splits, repetition_folds
 from ctxnet.protocol.config import ProtocolConfig
 from ctxnet.recognizers import ClassifierBank, PlainRecognizer, PrefixCache
 
@@ -50,29 +47,65 @@ def subject_inputs(extractor, X: np.ndarray) -> dict[str, np.ndarray]:
     return {"features": extractor.fit_transform(X), "windows": X}
 
 
-def outer_folds(y: np.ndarray, cfg: ProtocolConfig) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The seeded stratified outer folds (error when a class is too small for them)."""
-    check_folds(y, cfg.n_folds, "outer cross-validation")
-    splitter = StratifiedKFold(cfg.n_folds, shuffle=True, random_state=cfg.seed)
-    return list(splitter.split(np.zeros(len(y)), y))
+def outer_folds(y: np.ndarray, cfg: ProtocolConfig,
+                groups=None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The outer folds of ``cfg.cv`` (error when a class is too small for them).
+
+    ``windows`` (the paper's): ``n_folds`` seeded stratified folds of the windows.
+    ``repetitions``: one fold per repetition in ``groups`` (each window's repetition), all
+    its windows of every class and force level in the test part; ``n_folds`` is unused.
+    """
+    if cfg.cv == "repetitions":
+        if groups is None:
+            raise ValueError("protocol.cv=repetitions needs each window's repetition "
+                             "(the source's trial); none was given")
+        folds = repetition_folds(groups, y)
+        for train, _ in folds:
+            check_folds(y[train], 1 if cfg.inner_folds < 2 else cfg.inner_folds,
+                        "repetition-wise inner cross-validation", np.asarray(groups)[train])
+        return folds
+    return kfold_splits(y, cfg.n_folds, cfg.seed, "outer cross-validation")
+
+
+def subject_rctx_binding(structure, seed: int, subject) -> tuple[int, ...]:
+    """RCtx's random binding of one subject: drawn from ``(seed, subject)``.
+
+    The same for every fold and base classifier of the subject, different between
+    subjects, so the RCtx result does not rest on a single draw.
+
+    Examples
+    --------
+    >>> from ctxnet.boxes import BoxStructure
+    >>> from ctxnet.conf import CONF_DIR
+    >>> s = BoxStructure.from_yaml(CONF_DIR / "structure" / "signalset3.yaml")
+    >>> subject_rctx_binding(s, 0, "S1") == subject_rctx_binding(s, 0, "S1")
+    True
+    """
+    key = zlib.crc32(str(subject).encode())  # stable across runs (unlike hash())
+    return tuple(int(c) for c in structure.sample_bindings(1, seed=[int(seed), key])[0])
 
 
 def run_fold(structure, X, y, train, test, fold: int, cells: list[tuple[str, str]],
-             cfg: ProtocolConfig, make_recognizer: Callable) -> list[dict]:
+             cfg: ProtocolConfig, make_recognizer: Callable, rctx_binding,
+             groups=None) -> list[dict]:
     """Score the requested (classifier, method) cells of one outer fold.
 
-    Runs with one BLAS/OpenMP thread: the models are small, so thread start-up costs more
-    than it saves (1-NN prediction is about 8x faster), and folds run in parallel instead.
+    ``groups`` (each window's repetition; with ``cv=repetitions``) makes every inner split
+    of the fits repetition-wise. Runs with one BLAS/OpenMP thread: the models are small,
+    so thread start-up costs more than it saves (1-NN prediction is about 8x faster), and
+    folds run in parallel instead.
     """
     with threadpool_limits(limits=1):
-        return _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer)
+        return _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer,
+                         rctx_binding, groups)
 
 
-def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer) -> list[dict]:
+def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer, rctx_binding,
+              groups) -> list[dict]:
     sequences = movement_sequences(structure)
     draws = SequenceDraws(sequences, cfg.n_repeats, seed=[cfg.seed, fold])
-    rctx_binding = structure.sample_bindings(1, seed=cfg.seed)[0]
     y_train, y_test = y[train], y[test]
+    fit_groups = {} if groups is None else {"groups": np.asarray(groups)[train]}
     cache = PrefixCache()
     banks: dict[str, ClassifierBank] = {}
     rows = []
@@ -88,9 +121,10 @@ def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer) -
                 banks[classifier] = ClassifierBank(
                     recognizer.base_estimator, X_train, y_train, prefix_cache=cache,
                     **recognizer.pipeline_params())
-            recognizer.fit(X_train, y_train, bank=banks[classifier], prefix_cache=cache)
+            recognizer.fit(X_train, y_train, bank=banks[classifier], prefix_cache=cache,
+                           **fit_groups)
         else:
-            recognizer.fit(X_train, y_train)
+            recognizer.fit(X_train, y_train, **fit_groups)
         fit_seconds = time.perf_counter() - start
         zo, sqcov, binding, _ = score_recognizer(structure, recognizer, method, rctx_binding,
                                                  draws, X_test, y_test)
@@ -128,7 +162,8 @@ def score_recognizer(structure, recognizer, method: str, rctx_binding, draws: Se
 
 
 def evaluate_subject(structure, X, y, cells: list[tuple[str, str, int]], cfg: ProtocolConfig,
-                     make_recognizer: Callable, n_jobs: int = 1,
+                     make_recognizer: Callable, n_jobs: int = 1, *, subject="",
+                     groups=None,
                      on_rows: Callable[[list[dict]], None] | None = None) -> list[dict]:
     """Run the requested (classifier, method, fold) cells of one subject.
 
@@ -140,17 +175,22 @@ def evaluate_subject(structure, X, y, cells: list[tuple[str, str, int]], cfg: Pr
     (``"features"`` or ``"windows"``) says which input it takes.
 
     ``X`` is the feature matrix, or a dict of inputs by kind (``{"features": F,
-    "windows": W}``) when some recognizer takes raw windows.
+    "windows": W}``) when some recognizer takes raw windows. ``subject`` seeds RCtx's
+    binding (:func:`subject_rctx_binding`); ``groups`` holds each window's repetition
+    (needed for ``cfg.cv == "repetitions"``).
 
     Folds run in parallel with ``n_jobs`` (results identical for any ``n_jobs``);
     ``on_rows`` receives each fold's rows as soon as the fold is done, so that a caller can
     persist finished cells before the next fold ends.
     """
-    folds = outer_folds(y, cfg)
+    folds = outer_folds(y, cfg, groups)
+    rctx = subject_rctx_binding(structure, cfg.seed, subject)
+    fit_groups = groups if cfg.cv == "repetitions" else None
     by_fold: dict[int, list[tuple[str, str]]] = {}
     for classifier, method, fold in cells:
         by_fold.setdefault(fold, []).append((classifier, method))
-    jobs = (delayed(run_fold)(structure, X, y, *folds[f], f, todo, cfg, make_recognizer)
+    jobs = (delayed(run_fold)(structure, X, y, *folds[f], f, todo, cfg, make_recognizer, rctx,
+                              fit_groups)
             for f, todo in sorted(by_fold.items()))
     rows = []
     for fold_rows in Parallel(n_jobs=n_jobs, return_as="generator")(jobs):

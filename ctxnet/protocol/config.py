@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
+
+from ctxnet.data import CV_MODES, repetition_folds
 
 METHODS = ("plain", "rctx", "octx")
 
@@ -33,6 +36,9 @@ class ProtocolConfig:
         Parameters of the evolutionary algorithm (:class:`ctxnet.boxes.EAParams`).
     reuse : bool
         Fit each box class set once per training part (identical results, much faster).
+    cv : {"windows", "repetitions"}
+        ``windows``: the paper's window-level stratified folds; ``repetitions``: one outer
+        fold per repetition, every inner split grouped by repetition too.
     """
 
     n_folds: int = 10
@@ -44,6 +50,20 @@ class ProtocolConfig:
     max_exhaustive: int = 5000
     search_params: dict[str, Any] = field(default_factory=dict)
     reuse: bool = True
+    cv: str = "windows"
+
+    def __post_init__(self):
+        if self.cv not in CV_MODES:
+            raise ValueError(f"protocol.cv must be one of {CV_MODES}, not {self.cv!r}")
+
+    def n_outer_folds(self, groups=None, y=None) -> int:
+        """Number of outer folds: ``n_folds``, or the repetitions in ``groups`` that hold
+        every class of ``y`` (see :func:`ctxnet.data.repetition_folds`)."""
+        if self.cv == "repetitions":
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # said once, when the folds are cut
+                return len(repetition_folds(groups, y))
+        return int(self.n_folds)
 
 
 def check_methods(methods: Iterable[str], classifiers: Iterable[str],

@@ -45,7 +45,7 @@ def atomic_write(path: Path, text: str) -> None:
 class CellStore:
     """Finished cells of one output folder."""
 
-    def __init__(self, out_dir: Path, settings: dict):
+    def __init__(self, out_dir: Path, settings: dict, write: bool = True):
         self.root = Path(out_dir) / "cells"
         run_file = Path(out_dir) / "run.json"
         text = json.dumps(settings, indent=2, sort_keys=True, default=str)
@@ -54,7 +54,8 @@ class CellStore:
                 f"{run_file}: this out_dir holds results of other settings; choose another "
                 "out_dir or delete it to start again"
             )
-        atomic_write(run_file, text)
+        if write:  # concurrent jobs of one sweep write the same text: atomic, either wins
+            atomic_write(run_file, text)
 
     def path(self, subject: str, classifier: str, method: str, fold: int) -> Path:
         return self.root / str(subject) / f"{classifier}__{method}__{fold:02d}.json"
@@ -71,6 +72,11 @@ class CellStore:
         return pd.DataFrame(rows, columns=COLUMNS)
 
 
+def planned_folds(protocol: ProtocolConfig, part) -> list[int]:
+    """The outer folds of one subject's windows ``part``."""
+    return list(range(protocol.n_outer_folds(part.repetition, part.y)))
+
+
 def run_experiment(source, structure, extractor, *, classifiers, methods, out_dir,
                    protocol: ProtocolConfig, make_recognizer: Callable, known_classifiers,
                    correction="holm", alpha=0.05, n_jobs=1, settings: dict | None = None,
@@ -79,16 +85,19 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
 
     ``make_recognizer`` gives the recognizer of a cell (see
     :func:`ctxnet.protocol.cells.evaluate_subject`); ``known_classifiers`` are the names it
-    answers for, checked with the methods before any work starts.
+    answers for, checked with the methods before any work starts. Several processes may
+    run disjoint subjects into one ``out_dir`` at once (cells and ``run.json`` are written
+    atomically); :func:`report` then builds the outputs from every cell there.
     """
     check_methods(methods, classifiers, known_classifiers)
     windows = source.windows()
     check_classes(windows, structure)
     out = Path(out_dir)
     store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)})
-    plan = {s: [(c, m, f) for c in classifiers for m in methods for f in range(protocol.n_folds)
+    folds = {s: planned_folds(protocol, windows.for_subject(s)) for s in windows.subjects}
+    plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]
                 if not store.done(s, c, m, f)] for s in windows.subjects}
-    total = len(windows.subjects) * len(classifiers) * len(methods) * protocol.n_folds
+    total = len(classifiers) * len(methods) * sum(len(f) for f in folds.values())
     bar = tqdm(total=total, desc="cells", unit="cell", disable=not progress)
     bar.update(total - sum(len(todo) for todo in plan.values()))
     for subject, todo in plan.items():
@@ -104,11 +113,49 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
             bar.update(len(rows))
 
         evaluate_subject(structure, X, np.asarray(part.y), todo, protocol, make_recognizer,
-                         n_jobs=n_jobs, on_rows=persist)
+                         n_jobs=n_jobs, on_rows=persist, subject=subject,
+                         groups=np.asarray(part.repetition))
     bar.close()
     results = ordered(store.collect(), windows.subjects, classifiers, methods)
     write_outputs(results, structure, methods, out, correction, alpha, windows.dataset)
     return results
+
+
+def report(source, structure, *, classifiers, methods, out_dir, protocol: ProtocolConfig,
+           correction="holm", alpha=0.05, settings: dict | None = None) -> tuple[pd.DataFrame,
+                                                                                 list]:
+    """Build results.csv, the tables and plots from the cells in ``out_dir`` (no fitting).
+
+    For a run sharded over processes or cluster jobs. ``run.json`` must hold the same
+    settings; the cells the selection plans but ``out_dir`` lacks are returned (and
+    printed), the outputs are written from the cells that exist.
+    """
+    out = Path(out_dir)
+    if not (out / "run.json").exists():
+        raise ValueError(f"{out}: no run.json, so no comparison was run into this out_dir")
+    store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)}, write=False)
+    windows = source.windows()  # the fold plan needs the windows (no features are computed)
+    subjects = windows.subjects
+    missing = [(s, c, m, f) for s in subjects
+               for f in planned_folds(protocol, windows.for_subject(s))
+               for c in classifiers for m in methods if not store.done(s, c, m, f)]
+    results = store.collect()
+    results = results[results.classifier.isin(classifiers) & results.method.isin(methods)]
+    if results.empty:
+        raise ValueError(f"{out}: no finished cell of classifiers {list(classifiers)} and "
+                         f"methods {list(methods)}")
+    results = ordered(results.reset_index(drop=True), subjects, classifiers, methods)
+    write_outputs(results, structure, methods, out, correction, alpha, source.name)
+    return results, missing
+
+
+def describe_missing(missing: list) -> str:
+    """One line per subject with missing cells (``S3: 30 of the planned cells``)."""
+    by_subject: dict[str, list] = {}
+    for s, c, m, f in missing:
+        by_subject.setdefault(s, []).append(f"{c}/{m}/{f}")
+    return "\n".join(f"  {s}: {len(cells)} missing ({', '.join(cells[:6])}"
+                     f"{', ...' if len(cells) > 6 else ''})" for s, cells in by_subject.items())
 
 
 def ordered(results: pd.DataFrame, subjects, classifiers, methods) -> pd.DataFrame:

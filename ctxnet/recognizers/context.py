@@ -40,11 +40,13 @@ class PlainRecognizer(ClassifierMixin, BaseEstimator):
         self.random_state = random_state
 
     def fit(self, X, y, bank: ClassifierBank | None = None,
-            prefix_cache: PrefixCache | None = None):
+            prefix_cache: PrefixCache | None = None, groups=None):
         """Fit on features ``X`` and classes ``y``.
 
         ``bank`` (fitted box classifiers of this training part) and ``prefix_cache`` let the
         protocol share fits between methods and classifiers; users leave them out.
+        ``groups`` (each window's repetition) makes every inner split repetition-wise; a
+        single classifier has none, so Plain ignores it.
         """
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
@@ -114,14 +116,18 @@ class ContextRecognizer(BoxRecognizerMixin, PlainRecognizer):
         self.reuse_fits = reuse_fits
 
     def fit(self, X, y, bank: ClassifierBank | None = None,
-            prefix_cache: PrefixCache | None = None):
-        """Fit on features ``X`` and classes ``y`` (``bank``, ``prefix_cache``: as for Plain)."""
+            prefix_cache: PrefixCache | None = None, groups=None):
+        """Fit on features ``X`` and classes ``y`` (``bank``, ``prefix_cache``: as for Plain).
+
+        ``groups`` (each window's repetition) makes OCtx's inner folds repetition-wise.
+        """
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
         structure = as_structure(self.structure)
         check_class_range(y, structure)
         self.structure_ = structure
-        self._bind(structure, self._resolve_binding(structure, X, y, prefix_cache=prefix_cache))
+        self._bind(structure, self._resolve_binding(structure, X, y, prefix_cache=prefix_cache,
+                                                    groups=groups))
         bank = bank or ClassifierBank(self.base_estimator, X, y, prefix_cache=prefix_cache,
                                       **self.pipeline_params())
         self.classifiers_ = {b: bank.pipeline(classes)
@@ -131,13 +137,13 @@ class ContextRecognizer(BoxRecognizerMixin, PlainRecognizer):
         self.reset()
         return self
 
-    def _choose_binding(self, structure, X, y, prefix_cache=None):
+    def _choose_binding(self, structure, X, y, prefix_cache=None, groups=None):
         return choose_binding(
             structure, self.base_estimator, X, y, inner_folds=self.inner_folds,
             n_repeats=self.n_repeats, random_state=self.random_state,
             max_exhaustive=self.max_exhaustive, search_params=self.search_params,
             pipeline_params=self.pipeline_params(), prefix_cache=prefix_cache,
-            reuse=self.reuse_fits,
+            reuse=self.reuse_fits, groups=groups,
         )
 
     def predict_box(self, box: int, X) -> np.ndarray:

@@ -10,26 +10,26 @@ without fitting again.
 
 from __future__ import annotations
 
-from sklearn.model_selection import StratifiedKFold
-
-from ctxnet.criteria import BindingChoice, check_folds, inner_draws, search_binding
+from ctxnet.criteria import BindingChoice, inner_draws, search_binding
+from ctxnet.data import kfold_splits
 from ctxnet.recognizers.bank import ClassifierBank, PrefixCache, array_key
 
 
 def choose_binding(structure, base_estimator, X, y, *, inner_folds=3, n_repeats=20,
                    random_state=0, max_exhaustive=5000, search_params=None,
-                   pipeline_params=None, prefix_cache=None, reuse=True) -> BindingChoice:
+                   pipeline_params=None, prefix_cache=None, reuse=True,
+                   groups=None) -> BindingChoice:
     """The binding maximising inner-CV SqCov (see the module docstring).
 
     ``reuse=False`` refits every box classifier for every binding: the slow reference the
-    protocol benchmark compares with; both give the same binding and score.
+    protocol benchmark compares with; both give the same binding and score. ``groups``
+    (the windows' repetitions) makes the inner folds repetition-wise.
     """
-    check_folds(y, inner_folds, "OCtx inner cross-validation")
     pipeline_params = dict(pipeline_params or {})
     cache = prefix_cache if prefix_cache is not None else PrefixCache()
-    splitter = StratifiedKFold(inner_folds, shuffle=True, random_state=random_state)
     banks, lookups, y_val = [], [], []
-    for train, test in splitter.split(X, y):
+    for train, test in kfold_splits(y, inner_folds, random_state,
+                                    "OCtx inner cross-validation", groups):
         bank = ClassifierBank(base_estimator, X[train], y[train],
                               prefix_cache=cache if reuse else None, memoise=reuse,
                               **pipeline_params)

@@ -15,3 +15,5 @@ standardize: true
 max_exhaustive: 5000 # OCtx: exhaustive search up to this many feasible bindings, else EA
 search_params: {}    # evolutionary-algorithm parameters (ctxnet.boxes.EAParams)
 reuse: true          # fit each box class set once per training part (results identical)
+cv: windows          # windows (the paper's window-level folds) | repetitions (one fold per
+                     # repetition; every inner split grouped by repetition too)
