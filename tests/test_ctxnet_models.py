@@ -195,7 +195,7 @@ def test_masked_selection_finds_the_best_binding(structure):
     y = np.repeat(np.arange(6), 12)
     X = np.arange(len(y), dtype=float)[:, None]  # an object is its index
 
-    def train_logits(X_train, y_train, X_val, fold):
+    def train_logits(X_train, y_train, X_val, fold, groups=None):
         y_val = y[X_val[:, 0].astype(int)]
         logits = np.eye(6)[y_val]
         logits[y_val == 0, 1] = 2.0

@@ -151,3 +151,28 @@ def test_ctxnet_joins_the_baselines_in_one_results_file(tmp_path):
                 == by.loc[("ctxnet", "rctx", fold), "binding"])
     assert (results[results.method == "octx"].n_evaluations == 160).all()
     assert "| CtxNet |" in (out / "tables.md").read_text()
+
+
+def test_a_sharded_multirun_and_the_report_give_the_single_run_tables(first_run, tmp_path):
+    """Jobs over disjoint subjects into one out_dir, then report_only: the same tables."""
+    out = tmp_path / "sharded"
+    evaluate("-m", *SMALL, "subjects=[A1],[A2]", "hydra/launcher=joblib",
+             "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={tmp_path / 'sweep'}", f"out_dir={out}")
+    assert sorted(p.name for p in (out / "cells").iterdir()) == ["A1", "A2"]
+    assert len(list(out.glob("run.json"))) == 1
+    (out / "tables.md").unlink()
+    evaluate(*SMALL, "report_only=true", f"out_dir={out}")
+    for name in ("tables.md", "tables.tex"):
+        assert (out / name).read_bytes() == (first_run / name).read_bytes(), name
+    pd.testing.assert_frame_equal(numbers(pd.read_csv(out / "results.csv")),
+                                  numbers(pd.read_csv(first_run / "results.csv")))
+    # A missing cell is named; the tables cover the cells that exist.
+    next((out / "cells" / "A2").glob("nb__octx__*.json")).unlink()
+    proc = evaluate(*SMALL, "report_only=true", f"out_dir={out}")
+    assert "1 planned cell(s) missing" in proc.stdout and "A2: 1 missing (nb/octx/" in proc.stdout
+    assert len(pd.read_csv(out / "results.csv")) == len(pd.read_csv(first_run / "results.csv")) - 1
+
+
+def test_report_only_needs_a_run(tmp_path):
+    proc = evaluate(*SMALL, "report_only=true", f"out_dir={tmp_path / 'none'}", check=False)
+    assert proc.returncode != 0 and "no run.json" in proc.stderr

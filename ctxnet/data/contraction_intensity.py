@@ -11,7 +11,7 @@ from functools import partial
 
 from ctxnet.data.errors import DataError
 from ctxnet.data.io import natural_key, read_csv_matrix
-from ctxnet.data.source import Entry, Source, require_root
+from ctxnet.data.source import Entry, PublishedSource, require_root
 
 CLASSES = [
     (1, "No Movement"),
@@ -26,7 +26,7 @@ LEVELS = ("Light", "Medium", "Hard")
 _FILE = re.compile(r"^(S\d+)_([A-Za-z]+)_C(\d+)_R(\d+)\.csv$")
 
 
-class ContractionIntensity(Source):
+class ContractionIntensity(PublishedSource):
     """Reader of the Contraction Intensity dataset; see the module docstring for the layout.
 
     Parameters
@@ -39,17 +39,8 @@ class ContractionIntensity(Source):
 
     name = "contraction_intensity"
     default_forces = LEVELS
-
-    def __init__(self, root=None, **selection):
-        super().__init__(**selection)
-        self.root = root
-
-    @property
-    def fs(self) -> float:
-        return 1000.0
-
-    def class_catalogue(self):
-        return list(CLASSES)
+    sampling_rate = 1000.0
+    catalogue = CLASSES
 
     def index(self) -> list[Entry]:
         root = require_root(

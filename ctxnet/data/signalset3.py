@@ -18,7 +18,7 @@ import scipy.io
 
 from ctxnet.data.errors import DataError
 from ctxnet.data.io import natural_key
-from ctxnet.data.source import Entry, Source, require_root
+from ctxnet.data.source import Entry, PublishedSource, require_root
 
 CLASSES = [
     ("Th", "thumb flexion"),
@@ -45,22 +45,13 @@ def read_trial_mat(path: Path, variable: str) -> np.ndarray:
     return np.asarray(content[variable], dtype=np.float64)
 
 
-class Signalset3(Source):
+class Signalset3(PublishedSource):
     """Reader of the original signalset-3 ``.mat`` files; layout in the module docstring."""
 
     name = "signalset3"
     default_forces = ("low",)
-
-    def __init__(self, root=None, **selection):
-        super().__init__(**selection)
-        self.root = root
-
-    @property
-    def fs(self) -> float:
-        return FS
-
-    def class_catalogue(self):
-        return list(CLASSES)
+    sampling_rate = FS
+    catalogue = CLASSES
 
     def index(self) -> list[Entry]:
         root = require_root(

@@ -254,5 +254,27 @@ class Source:
         return out
 
 
+class PublishedSource(Source):
+    """A published dataset read from a root folder: fixed sampling rate and class catalogue.
+
+    Subclasses set ``sampling_rate``, ``catalogue`` (the (code, name) pairs) and
+    :meth:`index`.
+    """
+
+    sampling_rate: float = 1000.0
+    catalogue: Sequence[tuple[int | str, str]] = ()
+
+    def __init__(self, root=None, **selection):
+        super().__init__(**selection)
+        self.root = root
+
+    @property
+    def fs(self) -> float:
+        return float(self.sampling_rate)
+
+    def class_catalogue(self):
+        return list(self.catalogue)
+
+
 def _digits(name: str) -> str:
     return "".join(ch for ch in name if ch.isdigit())

@@ -20,7 +20,7 @@ import numpy as np
 from ctxnet.data.errors import DataError
 from ctxnet.data.io import natural_key, read_csv_matrix
 from ctxnet.data.recording import ms_to_samples
-from ctxnet.data.source import Entry, Source, require_root
+from ctxnet.data.source import Entry, PublishedSource, require_root
 
 CLASSES = [
     (0, "No Motion"),
@@ -50,7 +50,7 @@ def read_3dc_file(path) -> np.ndarray:
     return signal
 
 
-class ThreeDC(Source):
+class ThreeDC(PublishedSource):
     """Reader of the 3DC dataset; see the module docstring for the layout.
 
     Parameters
@@ -62,17 +62,11 @@ class ThreeDC(Source):
     """
 
     name = "threedc"
+    sampling_rate = 1000.0
+    catalogue = CLASSES
 
     def __init__(self, root=None, n_channels=N_CHANNELS, **selection):
-        super().__init__(n_channels=n_channels, **selection)
-        self.root = root
-
-    @property
-    def fs(self) -> float:
-        return 1000.0
-
-    def class_catalogue(self):
-        return list(CLASSES)
+        super().__init__(root, n_channels=n_channels, **selection)
 
     def index(self) -> list[Entry]:
         root = require_root(

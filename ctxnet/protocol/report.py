@@ -34,9 +34,16 @@ def _label(name: str) -> str:
 
 
 def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05) -> pd.DataFrame:
-    """One row per (subject, classifier, criterion, method): mean, std, marks."""
+    """One row per (subject, classifier, criterion, method): mean, std, marks.
+
+    The tests are paired over folds: where some cells are missing (a partial report), a
+    block uses the folds that every present method has.
+    """
     rows = []
     for (subject, clf), part in results.groupby(["subject", "classifier"], sort=False):
+        present = [set(part.fold[part.method == m]) for m in methods]
+        common = set.intersection(*[f for f in present if f]) if any(present) else set()
+        part = part[part.fold.isin(common)]
         for crit in CRITERIA:
             values = {m: part[part.method == m].sort_values("fold")[crit].to_numpy()
                       for m in methods}

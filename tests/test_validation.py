@@ -1,0 +1,139 @@
+"""Repetition-wise validation: no recording on both sides of any split, outer or inner.
+
+A *recording* is one (subject, class, force, repetition) file (``Windows.trial``); with
+``protocol.cv=repetitions`` the outer folds, OCtx's inner folds and CtxNet's validation
+splits keep every repetition (and so every recording) on one side. The paper's window CV
+does split recordings: neighbouring windows of one recording fall on both sides.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ctxnet.models.datamodule as datamodule
+import ctxnet.models.octx as models_octx
+import ctxnet.recognizers.octx as recognizers_octx
+from ctxnet.boxes import BoxStructure
+from ctxnet.data import SyntheticEMG, kfold_splits, stratified_split
+from ctxnet.features import DWTFeatures
+from ctxnet.jobs import RecognizerFactory
+from ctxnet.models import CtxNetClassifier
+from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds
+from ctxnet.protocol.cells import subject_rctx_binding
+from ctxnet.recognizers import ContextRecognizer
+from tests.conftest import CONF
+
+
+@pytest.fixture(scope="module")
+def part():
+    source = SyntheticEMG(n_subjects=2, n_trials=4, trial_seconds=2.5, forces=["low", "med"])
+    return source.windows().for_subject("A1")
+
+
+@pytest.fixture(scope="module")
+def structure():
+    return BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+
+
+def split_recordings(part, train, test) -> set:
+    return set(part.trial[train]) & set(part.trial[test])
+
+
+def test_outer_folds_leave_whole_repetitions_out(part):
+    reps = ProtocolConfig(cv="repetitions")
+    folds = outer_folds(part.y, reps, part.repetition)
+    assert len(folds) == 4 == reps.n_outer_folds(part.repetition, part.y)
+    for k, (train, test) in enumerate(folds):
+        assert set(part.repetition[test]) == {str(k + 1)}  # every class and force of it
+        assert not split_recordings(part, train, test)
+        assert set(part.y[test]) == set(range(6)) and set(part.force[test]) == {"low", "med"}
+    windows = outer_folds(part.y, ProtocolConfig(n_folds=4))
+    assert all(split_recordings(part, *fold) for fold in windows)  # the paper's CV does
+
+
+def test_inner_splits_keep_repetitions_together(part):
+    for train, test in kfold_splits(part.y, 3, 0, "inner", part.repetition):
+        assert not set(part.repetition[train]) & set(part.repetition[test])
+    train, held = stratified_split(part.y, 0.2, 0, part.repetition)
+    assert len(held) and not set(part.repetition[train]) & set(part.repetition[held])
+    with pytest.raises(ValueError, match="fewer repetitions than the 5 folds"):
+        kfold_splits(part.y, 5, 0, "OCtx inner cross-validation", part.repetition)
+
+
+def spy(monkeypatch, module, name, calls):
+    original = getattr(module, name)
+
+    def recorded(*args, **kwargs):
+        out = original(*args, **kwargs)
+        calls.append((args, kwargs, out))
+        return out
+
+    monkeypatch.setattr(module, name, recorded)
+
+
+def assert_grouped(calls, groups):
+    assert calls, "the split was not made"
+    for args, kwargs, out in calls:
+        given = kwargs.get("groups", args[-1] if len(args) >= 4 else None)
+        assert given is not None, "a split inside the fit ignored the repetitions"
+        g = np.asarray(given)
+        pairs = out if isinstance(out, list) else [out]
+        for train, test in pairs:
+            assert not set(g[train]) & set(g[test])
+
+
+def test_octx_inner_folds_are_repetition_wise(part, structure, monkeypatch):
+    X = DWTFeatures().fit_transform(part.X)
+    calls = []
+    spy(monkeypatch, recognizers_octx, "kfold_splits", calls)
+    ContextRecognizer(structure, "nb", binding="optimised", n_repeats=3).fit(
+        X, part.y, groups=part.repetition)
+    assert_grouped(calls, part.repetition)
+
+
+def test_ctxnet_selection_and_early_stopping_splits_are_repetition_wise(part, structure,
+                                                                        monkeypatch):
+    X = DWTFeatures().fit_transform(part.X)
+    folds, vals = [], []
+    spy(monkeypatch, models_octx, "kfold_splits", folds)
+    spy(monkeypatch, datamodule, "stratified_split", vals)
+    CtxNetClassifier(structure, encoder_params={"hidden": [8]}, binding="optimised",
+                     inner_folds=3, max_epochs=1, n_repeats=3).fit(X, part.y,
+                                                                   groups=part.repetition)
+    assert_grouped(folds, part.repetition)
+    assert len(vals) == 4  # three selection trainings and the final one
+    assert_grouped(vals, None)
+
+
+def test_the_protocol_passes_repetitions_to_every_fit(part, structure):
+    X = DWTFeatures().fit_transform(part.X)
+    seen = []
+
+    class Spy(RecognizerFactory):
+        def __call__(self, classifier, method, structure, cfg, rctx_binding):
+            rec = super().__call__(classifier, method, structure, cfg, rctx_binding)
+            fit = rec.fit
+
+            def fit_and_record(X, y, groups=None, **kwargs):
+                seen.append(groups)
+                return fit(X, y, groups=groups, **kwargs)
+
+            rec.fit = fit_and_record
+            return rec
+
+    cfg = ProtocolConfig(cv="repetitions", n_repeats=3)
+    rows = evaluate_subject(structure, X, part.y, [("nb", "octx", 0), ("nb", "rctx", 1)], cfg,
+                            Spy(), subject="A1", groups=part.repetition)
+    assert len(rows) == 2 and all(g is not None for g in seen)
+    assert set(seen[0]) == {"2", "3", "4"} and set(seen[1]) == {"1", "3", "4"}
+
+
+def test_rctx_is_drawn_per_subject(structure):
+    bindings = {s: subject_rctx_binding(structure, 0, s) for s in ("S1", "S2", "S3", "S4")}
+    assert len(set(bindings.values())) > 1
+    assert bindings["S1"] == subject_rctx_binding(structure, 0, "S1")
+    assert subject_rctx_binding(structure, 1, "S1") != bindings["S1"] or \
+        subject_rctx_binding(structure, 2, "S1") != bindings["S1"]
+    for binding in bindings.values():
+        assert binding in set(structure.feasible_bindings())
