@@ -60,9 +60,10 @@ def outer_folds(y: np.ndarray, cfg: ProtocolConfig,
             raise ValueError("protocol.cv=repetitions needs each window's repetition "
                              "(the source's trial); none was given")
         folds = repetition_folds(groups, y)
-        for train, _ in folds:
-            check_folds(y[train], 1 if cfg.inner_folds < 2 else cfg.inner_folds,
-                        "repetition-wise inner cross-validation", np.asarray(groups)[train])
+        if cfg.inner_folds >= 2:  # OCtx's inner folds must fit into each training part
+            for train, _ in folds:
+                check_folds(y[train], cfg.inner_folds, "repetition-wise inner cross-validation",
+                            np.asarray(groups)[train])
         return folds
     return kfold_splits(y, cfg.n_folds, cfg.seed, "outer cross-validation")
 
