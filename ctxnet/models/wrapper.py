@@ -219,9 +219,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                              f"structure's classes), got {np.unique(y)[:5].tolist()}")
         y = y.astype(np.int64)
         groups = None if groups is None else column_or_1d(groups)
-        if isinstance(self.binding, str) and self.binding not in self.binding_modes:
-            raise ValueError(f"binding must be one of {self.binding_modes} or a tuple, "
-                             f"not {self.binding!r}")
+        self._check_binding_mode()  # before the structure, which "plain" may lack
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:

@@ -84,10 +84,8 @@ class BoxRecognizerMixin:
         """
         self.choice_ = None
         binding = self.binding
+        self._check_binding_mode()
         if isinstance(binding, str):
-            if binding not in self.binding_modes:
-                raise ValueError(f"binding must be one of {self.binding_modes} or a tuple, "
-                                 f"not {binding!r}")
             if binding == "random":
                 return structure.sample_bindings(1, seed=int(self.random_state))[0]
             if binding == "optimised":
@@ -95,6 +93,12 @@ class BoxRecognizerMixin:
                 return self.choice_.binding
             return None
         return tuple(int(c) for c in binding)
+
+    def _check_binding_mode(self) -> None:
+        """Clear error for a binding that is neither a known mode nor a tuple."""
+        if isinstance(self.binding, str) and self.binding not in self.binding_modes:
+            raise ValueError(f"binding must be one of {self.binding_modes} or a tuple, "
+                             f"not {self.binding!r}")
 
     def _bind(self, structure: BoxStructure | None, binding) -> None:
         """Set ``bound_`` and ``binding_`` (both ``None`` without boxes)."""
