@@ -195,19 +195,19 @@ def test_masked_selection_finds_the_best_binding(structure):
     y = np.repeat(np.arange(6), 12)
     X = np.arange(len(y), dtype=float)[:, None]  # an object is its index
 
-    def train_logits(X_train, y_train, X_val, fold, groups=None):
-        y_val = y[X_val[:, 0].astype(int)]
+    def train_logits(train, val, fold):
+        y_val = y[X[val, 0].astype(int)]
         logits = np.eye(6)[y_val]
         logits[y_val == 0, 1] = 2.0
         return logits
 
-    choice = choose_binding_masked(structure, X, y, train_logits, inner_folds=3, n_repeats=5)
+    choice = choose_binding_masked(structure, y, train_logits, inner_folds=3, n_repeats=5)
     draws = [SequenceDraws(movement_sequences(structure), 5, seed=[0, k]) for k in range(3)]
 
     def brute(binding):  # the same objective, computed without the lookup tables
         scores = []
         for k, (train, val) in enumerate(inner_splits(y, 3, 0.2, 0)):
-            logits = train_logits(X[train], y[train], X[val], k)
+            logits = train_logits(train, val, k)
             box_classes = structure.box_classes(binding)
 
             def predict_box(b, logits=logits, box_classes=box_classes):

@@ -4,7 +4,8 @@
 # protocol on the held-out split; writes <out_dir>/<subject>/{model.ckpt|model.joblib,
 # metrics.json, metrics.csv, curve.png} and <out_dir>/metrics.csv.
 # Sweeps: python train.py -m encoder=mlp,cnn1d,tcn (joblib, local) or add
-# hydra/launcher=submitit_slurm (SLURM; see conf/hydra/launcher/submitit_slurm.yaml).
+# hydra/launcher=submitit_slurm (SLURM; see conf/hydra/launcher/submitit_slurm.yaml);
+# tuning: python train.py -m hparams_search=ctxnet_optuna subjects=[...] (development subjects).
 defaults:
   - data: synthetic
   - structure: signalset3
@@ -15,6 +16,7 @@ defaults:
   - pretrain: none
   - protocol: default
   - _self_
+  - hparams_search: null    # hparams_search=ctxnet_optuna: an Optuna search (conf/hparams_search/)
   - override hydra/launcher: joblib
 
 subjects: null          # e.g. [S1,S2] or [1,2]; null = all

@@ -5,8 +5,10 @@ default), :class:`Signalset3`, :class:`AuthorsCSV`, :class:`ContractionIntensity
 :class:`FolderDataset`.
 """
 
+from ctxnet.data.augment import SignalAugment
 from ctxnet.data.authors_csv import AuthorsCSV
 from ctxnet.data.contraction_intensity import ContractionIntensity
+from ctxnet.data.dense import dense_windows
 from ctxnet.data.errors import DataError
 from ctxnet.data.folder import FolderDataset
 from ctxnet.data.recording import Recording, Windows, cut_windows, ms_to_samples, window_recordings
@@ -28,12 +30,14 @@ __all__ = [
     "DataError",
     "FolderDataset",
     "Recording",
+    "SignalAugment",
     "Signalset3",
     "Source",
     "SyntheticEMG",
     "ThreeDC",
     "Windows",
     "cut_windows",
+    "dense_windows",
     "ms_to_samples",
     "stratified_split",
     "CV_MODES",

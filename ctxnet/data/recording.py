@@ -66,6 +66,10 @@ class Windows:
     repetition : ndarray of shape (n_windows,), object
         The source's repetition (trial) label alone, shared by every class and force level
         recorded in that repetition: the groups of repetition-wise validation.
+    start : ndarray of shape (n_windows,), int, or None
+        First sample of each window in its recording (``trial``); ``None`` where unknown.
+        With ``trial`` it locates every window in time (:meth:`positions`), which dense
+        training windows need (:func:`ctxnet.data.dense_windows`).
     class_names : list of str
     fs : float
     """
@@ -80,6 +84,7 @@ class Windows:
     dataset: str = ""
     channel_names: list[str] = field(default_factory=list)
     repetition: np.ndarray | None = None
+    start: np.ndarray | None = None
 
     def __post_init__(self):
         if self.repetition is None:  # one repetition per recording when none is known
@@ -103,7 +108,18 @@ class Windows:
             force=self.force[mask],
             trial=self.trial[mask],
             repetition=self.repetition[mask],
+            start=None if self.start is None else self.start[mask],
         )
+
+    def positions(self) -> np.ndarray | None:
+        """``(n_windows, 2)`` int64: recording number (by ``trial``) and first sample.
+
+        ``None`` when the start samples are unknown.
+        """
+        if self.start is None:
+            return None
+        _, recording = np.unique(self.trial.astype(str), return_inverse=True)
+        return np.stack([recording, self.start]).T.astype(np.int64)
 
     def for_subject(self, subject: str) -> Windows:
         """The windows of one subject; error if the subject has none."""
@@ -183,7 +199,7 @@ def window_recordings(
     step = step_samples or window_samples
     if window_samples < 1 or step < 1:
         raise DataError(f"dataset {dataset!r}: window and step must be positive samples")
-    parts, ys, subjects, forces, trials, repetitions = [], [], [], [], [], []
+    parts, ys, subjects, forces, trials, repetitions, starts = [], [], [], [], [], [], []
     for rec, label in zip(recordings, labels, strict=True):
         if rec.n_samples < window_samples:
             raise DataError(
@@ -194,6 +210,7 @@ def window_recordings(
         parts.append(cut_windows(rec.signal, window_samples, step))
         n = len(parts[-1])
         ys.append(np.full(n, label, dtype=np.int64))
+        starts.append(np.arange(n, dtype=np.int64) * step)
         subjects += [rec.subject] * n
         forces += [rec.force] * n
         trials += [f"{rec.subject}/{rec.code}/{rec.force}/{rec.trial}"] * n
@@ -205,6 +222,7 @@ def window_recordings(
         force=np.asarray(forces, dtype=object),
         trial=np.asarray(trials, dtype=object),
         repetition=np.asarray(repetitions, dtype=object),
+        start=np.concatenate(starts),
         class_names=list(class_names),
         fs=float(fs),
         dataset=dataset,

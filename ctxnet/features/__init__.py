@@ -4,13 +4,15 @@
   each DWT band (db6, 3 levels: 192 columns for 8 channels).
 - :class:`TimeDomainFeatures`: Hudgins' classical MAV, WL, ZC and SSC.
 
-Both are scikit-learn transformers returning ``(n_windows, n_features)``
+Both are scikit-learn transformers (``conf/features/dwt_td.yaml`` puts them side by side
+in a :class:`sklearn.pipeline.FeatureUnion`) returning ``(n_windows, n_features)``
 float64 arrays, so they go first in a ``sklearn.pipeline.Pipeline``. Configs
 pick one by name through :data:`FEATURES` / :func:`make_features`, or by
 ``_target_`` (``conf/features/*.yaml``).
 """
 
 from .dwt import DWTFeatures
+from .spec import features_from_spec, features_to_spec
 from .td import TimeDomainFeatures
 
 FEATURES = {"dwt": DWTFeatures, "td": TimeDomainFeatures}
@@ -42,4 +44,11 @@ def make_features(name, **params):
     return cls(**params)
 
 
-__all__ = ["DWTFeatures", "FEATURES", "TimeDomainFeatures", "make_features"]
+__all__ = [
+    "DWTFeatures",
+    "FEATURES",
+    "TimeDomainFeatures",
+    "features_from_spec",
+    "features_to_spec",
+    "make_features",
+]

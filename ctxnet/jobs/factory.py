@@ -19,7 +19,7 @@ from ctxnet.protocol import ProtocolConfig
 from ctxnet.recognizers import CLASSIFIERS, ContextRecognizer, PlainRecognizer
 
 #: CtxNetClassifier parameters that may be given as Hydra ``_target_`` nodes.
-_INSTANTIATED = ("encoder", "optimizer", "scheduler", "callbacks")
+_INSTANTIATED = ("encoder", "optimizer", "scheduler", "callbacks", "features", "augment")
 
 
 def sklearn_recognizer(classifier, method: str, structure, cfg: ProtocolConfig, rctx_binding):

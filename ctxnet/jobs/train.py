@@ -27,7 +27,7 @@ from ctxnet.jobs.factory import (
     protocol_config,
     sklearn_recognizer,
 )
-from ctxnet.protocol import check_classes, score_recognizer, subject_inputs
+from ctxnet.protocol import check_classes, fit_params, score_recognizer, subject_inputs
 from ctxnet.protocol.cells import subject_rctx_binding
 from ctxnet.recognizers import PlainRecognizer
 
@@ -77,7 +77,8 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
     Parameters
     ----------
     inputs : dict
-        ``{"features": (n, F), "windows": (n, T, C)}`` of the subject.
+        ``{"features": (n, F), "windows": (n, T, C), "positions": (n, 2)}`` of the subject
+        (:func:`ctxnet.protocol.subject_inputs`).
     pool : tuple or None
         ``(inputs, y, subjects)`` of all subjects of the dataset, for LOSO pretraining.
     groups : array-like or None
@@ -108,7 +109,7 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
                                    "log_dir": str(folder / "logs" / "pretrain")})
             recognizer.set_params(pretrained_encoder=pre.encoder_state)
     X = inputs[kind]
-    recognizer.fit(X[train], y[train], **({} if groups is None else {"groups": groups[train]}))
+    recognizer.fit(X[train], y[train], **fit_params(recognizer, inputs, train, groups))
     fit_seconds = time.perf_counter() - start
     scores = held_out_scores(structure, recognizer, method, rctx_binding, X[test], y[test],
                              protocol.n_repeats, protocol.seed)
@@ -125,7 +126,10 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
 
         recognizer.set_params(pretrained_encoder=None)  # its weights are in the network now
         recognizer.save(folder / "model.ckpt")
-        plot_curve(recognizer.history_, folder / "curve.png",
+        stages = dict(recognizer.stage_histories_)
+        if spec.pretrain is not None:
+            stages = {"pretrain": pre.classifier.history_, **stages}
+        plot_curve(stages, folder / "curve.png",
                    f"{spec.name} ({recognizer.encoder_name}), subject {subject}",
                    recognizer.best_epoch_)
         row["best_epoch"] = recognizer.best_epoch_
@@ -155,7 +159,7 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
     rows = []
     for subject in windows.subjects:
         part = windows.for_subject(subject)
-        inputs = subject_inputs(extractor, part.X)
+        inputs = subject_inputs(extractor, part.X, part.positions())
         row = train_subject(structure, inputs, part.y, subject, spec, method, protocol,
                             out_dir, test_fraction, pool, groups=part.repetition)
         print(f"{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "

@@ -100,10 +100,15 @@ class WindowDataModule(L.LightningDataModule):
         See :class:`Standardizer`.
     groups : array-like or None
         The windows' repetitions: whole repetitions are held out (repetition-wise).
+    expand : callable or None
+        ``expand(train_index) -> (objects, classes)``: the training objects made from the
+        objects ``train_index`` of ``X`` only (dense windows, augmented copies), called
+        after the validation split is drawn, so nothing of a validation object enters them;
+        ``None``: ``X[train_index]`` as they are. Validation objects are never expanded.
     """
 
     def __init__(self, X, y, val_fraction=0.2, batch_size=64, seed=0, log_scale=False,
-                 groups=None):
+                 groups=None, expand=None):
         super().__init__()
         self.X, self.y = np.asarray(X), np.asarray(y, dtype=np.int64)
         self.val_fraction = val_fraction
@@ -111,24 +116,30 @@ class WindowDataModule(L.LightningDataModule):
         self.seed = int(seed)
         self.train_index, self.val_index = stratified_split(self.y, val_fraction, self.seed,
                                                             groups)
-        self.scaler = Standardizer.fit(self.X[self.train_index], log_scale)
+        if expand is None:
+            self.train_X, self.train_y = self.X[self.train_index], self.y[self.train_index]
+        else:
+            self.train_X, self.train_y = expand(self.train_index)
+        self.scaler = Standardizer.fit(self.train_X, log_scale)
 
-    def _dataset(self, index: np.ndarray) -> TensorDataset:
+    @staticmethod
+    def _dataset(X, y) -> TensorDataset:
         # Raw objects: the network scales them itself (ctxnet.models.network.InputScaler).
-        return TensorDataset(torch.from_numpy(np.asarray(self.X[index], dtype=np.float32)),
-                             torch.from_numpy(self.y[index]))
+        return TensorDataset(torch.from_numpy(np.asarray(X, dtype=np.float32)),
+                             torch.from_numpy(np.asarray(y, dtype=np.int64)))
 
     def train_dataloader(self) -> DataLoader:
-        n = len(self.train_index)
+        n = len(self.train_y)
         generator = torch.Generator().manual_seed(self.seed)
         # BatchNorm cannot train on a last batch of one object: drop the ragged tail.
-        return DataLoader(self._dataset(self.train_index), batch_size=self.batch_size,
+        return DataLoader(self._dataset(self.train_X, self.train_y), batch_size=self.batch_size,
                           shuffle=True, generator=generator, drop_last=n > self.batch_size)
 
     def val_dataloader(self) -> DataLoader | list:
         if not len(self.val_index):
             return []
-        return DataLoader(self._dataset(self.val_index), batch_size=max(self.batch_size, 256))
+        return DataLoader(self._dataset(self.X[self.val_index], self.y[self.val_index]),
+                          batch_size=max(self.batch_size, 256))
 
     @property
     def has_validation(self) -> bool:

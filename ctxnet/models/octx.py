@@ -51,7 +51,7 @@ def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int
     return kfold_splits(y, inner_folds, seed, "CtxNet OCtx inner cross-validation", groups)
 
 
-def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_folds=1,
+def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1,
                           val_fraction=0.2, n_repeats=20, random_state=0, max_exhaustive=5000,
                           search_params=None, groups=None) -> BindingChoice:
     """The binding maximising inner SqCov, scored through one shared head per inner fold.
@@ -59,11 +59,12 @@ def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_fold
     Parameters
     ----------
     structure : BoxStructure
-    X, y : the training part
+    y : the classes of the training part
     train_logits : callable
-        ``train_logits(X_train, y_train, X_val, fold, groups_train) -> (n_val, C)``
-        all-class logits of a network trained on ``X_train`` only (``groups_train``: its
-        repetitions, for its own validation split, or ``None``).
+        ``train_logits(train, val, fold) -> (n_val, C)``: all-class logits on the objects
+        ``val`` of a network trained on the objects ``train`` only (index arrays into the
+        training part; the caller holds the objects, so it can also cut dense windows or
+        augment copies of exactly the ``train`` objects).
     inner_folds, val_fraction : see :func:`inner_splits`
     n_repeats, random_state, max_exhaustive, search_params : as for the sklearn OCtx.
     groups : array-like or None
@@ -79,9 +80,7 @@ def choose_binding_masked(structure, X, y, train_logits: Callable, *, inner_fold
     lookups, y_val = [], []
     splits = inner_splits(y, inner_folds, val_fraction, random_state, groups)
     for k, (train, val) in enumerate(splits):
-        inner_groups = None if groups is None else np.asarray(groups)[train]
-        logits = torch.as_tensor(np.asarray(train_logits(X[train], y[train], X[val], k,
-                                                         inner_groups)))
+        logits = torch.as_tensor(np.asarray(train_logits(train, val, k)))
         preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)
         lookups.append({s: preds[:, i] for i, s in enumerate(class_sets)}.__getitem__)
         y_val.append(y[val])

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.base import clone
 
 from ctxnet.models.datamodule import Standardizer
 from ctxnet.models.wrapper import CtxNetClassifier
@@ -62,7 +63,9 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     **params
         CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
         one plain network is trained (``binding``, ``structure``, ``n_members`` and
-        ``reuse_selection`` are ignored).
+        ``reuse_selection`` are ignored). With ``features`` (``X`` then raw windows) the
+        pool's features are computed first; pretraining uses the windows as they are
+        (no dense windows, no augmented copies) and early stopping.
     """
     subjects = np.asarray(subjects).astype(str)
     keep = subjects != str(target)
@@ -70,7 +73,11 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
         raise ValueError(f"LOSO pretraining for {target!r}: no other subject to pretrain on")
     X_pool, y_pool, s_pool = np.asarray(X)[keep], np.asarray(y)[keep], subjects[keep]
     params = {k: v for k, v in params.items()
-              if k not in ("structure", "binding", "n_members", "reuse_selection")}
+              if k not in ("structure", "binding", "n_members", "reuse_selection", "dense_step",
+                           "augment", "n_copies", "final_epochs")}
+    features = params.pop("features", None)
+    if features is not None:
+        X_pool = clone(features).fit_transform(X_pool)
     log_scale = params.pop("log_scale", True)
     X_pool = standardize_per_subject(X_pool, s_pool, log_scale)
     # Already on a common scale: the pooled z-scoring is close to the identity.

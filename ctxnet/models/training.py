@@ -195,6 +195,18 @@ class TrainResult:
     seconds: float
 
 
+def cuda_determinism(trainer_params: dict | None) -> None:
+    """Let cuBLAS run deterministically on a GPU trainer (it raises otherwise).
+
+    With ``torch.use_deterministic_algorithms(True)`` (:func:`reproducible`), CUDA >= 10.2
+    needs a fixed cuBLAS workspace, set before the first cuBLAS call; a value the user
+    set is kept.
+    """
+    accelerator = str({**TRAINER_DEFAULTS, **(trainer_params or {})}["accelerator"])
+    if accelerator in ("gpu", "cuda", "auto"):
+        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
+
+
 def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list) -> L.Trainer:
     kwargs = {"max_epochs": settings.max_epochs, **TRAINER_DEFAULTS, **_QUIET,
               **(settings.trainer_params or {})}
@@ -218,16 +230,19 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
 
 
 def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
-                  settings: TrainSettings, stage: str = "final", groups=None) -> TrainResult:
+                  settings: TrainSettings, stage: str = "final", groups=None,
+                  expand=None) -> TrainResult:
     """Fit ``network`` on one training part (inner split for early stopping) and return it.
 
     ``stage`` names the run in logs (``final``, ``select0``, ...); ``groups`` (the windows'
-    repetitions) makes the validation split repetition-wise. The Standardizer fitted
-    on the inner training split is copied into the network.
+    repetitions) makes the validation split repetition-wise; ``expand`` makes the training
+    objects of the inner training split (:class:`WindowDataModule`). The Standardizer
+    fitted on the training objects is copied into the network.
     """
     start = time.perf_counter()
+    cuda_determinism(settings.trainer_params)
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
-                            log_scale=settings.log_scale, groups=groups)
+                            log_scale=settings.log_scale, groups=groups, expand=expand)
     network.scaler.set(data.scaler)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
                           settings.max_epochs, settings.noise, settings.gain,
@@ -239,30 +254,38 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
 
 
-def plot_curve(history: list[dict], path, title: str = "", best_epoch: int | None = None) -> Path:
-    """Training curve (loss and accuracy per epoch, train and validation) as a PNG.
+def plot_curve(history, path, title: str = "", best_epoch: int | None = None) -> Path:
+    """Training curves (loss and accuracy per epoch, train and validation) as a PNG.
 
-    ``best_epoch`` (the weights kept by early stopping) is marked by a dotted line.
+    ``history`` is one training's epochs (a list of dicts) or every stage of a fit by name
+    (``CtxNetClassifier.stage_histories_``: ``pretrain``, ``select0``..., ``final``), each
+    stage drawn in its own colour, training solid and validation dashed; ``best_epoch``
+    (the final network's kept weights) is marked by a dotted line. Epoch ticks are integers.
     """
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
+    stages = history if isinstance(history, dict) else {"final": history}
     path = Path(path)
-    fig = Figure(figsize=(9, 3.4))  # no pyplot: no global backend, nothing to close
+    fig = Figure(figsize=(10, 3.6))  # no pyplot: no global backend, nothing to close
     axes = fig.subplots(1, 2)
-    epochs = [row["epoch"] for row in history]
     for ax, metric in zip(axes, ("loss", "acc"), strict=True):
-        for stage in ("train", "val"):
-            key = f"{stage}_{metric}"
-            values = [row.get(key, np.nan) for row in history]
-            if np.isfinite(values).any():
-                ax.plot(epochs, values, label=stage)
+        for colour, (stage, rows) in enumerate(stages.items()):
+            epochs = [row["epoch"] for row in rows]
+            for split, style in (("train", "-"), ("val", "--")):
+                values = [row.get(f"{split}_{metric}", np.nan) for row in rows]
+                if np.isfinite(values).any():
+                    ax.plot(epochs, values, style, color=f"C{colour % 10}",
+                            label=f"{stage} {split}")
         if best_epoch is not None:
-            ax.axvline(best_epoch, color="grey", linestyle=":", label="kept")
+            ax.axvline(best_epoch, color="grey", linestyle=":", label="final: kept")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("epoch")
         ax.set_ylabel(metric)
-        ax.legend()
         ax.grid(alpha=0.3)
-    fig.suptitle(title)
+    axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    fig.suptitle(f"{title}\nstages: {', '.join(stages)}" if title else
+                 f"stages: {', '.join(stages)}")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

@@ -1,8 +1,9 @@
 """CtxNetClassifier: CtxNet as a scikit-learn estimator (the braindecode/skorch pattern).
 
 One object is one row of ``X``: a DWT feature vector for ``encoder="mlp"``, a raw window
-``(T, C)`` for ``cnn1d``/``tcn`` (:attr:`CtxNetClassifier.input_kind` tells which, before
-fitting). Binding resolution and the box state machine (``reset``, ``decide``, ``apply``,
+``(T, C)`` for ``cnn1d``/``tcn`` or for any encoder when the wrapper computes the features
+itself (``features=``; :attr:`CtxNetClassifier.input_kind` tells which, before fitting).
+Binding resolution and the box state machine (``reset``, ``decide``, ``apply``,
 ``decode``, ``state_``, the stateless ``predict``) come from
 :class:`ctxnet.recognizers.BoxRecognizerMixin`, shared with
 :class:`ctxnet.recognizers.ContextRecognizer`, so decoding and the online controller
@@ -11,6 +12,7 @@ behave identically for both recognizers.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,15 +27,15 @@ from sklearn.utils.validation import (
     validate_data,
 )
 
-from ctxnet.criteria import BindingChoice
-from ctxnet.models.encoders import encoder_from_dict, encoder_name, encoder_spec, encoder_to_dict
+from ctxnet.models.encoders import encoder_name, encoder_spec
+from ctxnet.models.expansion import TrainingSet, check_expansion
 from ctxnet.models.heads import box_masks
 from ctxnet.models.network import Ensemble, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
+from ctxnet.models.persistence import load_classifier, save_classifier
 from ctxnet.models.training import MONITORS, TrainSettings, reproducible, train_network
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
-_FORMAT = "ctxnet-classifier/2"
 _DEFAULTS = TrainSettings()  # the one set of training defaults
 
 
@@ -75,6 +77,25 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
     noise, gain : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
+    features : scikit-learn transformer of windows or None
+        Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
+        ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
+        ``(n, T, C)``, which is what dense windows and signal augmentation need.
+    dense_step : int or None
+        Training on dense windows (:func:`ctxnet.data.dense_windows`): a window starting
+        every ``dense_step`` samples inside runs of touching training windows of one
+        recording; ``fit`` then needs ``positions``. ``None``: the windows as given.
+    augment : SignalAugment, dict or None
+        Signal-domain augmentation (:class:`ctxnet.data.SignalAugment`) of the training
+        windows, ``n_copies`` copies each; never applied at prediction.
+    n_copies : int
+        Augmented copies per training window (0: off).
+    final_epochs : None, "selected" or int
+        ``None``: the final network stops early on its ``val_fraction`` split.
+        ``"selected"``: it trains on *all* training objects for a fixed number of epochs
+        with the cosine schedule, the median best epoch of the selection trainings
+        (OCtx's inner folds; other modes run one early-stopped training to find it);
+        an int: that many epochs on all training objects.
     pretrained_encoder : dict, path or None
         Encoder weights to start from (e.g. :func:`ctxnet.models.pretrain.loso_pretrain`).
     inner_folds : int or None
@@ -106,6 +127,11 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     member_heads_ : list of str
         Head kind of every member (``per_box``/``shared``; selection members ``shared``).
     history_ : list of dict, the final training's epochs (first member's)
+    stage_histories_ : dict of str to list of dict
+        Every training of the fit by stage (``select0``..., ``epochs``, ``final``...).
+    final_epochs_ : int or None
+        Epochs of the fixed-schedule final training (``None``: early stopping).
+    features_ : fitted feature extractor or None
     state_ : list of open boxes (the state machine), initial box first
     """
 
@@ -119,8 +145,9 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                  val_fraction=_DEFAULTS.val_fraction, patience=_DEFAULTS.patience,
                  monitor=_DEFAULTS.monitor, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
-                 pretrained_encoder=None, inner_folds=None, n_repeats=20, max_exhaustive=5000,
-                 search_params=None, n_members=1, reuse_selection=True,
+                 features=None, dense_step=None, augment=None, n_copies=0,
+                 final_epochs=None, pretrained_encoder=None, inner_folds=None, n_repeats=20,
+                 max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
                  random_state=0):
         self.structure = structure
@@ -142,6 +169,11 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.log_scale = log_scale
         self.noise = noise
         self.gain = gain
+        self.features = features
+        self.dense_step = dense_step
+        self.augment = augment
+        self.n_copies = n_copies
+        self.final_epochs = final_epochs
         self.pretrained_encoder = pretrained_encoder
         self.inner_folds = inner_folds
         self.n_repeats = n_repeats
@@ -155,8 +187,13 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
 
     @property
     def input_kind(self) -> str:
-        """``"features"`` or ``"windows"``: what ``X`` must hold (from the encoder)."""
-        return encoder_spec(self.encoder).input_kind
+        """``"features"`` or ``"windows"``: what ``X`` must hold (encoder and ``features``)."""
+        return "windows" if self.features is not None else encoder_spec(self.encoder).input_kind
+
+    @property
+    def uses_positions(self) -> bool:
+        """Whether ``fit`` needs the windows' ``positions`` (dense training windows)."""
+        return self.dense_step is not None
 
     @property
     def encoder_name(self) -> str:
@@ -173,13 +210,15 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         if self.input_kind == "features":
             return validate_data(self, X, reset=reset, dtype=np.float32,
                                  ensure_min_samples=1 if reset else 0)
-        X = check_array(X, dtype=np.float32, allow_nd=True, ensure_min_samples=1 if reset else 0)
+        # Features computed inside take the windows in double precision, as outside.
+        dtype = np.float32 if self.features is None else np.float64
+        X = check_array(X, dtype=dtype, allow_nd=True, ensure_min_samples=1 if reset else 0)
         if X.ndim != 3:
             raise ValueError(f"encoder {self.encoder_name!r} takes (n, T, C) windows, got X of "
                              f"shape {X.shape}")
-        if not reset and tuple(X.shape[1:]) != self.input_shape_:
+        if not reset and tuple(X.shape[1:]) != self.window_shape_:
             raise ValueError(f"X has windows of shape {X.shape[1:]}, but {type(self).__name__} "
-                             f"was fitted on windows of shape {self.input_shape_}")
+                             f"was fitted on windows of shape {self.window_shape_}")
         return X
 
     def _settings(self, stage_seed: int) -> TrainSettings:
@@ -193,23 +232,35 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             scheduler=self.scheduler, callbacks=self.callbacks, seed=stage_seed,
             trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
 
-    def _train(self, X, y, masks, weights, per_box_mean, stage, seed, head=None, groups=None):
-        network = build_network(self.encoder, self.encoder_params, X.shape[1:],
+    def _train(self, masks, weights, per_box_mean, stage, seed, head=None, index=None,
+               settings=None):
+        """One training on the objects ``index`` of the fit's :class:`TrainingSet` (all: None)."""
+        data = self._data
+        index = np.arange(len(data.y)) if index is None else np.asarray(index)
+        objects = data.objects[index]
+        network = build_network(self.encoder, self.encoder_params, objects.shape[1:],
                                 head or self.head, masks)
         if self.pretrained_encoder is not None:
             state = self.pretrained_encoder
             if isinstance(state, (str, Path)):
                 state = torch.load(state, map_location="cpu", weights_only=True)
             network.encoder.load_state_dict(state)
-        return train_network(network, X, y, weights, per_box_mean, self._settings(seed), stage,
-                             groups)
+        result = train_network(
+            network, objects, data.y[index], weights, per_box_mean,
+            settings or self._settings(seed), stage,
+            None if data.groups is None else data.groups[index], data.expander(index, seed))
+        self.stage_histories_[stage] = result.history
+        return result
 
-    def fit(self, X, y, groups=None):
+    def fit(self, X, y, groups=None, positions=None):
         """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``.
 
         ``groups`` (each window's repetition) makes every split of the fit repetition-wise:
         OCtx's inner folds and the early-stopping validation split of every training.
+        ``positions`` (``(n, 2)``: recording and first sample of each window,
+        :meth:`ctxnet.data.Windows.positions`) is needed with ``dense_step``.
         """
+        augment = check_expansion(self.dense_step, self.augment, self.n_copies, self.input_kind)
         X = self._check_X(X, reset=True)
         y = column_or_1d(y, warn=True)
         check_classification_targets(y)
@@ -219,6 +270,15 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                              f"structure's classes), got {np.unique(y)[:5].tolist()}")
         y = y.astype(np.int64)
         groups = None if groups is None else column_or_1d(groups)
+        features = None
+        if self.features is not None:
+            from sklearn.base import clone
+
+            features = clone(self.features).fit(X)
+        self._data = TrainingSet(X, y, groups, positions, features, self.dense_step, augment,
+                                 int(self.n_copies))
+        self.features_ = features
+        self.stage_histories_ = {}
         self._check_binding_mode()  # before the structure, which "plain" may lack
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
@@ -228,34 +288,51 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.structure_, self.classes_ = structure, np.arange(n_classes)
         self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
-        self._selection_networks = []
+        self._selection_networks, self._selection_epochs = [], []
         with reproducible(seed, quiet=self.log_dir is None):
             self._bind(structure, self._resolve_binding(structure, X, y, groups=groups))
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
-            self._fit_final(X, y, masks, weights, per_box_mean, seed, groups)
-        del self._selection_networks, self._all_classes
-        self.input_shape_ = tuple(int(s) for s in X.shape[1:])
-        self.n_features_in_ = int(np.prod(self.input_shape_))
+            self._fit_final(masks, weights, per_box_mean, seed)
+        self.window_shape_ = tuple(int(s) for s in X.shape[1:])
+        self.input_shape_ = tuple(int(s) for s in self._data.objects.shape[1:])
+        del self._selection_networks, self._all_classes, self._data
+        self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
 
     def _choose_binding(self, structure, X, y, groups=None):
         return choose_binding_masked(
-            structure, X, y, self._selection_logits(self._all_classes, int(self.random_state)),
+            structure, y, self._selection_logits(int(self.random_state)),
             inner_folds=3 if self.inner_folds is None else int(self.inner_folds),
             val_fraction=float(self.val_fraction),
             n_repeats=int(self.n_repeats), random_state=int(self.random_state),
             max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,
             groups=groups)
 
-    def _fit_final(self, X, y, masks, weights, per_box_mean, seed, groups=None) -> None:
-        """The final network(s), each with its own seed and validation split."""
+    def _final_settings(self, masks, weights, per_box_mean, seed):
+        """Settings of final member seeds: early stopping, or a fixed schedule on all objects."""
+        if self.final_epochs is None:
+            self.final_epochs_ = None
+            return self._settings
+        epochs = self.final_epochs
+        if epochs == "selected":
+            counts = self._selection_epochs
+            if not counts:  # no OCtx selection: one early-stopped training tells the count
+                counts = [_epochs_run(self._train(masks, weights, per_box_mean, "epochs",
+                                                  seed + 500))]
+            epochs = max(1, int(np.median(counts)))
+        self.final_epochs_ = int(epochs)
+        return lambda s: replace(self._settings(s), max_epochs=int(epochs), val_fraction=0.0,
+                                 patience=None)
+
+    def _fit_final(self, masks, weights, per_box_mean, seed) -> None:
+        """The final network(s), each with its own seed (and validation split, if any)."""
         n = int(self.n_members)
-        results = [self._train(X, y, masks, weights, per_box_mean,
-                               "final" if n == 1 else f"final{m}", seed + 1000 * m,
-                               groups=groups)
+        settings = self._final_settings(masks, weights, per_box_mean, seed)
+        results = [self._train(masks, weights, per_box_mean, "final" if n == 1 else f"final{m}",
+                               seed + 1000 * m, settings=settings(seed + 1000 * m))
                    for m in range(n)]
         members = [r.network for r in results]
         self.member_heads_ = [self.head] * n
@@ -266,21 +343,23 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.history_, self.best_epoch_ = results[0].history, results[0].best_epoch
         self.fit_seconds_ = sum(r.seconds for r in results)
 
-    def _selection_logits(self, all_classes, seed):
+    def _selection_logits(self, seed):
         """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold."""
-        def train_logits(X_train, y_train, X_val, fold, groups=None):
-            ones = torch.ones(1)
-            result = self._train(X_train, y_train, all_classes, ones, True, f"select{fold}",
-                                 seed + 1 + fold, head="shared", groups=groups)
+        def train_logits(train, val, fold):
+            result = self._train(self._all_classes, torch.ones(1), True, f"select{fold}",
+                                 seed + 1 + fold, head="shared", index=train)
             self._selection_networks.append(result.network)
-            return _logits(result.network, X_val, masked=False)[:, 0, :]
+            self._selection_epochs.append(_epochs_run(result))
+            return _logits(result.network, self._data.objects[val], masked=False)[:, 0, :]
         return train_logits
 
     # -- prediction ------------------------------------------------------------------------
     def box_logits(self, X) -> torch.Tensor:
         """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
         check_is_fitted(self, "network_")
-        return _logits(self.network_, self._check_X(X))
+        X = self._check_X(X)
+        return _logits(self.network_, X if self.features_ is None
+                       else self.features_.transform(X).astype(np.float32))
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
         """Every box's prediction for every object (argmax of its masked logits, one pass)."""
@@ -303,59 +382,17 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     def save(self, path) -> Path:
         """Write weights (input scaling included), binding and parameters to ``path``."""
         check_is_fitted(self, "network_")
-        params = self.get_params(deep=False)
-        params["structure"] = None if self.structure_ is None else self.structure_.to_dict()
-        params["pretrained_encoder"] = None  # its weights are in the state dict
-        # Plain data only (the file is read with weights_only): the encoder as a name or
-        # class path; optimiser, schedule and callbacks matter for training, not prediction.
-        params["encoder"] = encoder_to_dict(self.encoder, self.encoder_params)
-        params["encoder_params"] = None
-        params["optimizer"] = params["scheduler"] = params["callbacks"] = None
-        if isinstance(params["binding"], tuple):
-            params["binding"] = list(params["binding"])
-        choice = None if self.choice_ is None else {
-            "binding": list(self.choice_.binding), "score": self.choice_.score,
-            "n_evaluations": self.choice_.n_evaluations, "method": self.choice_.method,
-            "n_fits": self.choice_.n_fits}
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        torch.save({"format": _FORMAT, "params": params, "input_shape": list(self.input_shape_),
-                    "binding": None if self.binding_ is None else list(self.binding_),
-                    "n_classes": len(self.classes_), "state_dict": self.network_.state_dict(),
-                    "member_heads": list(self.member_heads_), "choice": choice,
-                    "history": self.history_, "best_epoch": self.best_epoch_}, path)
-        return path
+        return save_classifier(self, path)
 
     @classmethod
     def load(cls, path) -> CtxNetClassifier:
         """Rebuild a fitted classifier written by :meth:`save` (identical predictions)."""
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-        if blob.get("format") != _FORMAT:
-            raise ValueError(f"{path}: not a CtxNetClassifier file")
-        params = dict(blob["params"])
-        params["encoder"], params["encoder_params"] = encoder_from_dict(params["encoder"])
-        params["optimizer"] = _DEFAULTS.optimizer
-        self = cls(**params)
-        n_classes = blob["n_classes"]
-        self.structure_ = None if self.structure is None else as_structure(self.structure)
-        self.classes_ = np.arange(n_classes)
-        self._bind(self.structure_, blob["binding"])
-        masks = box_masks([range(n_classes)] if self.bound_ is None else self.bound_.box_classes,
-                          n_classes)
-        self.input_shape_ = tuple(blob["input_shape"])
-        self.n_features_in_ = int(np.prod(self.input_shape_))
-        self.member_heads_ = list(blob["member_heads"])
-        self.network_ = build_network(self.encoder, self.encoder_params, self.input_shape_,
-                                      self.member_heads_, masks)
-        self.network_.load_state_dict(blob["state_dict"])
-        self.network_.eval()
-        choice = blob["choice"]
-        self.choice_ = None if choice is None else BindingChoice(
-            tuple(choice["binding"]), choice["score"], choice["n_evaluations"],
-            choice["method"], choice["n_fits"])
-        self.history_, self.best_epoch_ = blob["history"], blob["best_epoch"]
-        self.reset()
-        return self
+        return load_classifier(cls, path)
+
+
+def _epochs_run(result) -> int:
+    """Epochs up to the kept weights of one training (all epochs if none was kept)."""
+    return len(result.history) if result.best_epoch is None else result.best_epoch + 1
 
 
 @torch.no_grad()

@@ -9,6 +9,7 @@ The whole run with its files is :func:`ctxnet.protocol.experiment.run_experiment
 from ctxnet.protocol.cells import (
     check_classes,
     evaluate_subject,
+    fit_params,
     outer_folds,
     run_fold,
     score_recognizer,
@@ -24,6 +25,7 @@ __all__ = [
     "check_classes",
     "check_methods",
     "evaluate_subject",
+    "fit_params",
     "outer_folds",
     "pairwise_tests",
     "run_fold",

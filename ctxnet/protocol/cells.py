@@ -39,12 +39,32 @@ def check_classes(windows, structure) -> None:
         )
 
 
-def subject_inputs(extractor, X: np.ndarray) -> dict[str, np.ndarray]:
+def subject_inputs(extractor, X: np.ndarray, positions=None) -> dict[str, np.ndarray]:
     """What the cells of one subject read, by ``input_kind``: features and raw windows.
 
     The feature extractor is fitted on the subject's own windows, as in the paper.
+    ``positions`` (:meth:`ctxnet.data.Windows.positions`: recording and first sample of
+    every window) go to recognizers that cut dense training windows (:func:`fit_params`).
     """
-    return {"features": extractor.fit_transform(X), "windows": X}
+    inputs = {"features": extractor.fit_transform(X), "windows": X}
+    if positions is not None:
+        inputs["positions"] = np.asarray(positions)
+    return inputs
+
+
+def fit_params(recognizer, X, index, groups=None) -> dict:
+    """Keyword arguments of ``recognizer.fit`` for the objects ``index`` besides ``X, y``.
+
+    ``groups`` (repetitions) where given; ``positions`` for a recognizer whose
+    ``uses_positions`` is true (dense windows), from ``X["positions"]``.
+    """
+    params = {} if groups is None else {"groups": np.asarray(groups)[index]}
+    if getattr(recognizer, "uses_positions", False):
+        if not isinstance(X, dict) or "positions" not in X:
+            raise ValueError(f"{type(recognizer).__name__} cuts dense training windows and "
+                             "needs the windows' positions, which this data has not given")
+        params["positions"] = X["positions"][index]
+    return params
 
 
 def outer_folds(y: np.ndarray, cfg: ProtocolConfig,
@@ -106,13 +126,13 @@ def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer, r
     sequences = movement_sequences(structure)
     draws = SequenceDraws(sequences, cfg.n_repeats, seed=[cfg.seed, fold])
     y_train, y_test = y[train], y[test]
-    fit_groups = {} if groups is None else {"groups": np.asarray(groups)[train]}
     cache = PrefixCache()
     banks: dict[str, ClassifierBank] = {}
     rows = []
     for classifier, method in cells:
         start = time.perf_counter()
         recognizer = make_recognizer(classifier, method, structure, cfg, rctx_binding)
+        fit_groups = fit_params(recognizer, X, train, groups)
         # Inputs by kind: features for the classical models, raw windows for networks.
         inputs = X[getattr(recognizer, "input_kind", "features")] if isinstance(X, dict) else X
         X_train, X_test = inputs[train], inputs[test]

@@ -104,7 +104,7 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         if not todo:
             continue
         part = windows.for_subject(subject)
-        X = subject_inputs(extractor, part.X)
+        X = subject_inputs(extractor, part.X, part.positions())
         bar.set_postfix(subject=subject)
 
         def persist(rows, subject=subject):

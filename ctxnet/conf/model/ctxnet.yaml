@@ -24,6 +24,18 @@ loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.mode
 log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs
 gain: 0.0                # training augmentation: per-channel gain jitter
+features: null           # null: the encoder's input as given (evaluate.py: conf/features/ for
+                         # the MLP); or a _target_ extractor CtxNet applies itself to raw windows,
+                         # e.g. ${features} or {_target_: ctxnet.features.DWTFeatures}: needed by
+                         # dense_step and augment
+dense_step: null         # samples between dense training windows cut inside runs of touching
+                         # training windows (50 at 1000 Hz: every 50 ms); null: off
+augment: null            # signal-domain augmentation of training windows (ctxnet.data.SignalAugment):
+                         # {scale: 0.3, channel_gain: 0.1, noise: 0.05, rotate: 0}; null: off
+n_copies: 0              # augmented copies per training window
+final_epochs: null       # null: the final network stops early on val_fraction; selected: all
+                         # training windows, fixed cosine schedule, the median best epoch of the
+                         # selection trainings; or an int: that many epochs on all windows
 inner_folds: null        # OCtx selection trainings; null: the protocol's inner_folds
 reuse_selection: true    # OCtx: the selection networks join the final ensemble (no extra cost)
 n_members: 1             # final networks trained and averaged (more: n x the final training)

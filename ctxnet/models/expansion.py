@@ -1,0 +1,109 @@
+"""The objects of one CtxNet fit, and how its training objects are made from them.
+
+A fit holds windows (or features) with classes, repetitions and positions. Each training
+of the fit (a selection training on an inner fold, the final network) draws its own
+validation split first; only then are its training objects made, from its training
+windows alone: dense windows (:func:`ctxnet.data.dense_windows`), augmented copies
+(:class:`ctxnet.data.SignalAugment`), then the features. Validation and test objects are
+never expanded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ctxnet.data import SignalAugment, dense_windows
+
+
+def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAugment | None:
+    """The augmentation to apply (``None``: off), after checking the expansion settings.
+
+    ``augment`` may be a :class:`SignalAugment`, a dict of its settings or ``None``.
+    """
+    if isinstance(augment, dict):
+        augment = SignalAugment(**augment)
+    if augment is not None and not isinstance(augment, SignalAugment):
+        raise ValueError(f"augment must be a SignalAugment, a dict of its settings or None, "
+                         f"got {type(augment).__name__}")
+    if isinstance(n_copies, bool) or int(n_copies) != n_copies or n_copies < 0:
+        raise ValueError(f"n_copies must be an integer >= 0, got {n_copies!r}")
+    if dense_step is not None and (isinstance(dense_step, bool) or int(dense_step) != dense_step
+                                   or dense_step < 1):
+        raise ValueError(f"dense_step must be a positive number of samples or None, got "
+                         f"{dense_step!r}")
+    augment = augment if augment is not None and augment.active and n_copies else None
+    if (dense_step is not None or augment is not None) and input_kind != "windows":
+        raise ValueError("dense_step and augment work on raw windows: give CtxNet its "
+                         "features (features=DWTFeatures(), ...) or use a window encoder")
+    return augment
+
+
+@dataclass
+class TrainingSet:
+    """One fit's inputs and the recipe of its training objects.
+
+    Attributes
+    ----------
+    X : ndarray
+        What ``fit`` received: windows ``(n, T, C)`` or features ``(n, F)``.
+    y : ndarray (n,)
+    groups : ndarray (n,) or None
+        Repetitions (repetition-wise splits).
+    positions : ndarray (n, 2) or None
+        Recording and first sample of each window (needed for ``dense_step``).
+    features : fitted extractor or None
+        Turns windows into the network's objects; ``None``: ``X`` rows are the objects.
+    dense_step : int or None
+    augment : SignalAugment or None
+    n_copies : int
+    """
+
+    X: np.ndarray
+    y: np.ndarray
+    groups: np.ndarray | None = None
+    positions: np.ndarray | None = None
+    features: object = None
+    dense_step: int | None = None
+    augment: SignalAugment | None = None
+    n_copies: int = 0
+
+    def __post_init__(self):
+        if self.dense_step is not None:
+            if self.positions is None:
+                raise ValueError("dense_step needs the windows' positions: fit(X, y, "
+                                 "positions=windows.positions()) (the protocol passes them)")
+            self.positions = np.asarray(self.positions, dtype=np.int64)
+            if self.positions.shape != (len(self.X), 2):
+                raise ValueError(f"positions must have shape ({len(self.X)}, 2), got "
+                                 f"{self.positions.shape}")
+        self.objects = self.to_objects(self.X)
+
+    def to_objects(self, X) -> np.ndarray:
+        """The network's objects of ``X``: its features, or ``X`` itself, as float32."""
+        if self.features is None:
+            return np.asarray(X, dtype=np.float32)
+        return self.features.transform(X).astype(np.float32)
+
+    def expander(self, index: np.ndarray, seed: int):
+        """``expand(train)`` of one training on the objects ``index`` (``None``: nothing to do).
+
+        ``train`` indexes ``index`` (the training's own split); the result is the training
+        objects and classes made from the windows ``index[train]`` only.
+        """
+        if self.dense_step is None and self.augment is None:
+            return None
+
+        def expand(train):
+            rows = index[train]
+            windows, labels = self.X[rows], self.y[rows]
+            if self.dense_step is not None:
+                windows, source = dense_windows(windows, self.positions[rows],
+                                                int(self.dense_step))
+                labels = labels[source]
+            if self.augment is not None:
+                windows = self.augment.copies(windows, int(self.n_copies), [seed, len(rows)])
+                labels = np.tile(labels, 1 + int(self.n_copies))
+            return self.to_objects(windows), labels
+        return expand

@@ -1,0 +1,101 @@
+"""Saving and loading a fitted :class:`ctxnet.models.CtxNetClassifier` (plain data + weights).
+
+The file is read with ``torch.load(weights_only=True)``: it holds tensors and plain
+Python data only (the encoder as a name or class path, the feature extractor as a spec of
+:func:`ctxnet.features.features_to_spec`), never a pickled object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+from sklearn.base import clone
+
+from ctxnet.criteria import BindingChoice
+from ctxnet.data import SignalAugment
+from ctxnet.features import features_from_spec, features_to_spec
+from ctxnet.models.encoders import encoder_from_dict, encoder_to_dict
+from ctxnet.models.heads import box_masks
+from ctxnet.models.network import build_network
+from ctxnet.models.training import TrainSettings
+from ctxnet.recognizers import as_structure
+
+FORMAT = "ctxnet-classifier/3"
+#: Formats :func:`load_classifier` reads (/2: no feature extractor, window shape = input shape).
+READS = ("ctxnet-classifier/2", FORMAT)
+
+
+def save_classifier(clf, path) -> Path:
+    """Write a fitted classifier's weights, binding and parameters to ``path``."""
+    params = clf.get_params(deep=False)
+    params["structure"] = None if clf.structure_ is None else clf.structure_.to_dict()
+    params["pretrained_encoder"] = None  # its weights are in the state dict
+    # Plain data only (the file is read with weights_only): the encoder as a name or
+    # class path; optimiser, schedule and callbacks matter for training, not prediction.
+    params["encoder"] = encoder_to_dict(clf.encoder, clf.encoder_params)
+    params["encoder_params"] = None
+    params["optimizer"] = params["scheduler"] = params["callbacks"] = None
+    params["features"] = features_to_spec(clf.features)
+    if isinstance(params["augment"], SignalAugment):
+        params["augment"] = asdict(params["augment"])
+    if isinstance(params["binding"], tuple):
+        params["binding"] = list(params["binding"])
+    choice = None if clf.choice_ is None else {
+        "binding": list(clf.choice_.binding), "score": clf.choice_.score,
+        "n_evaluations": clf.choice_.n_evaluations, "method": clf.choice_.method,
+        "n_fits": clf.choice_.n_fits}
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"format": FORMAT, "params": params, "input_shape": list(clf.input_shape_),
+                "window_shape": list(clf.window_shape_),
+                "binding": None if clf.binding_ is None else list(clf.binding_),
+                "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
+                "member_heads": list(clf.member_heads_), "choice": choice,
+                "history": clf.history_, "best_epoch": clf.best_epoch_,
+                "stage_histories": clf.stage_histories_,
+                "final_epochs": clf.final_epochs_}, path)
+    return path
+
+
+
+def load_classifier(cls, path):
+    """Rebuild a fitted ``cls`` written by :func:`save_classifier` (identical predictions)."""
+    blob = torch.load(path, map_location="cpu", weights_only=True)
+    if blob.get("format") not in READS:
+        raise ValueError(f"{path}: not a CtxNetClassifier file")
+    params = dict(blob["params"])
+    params["features"] = features_from_spec(params.get("features"))
+    params["encoder"], params["encoder_params"] = encoder_from_dict(params["encoder"])
+    params["optimizer"] = TrainSettings().optimizer
+    clf = cls(**params)
+    n_classes = blob["n_classes"]
+    clf.structure_ = None if clf.structure is None else as_structure(clf.structure)
+    clf.classes_ = np.arange(n_classes)
+    clf._bind(clf.structure_, blob["binding"])
+    masks = box_masks([range(n_classes)] if clf.bound_ is None else clf.bound_.box_classes,
+                      n_classes)
+    clf.input_shape_ = tuple(blob["input_shape"])
+    clf.window_shape_ = tuple(blob.get("window_shape", blob["input_shape"]))
+    clf.n_features_in_ = int(np.prod(clf.window_shape_))
+    clf.features_ = None
+    if clf.features is not None:  # extractors learn only the window shape
+        clf.features_ = clone(clf.features).fit(np.zeros((1, *clf.window_shape_)))
+    clf.member_heads_ = list(blob["member_heads"])
+    clf.network_ = build_network(clf.encoder, clf.encoder_params, clf.input_shape_,
+                                  clf.member_heads_, masks)
+    clf.network_.load_state_dict(blob["state_dict"])
+    clf.network_.eval()
+    choice = blob["choice"]
+    clf.choice_ = None if choice is None else BindingChoice(
+        tuple(choice["binding"]), choice["score"], choice["n_evaluations"],
+        choice["method"], choice["n_fits"])
+    clf.history_, clf.best_epoch_ = blob["history"], blob["best_epoch"]
+    clf.stage_histories_ = blob.get("stage_histories", {"final": clf.history_})
+    clf.final_epochs_ = blob.get("final_epochs")
+    clf.reset()
+    return clf
+
+

@@ -1,0 +1,184 @@
+"""CtxNet's training data: dense windows, signal augmentation, the fixed final schedule,
+features inside the wrapper, the Optuna search config and cuBLAS determinism."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from sklearn.pipeline import FeatureUnion
+
+from ctxnet.data import SignalAugment, SyntheticEMG, dense_windows, window_recordings
+from ctxnet.data.recording import Recording
+from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.models import CtxNetClassifier
+from ctxnet.models.datamodule import WindowDataModule
+from ctxnet.models.expansion import TrainingSet
+from ctxnet.models.training import cuda_determinism
+from ctxnet.protocol import fit_params
+from tests.conftest import CONF, REPO
+
+STRUCTURE = str(CONF / "structure" / "signalset3.yaml")
+
+
+def numbered_windows(lengths, window, step):
+    """Windows of recordings whose samples hold their own global sample number."""
+    recordings, offset = [], 0
+    for k, n in enumerate(lengths):
+        signal = (offset + np.arange(n, dtype=float))[:, None].repeat(2, axis=1)
+        recordings.append(Recording(signal, 1000.0, k % 6, f"c{k % 6}", "S1", trial=str(k)))
+        offset += n
+    return window_recordings(recordings, [k % 6 for k in range(len(lengths))],
+                             [f"c{i}" for i in range(6)], window, step)
+
+
+@settings(max_examples=60, deadline=None)
+@given(lengths=st.lists(st.integers(8, 60), min_size=1, max_size=4),
+       window=st.integers(2, 8), overlap=st.booleans(), dense=st.integers(1, 9),
+       seed=st.integers(0, 10_000))
+def test_dense_windows_never_contain_a_sample_outside_the_kept_windows(lengths, window, overlap,
+                                                                        dense, seed):
+    step = max(1, window // 2) if overlap else window
+    w = numbered_windows(lengths, window, step)
+    keep = np.random.default_rng(seed).random(len(w)) < 0.6
+    kept, rest = w.X[keep][:, :, 0], w.X[~keep][:, :, 0]
+    D, source = dense_windows(w.X[keep], w.positions()[keep], dense)
+    allowed = set(kept.ravel().tolist())
+    only_left_out = set(rest.ravel().tolist()) - allowed
+    samples = D[:, :, 0]
+    assert set(samples.ravel().tolist()) <= allowed
+    assert not set(samples.ravel().tolist()) & only_left_out
+    # contiguous signal pieces of one recording, labelled by their run's recording
+    assert (np.diff(samples, axis=1) == 1).all()
+    assert len(D) == len(source) and (w.y[keep][source] == w.y[keep][source]).all()
+    if window % dense == 0 and step == window:  # the kept windows themselves are among them
+        assert {tuple(r) for r in kept.tolist()} <= {tuple(r) for r in samples.tolist()}
+
+
+def test_expanded_training_objects_exclude_the_validation_windows():
+    w = numbered_windows([400, 400, 400, 400, 400, 400], 20, 20)
+    index = np.arange(0, len(w), 1)[np.arange(len(w)) % 5 != 0]  # the caller's training part
+    data = TrainingSet(w.X, w.y, positions=w.positions(), dense_step=5,
+                       augment=None, n_copies=0)
+    module = WindowDataModule(data.objects[index], w.y[index], 0.25, seed=3,
+                              expand=data.expander(index, seed=3))
+    val_samples = set(w.X[index[module.val_index], :, 0].ravel().tolist())
+    outside = set(w.X[np.setdiff1d(np.arange(len(w)), index), :, 0].ravel().tolist())
+    train_samples = set(np.asarray(module.train_X)[:, :, 0].ravel().tolist())
+    assert len(module.train_X) > 2 * len(module.train_index)  # dense: many more windows
+    assert not train_samples & (val_samples | outside)
+
+
+def test_augmentation_is_seeded_and_keeps_the_originals():
+    X = np.random.default_rng(0).normal(size=(5, 50, 4))
+    aug = SignalAugment(scale=0.4, channel_gain=0.1, noise=0.05, rotate=1)
+    a, b = aug.copies(X, 2, seed=[1, 5]), aug.copies(X, 2, seed=[1, 5])
+    assert a.shape == (15, 50, 4) and np.array_equal(a, b) and np.array_equal(a[:5], X)
+    assert not np.allclose(a[5:10], X)
+    with pytest.raises(ValueError, match="scale"):
+        SignalAugment(scale=-1)
+
+
+@pytest.fixture(scope="module")
+def subject():
+    w = SyntheticEMG(n_subjects=1, n_trials=2, trial_seconds=2).windows()
+    return w.subset(w.y < 6)
+
+
+def tiny(**params):
+    params = {"binding": "optimised", **params}
+    return CtxNetClassifier(structure=STRUCTURE, inner_folds=2,
+                            encoder_params={"hidden": [16], "dropout": 0.0, "input_dropout": 0.0},
+                            max_epochs=3, batch_size=32, n_repeats=3, **params)
+
+
+def test_augmentation_is_off_at_prediction(subject, monkeypatch, tmp_path):
+    calls = []
+    original = SignalAugment.__call__
+    monkeypatch.setattr(SignalAugment, "__call__",
+                        lambda self, X, rng: calls.append(len(X)) or original(self, X, rng))
+    clf = tiny(features=DWTFeatures(), augment={"scale": 0.3, "channel_gain": 0.1}, n_copies=2,
+               dense_step=250).fit(subject.X, subject.y, positions=subject.positions())
+    assert len(calls) == 2 * 3  # 2 copies in each of 2 selection trainings and the final one
+    calls.clear()
+    first = clf.box_proba(subject.X)
+    assert calls == [] and np.array_equal(first, clf.box_proba(subject.X))
+    reloaded = CtxNetClassifier.load(clf.save(tmp_path / "m.ckpt"))
+    assert np.array_equal(reloaded.box_proba(subject.X), first) and calls == []
+
+
+def test_fixed_schedule_final_training_is_reproducible(subject):
+    F = DWTFeatures().fit_transform(subject.X)
+    fits = [tiny(final_epochs="selected", random_state=s).fit(F, subject.y) for s in (0, 0, 1)]
+    states = [f.network_.state_dict() for f in fits]
+    assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
+    assert any(not torch.equal(states[0][k], states[2][k]) for k in states[0])
+    first = fits[0]
+    assert 1 <= first.final_epochs_ <= 3 and len(first.history_) == first.final_epochs_
+    assert not any("val_loss" in row for row in first.history_)  # all windows trained on
+    assert set(first.stage_histories_) == {"select0", "select1", "final"}
+    fixed = tiny(final_epochs=2, binding="random").fit(F, subject.y)
+    assert fixed.final_epochs_ == 2 and len(fixed.history_) == 2
+
+
+def test_features_inside_the_wrapper_equal_features_outside(subject):
+    union = FeatureUnion([("dwt", DWTFeatures()), ("td", TimeDomainFeatures())])
+    inside = tiny(features=union).fit(subject.X, subject.y)
+    outside = tiny().fit(union.fit_transform(subject.X), subject.y)
+    assert inside.input_kind == "windows" and inside.input_shape_ == (224,)
+    assert np.array_equal(inside.box_proba(subject.X),
+                          outside.box_proba(union.transform(subject.X)))
+
+
+def test_dense_windows_need_positions_and_raw_windows(subject):
+    with pytest.raises(ValueError, match="positions"):
+        tiny(features=DWTFeatures(), dense_step=100).fit(subject.X, subject.y)
+    with pytest.raises(ValueError, match="raw windows"):
+        tiny(dense_step=100).fit(DWTFeatures().fit_transform(subject.X), subject.y)
+    with pytest.raises(ValueError, match="positions"):
+        fit_params(tiny(features=DWTFeatures(), dense_step=100), {"windows": subject.X},
+                   np.arange(3))
+
+
+def test_cublas_workspace_is_set_for_gpu_trainers_only(monkeypatch):
+    monkeypatch.delenv("CUBLAS_WORKSPACE_CONFIG", raising=False)
+    cuda_determinism({"accelerator": "cpu"})
+    assert "CUBLAS_WORKSPACE_CONFIG" not in os.environ
+    cuda_determinism({"accelerator": "gpu"})
+    assert os.environ["CUBLAS_WORKSPACE_CONFIG"] == ":4096:8"
+
+
+needs_optuna = pytest.mark.skipif(
+    importlib.util.find_spec("hydra_plugins.hydra_optuna_sweeper") is None,
+    reason="hydra-optuna-sweeper not installed (pip install ctxnet[optuna])")
+
+
+@needs_optuna
+def test_optuna_search_config_composes():
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("train", ["hparams_search=ctxnet_optuna"], return_hydra_config=True)
+    sweeper = cfg.hydra.sweeper
+    assert "optuna" in sweeper._target_.lower() and sweeper.direction == "maximize"
+    assert {"model.lr", "encoder.dropout", "trainer.max_epochs"} <= set(sweeper.params)
+
+
+@needs_optuna
+def test_a_two_trial_optuna_sweep_runs(tmp_path):
+    run = subprocess.run(
+        [sys.executable, "train.py", "-m", "hparams_search=ctxnet_optuna", "subjects=[A1]",
+         "data.n_trials=2", "data.trial_seconds=2", "hydra.sweeper.n_trials=2",
+         "hydra.sweeper.n_jobs=1", "trainer.max_epochs=1", "trainer.enable_progress_bar=false",
+         "protocol.n_repeats=2", f"hydra.sweep.dir={tmp_path}"],
+        cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    result = (tmp_path / "optimization_results.yaml").read_text()
+    assert "best_value" in result and (tmp_path / "1" / "metrics.csv").exists()
