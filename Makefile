@@ -35,7 +35,7 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.optimisers
 	$(BIN)/python -m benchmarks.selection
 	$(BIN)/python -m benchmarks.protocol
-	$(BIN)/python -m benchmarks.ctxnet --quick
+	$(BIN)/python -m benchmarks.ctxnet --settings synthetic
 	$(BIN)/python -m benchmarks.latency
 
 lint: $(STAMP)

@@ -1,21 +1,23 @@
-"""CtxNet on contraction_intensity: training time per encoder, and OCtx against the baselines.
+"""CtxNet OCtx against the best scikit-learn OCtx, on the same cells, in five settings.
 
-(a) Training time: subject S1 (6 active classes, all force levels), the first outer fold
-    of the protocol (about 380 training windows): one network (RCtx binding, median of 3
-    fits) and a whole OCtx fit (selection trainings + the final network), per encoder.
-    Target: one MLP training <= 30 s on 2 CPU cores.
-(b) All 10 subjects, structure ``signalset3``, the paper's protocol (10 outer folds, 20
-    draws, 3 inner folds): CtxNet OCtx mean SqCov / ZO per encoder, with and without LOSO
-    pretraining, beside the best scikit-learn OCtx. The scikit-learn numbers come from a
-    ``results.csv`` of ``evaluate.py`` (``--baseline``) or are computed here. Goal: CtxNet
-    >= best baseline + 0.01 mean SqCov.
+Settings (``--settings``): contraction_intensity (10 subjects, the 6 active classes) and
+3DC (participants 1-14, the same 6 movements), each under the paper's window CV
+(``-windows``) and repetition-wise CV (``-reps``), all with ``structure=signalset3``; and
+the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of the five
+base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
+time-domain set, both side by side): the best (classifier, features) pair by its mean
+SqCov over the setting's cells. CtxNet runs with the shipped configuration
+(``conf/model/ctxnet.yaml``, ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
+``--override`` takes Hydra overrides of ``conf/evaluate.yaml``, e.g.
+``networks.ctxnet.final_epochs=selected``). Goal: mean (1 - SqCov) of CtxNet <= 0.7 x that
+of the best baseline.
 
-CtxNet settings are those of ``conf/`` (``model/ctxnet.yaml``, ``encoder/*.yaml``,
-``trainer/default.yaml``); ``--override`` takes Hydra overrides of ``conf/evaluate.yaml``
-(e.g. ``networks.ctxnet.n_members=3``). Finished (encoder, pretrain, subject) results are
-cached under ``--cache``, so an interrupted run resumes.
+Part (a) times one MLP training on the first outer fold of contraction_intensity S1
+(target <= 30 s on 2 cores). Every finished (setting, subject, model) is cached under
+``--cache``, so an interrupted run resumes; ``--folds N`` scores only the first N outer
+folds of every subject (the same for every model).
 
-    .venv/bin/python -m benchmarks.ctxnet [--quick] [--baseline results.csv] [--n-jobs 2]
+    python -m benchmarks.ctxnet [--settings ci-windows,...] [--folds N] [--n-jobs 2]
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -30,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from hydra import compose, initialize_config_dir
+from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 # Run as a script, this file (benchmarks/ctxnet.py) would shadow the package `ctxnet`.
@@ -37,200 +41,179 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.conf import CONF_DIR
-from ctxnet.data import ContractionIntensity
-from ctxnet.features import DWTFeatures
-from ctxnet.jobs import (
-    RecognizerFactory,
-    ctxnet_recognizer,
-    network_params,
-    protocol_config,
-)
-from ctxnet.models import CtxNetClassifier, loso_pretrain
-from ctxnet.protocol import evaluate_subject, outer_folds, subject_inputs
+from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
+from ctxnet.protocol import evaluate_subject, fit_params, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
-CLASSES = [2, 3, 4, 5, 6, 7]
+SHARED = REPO.parent / "shared" / "data"
+SETTINGS = {
+    "ci-windows": ["data=contraction_intensity", "data.classes=[2,3,4,5,6,7]",
+                   "protocol.cv=windows"],
+    "ci-reps": ["data=contraction_intensity", "data.classes=[2,3,4,5,6,7]",
+                "protocol.cv=repetitions"],
+    "3dc-windows": ["data=threedc", "data.classes=[2,4,6,5,9,8]", "protocol.cv=windows"],
+    "3dc-reps": ["data=threedc", "data.classes=[2,4,6,5,9,8]", "protocol.cv=repetitions"],
+    "synthetic": ["data=synthetic", "subjects=[A1,A9]", "protocol.cv=windows"],
+}
+ROOTS = {"ci": SHARED / "contraction_intensity", "3dc": SHARED / "3dc"}
 
 
-def settings(encoder: str, overrides: list[str]):
-    """CtxNet parameters, LOSO settings and the protocol, composed from ``conf/``."""
+def compose_setting(setting: str, overrides: list[str]):
+    """The evaluate.py configuration of one setting (data roots: ``../shared/data``)."""
+    extra = list(SETTINGS[setting])
+    prefix = setting.split("-")[0]
+    if prefix in ROOTS:
+        extra.append(f"data.root={ROOTS[prefix]}")
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("evaluate", [f"encoder={encoder}", *overrides])
-        pretrain = compose("train", ["pretrain=loso"]).pretrain
+        return compose("evaluate", [*extra, *overrides])
+
+
+def feature_config(name: str):
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        return compose("evaluate", [f"features={name}"]).features
+
+
+def tag_of(obj) -> str:
+    text = json.dumps(obj, sort_keys=True, default=str)
+    return hashlib.blake2b(text.encode(), digest_size=6).hexdigest()
+
+
+def cached_cells(path: Path, label: str, *args, **kwargs) -> pd.DataFrame:
+    """``evaluate_subject(*args, **kwargs)`` as a frame, read from ``path`` once written."""
+    if not path.exists():
+        frame = pd.DataFrame(evaluate_subject(*args, **kwargs)).assign(features=label)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        frame.to_csv(tmp, index=False)
+        os.replace(tmp, path)
+    return pd.read_csv(path).assign(subject=kwargs["subject"])
+
+
+def run_setting(setting, args, cache: Path) -> tuple[pd.DataFrame, float]:
+    """Every cell of one setting: baselines per feature set, then CtxNet; and its wall time."""
+    start = time.perf_counter()
+    cfg = compose_setting(setting, args.override)
+    structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
-    loso = {k: v for k, v in OmegaConf.to_container(pretrain).items() if k != "name"}
-    return network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer), loso, protocol
-
-
-def load(root: str, subjects=None):
-    windows = ContractionIntensity(root=root, classes=CLASSES, subjects=subjects).windows()
-    parts = {s: windows.for_subject(s) for s in windows.subjects}
-    inputs = {s: subject_inputs(DWTFeatures(), p.X) for s, p in parts.items()}
-    return parts, inputs
-
-
-def timing(structure, parts, inputs, encoders, overrides) -> list[dict]:
-    """(a): one network and one OCtx fit on the first outer fold of the first subject."""
-    subject = next(iter(parts))
-    y = parts[subject].y
-    rows = []
-    for encoder in encoders:
-        params, _, protocol = settings(encoder, overrides)
-        train, _ = outer_folds(y, protocol)[0]
-        rctx = structure.sample_bindings(1, seed=protocol.seed)[0]
-        row = {"encoder": encoder, "subject": subject, "train_windows": len(train)}
-        for method, repeats in (("rctx", 3), ("octx", 1)):
-            clf = ctxnet_recognizer(method, structure, protocol, rctx, **params)
-            X = inputs[subject][clf.input_kind][train]
-            seconds = []
-            for _ in range(repeats):  # median of 3: the machine is shared
-                start = time.perf_counter()
-                clf.fit(X, y[train])
-                seconds.append(time.perf_counter() - start)
-            row[f"{method}_seconds"] = float(np.median(seconds))
-            if method == "rctx":
-                row["epochs"] = len(clf.history_)
-                row["input"] = "x".join(map(str, X.shape[1:]))
-        rows.append(row)
-        print(f"  {encoder}: one network {row['rctx_seconds']:.1f} s ({row['epochs']} epochs), "
-              f"OCtx fit {row['octx_seconds']:.1f} s", flush=True)
-    return rows
-
-
-def ctxnet_rows(structure, parts, targets, inputs, encoder, pretrain, overrides, folds, n_jobs,
-                cache: Path) -> pd.DataFrame:
-    """(b): CtxNet OCtx cells of the ``targets`` (cached per subject); ``parts``: LOSO's pool."""
-    params, loso, protocol = settings(encoder, overrides)
-    # Keyed by what differs from the wrapper's defaults: a new option left at its default
-    # does not invalidate earlier results.
-    defaults = CtxNetClassifier().get_params()
-    changed = {k: v for k, v in params.items() if k not in defaults or defaults[k] != v}
-    key = json.dumps([changed, loso if pretrain else None, folds], sort_keys=True, default=str)
-    tag = hashlib.blake2b(key.encode(), digest_size=6).hexdigest()
+    params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+    ctxnet_tag = tag_of([OmegaConf.to_container(cfg.networks.ctxnet, resolve=True),
+                         OmegaConf.to_container(cfg.encoder, resolve=True),
+                         OmegaConf.to_container(cfg.trainer, resolve=True)])
+    windows = instantiate(cfg.data, subjects=cfg.subjects).windows()
+    subjects = [s for s in windows.subjects if not args.subjects or s in args.subjects]
+    extractors = {name: feature_config(name) for name in args.feature_sets}
     frames = []
-    all_y = np.concatenate([p.y for p in parts.values()])
-    all_subjects = np.concatenate([p.subject for p in parts.values()]).astype(str)
-    for subject, part in targets.items():
-        path = cache / f"ctxnet_{encoder}_{'loso' if pretrain else 'none'}_{tag}_{subject}.csv"
-        if path.exists():
-            frames.append(pd.read_csv(path))
-            continue
-        start = time.perf_counter()
-        subject_params = dict(params)
-        if pretrain:
-            kind = CtxNetClassifier(encoder=params["encoder"]).input_kind
-            pool = np.concatenate([inputs[s][kind] for s in parts])
-            # The target's own windows are in the pool array; loso_pretrain drops them first.
-            pre = loso_pretrain(pool, all_y, all_subjects, subject, **{**params, **loso})
-            subject_params["pretrained_encoder"] = pre.encoder_state
-        cells = [("ctxnet", "octx", f) for f in folds]
-        rows = evaluate_subject(structure, inputs[subject], part.y, cells, protocol,
-                                RecognizerFactory({"ctxnet": subject_params}), n_jobs=n_jobs,
-                                subject=subject, groups=part.repetition)
-        frame = pd.DataFrame(rows).assign(subject=subject, encoder=encoder,
-                                          pretrain="loso" if pretrain else "none")
-        cache.mkdir(parents=True, exist_ok=True)
-        frame.to_csv(path, index=False)
+    for subject in subjects:
+        part = windows.for_subject(subject)
+        n_folds = len(outer_folds(part.y, protocol, part.repetition))
+        folds = list(range(min(n_folds, args.folds or n_folds)))
+        common = {"subject": subject, "groups": part.repetition, "n_jobs": args.n_jobs}
+        for name, node in extractors.items():
+            inputs = subject_inputs(instantiate(node), part.X, part.positions())
+            for classifier in args.classifiers:  # one cache file per model: runs share them
+                file = cache / setting / f"sklearn_{name}_{classifier}_{len(folds)}_{subject}.csv"
+                frames.append(cached_cells(file, name, structure, inputs, part.y,
+                                           [(classifier, "octx", f) for f in folds], protocol,
+                                           RecognizerFactory(), **common))
+        inputs = subject_inputs(instantiate(extractors[args.feature_sets[0]]), part.X,
+                                part.positions())
+        file = cache / setting / f"ctxnet_{ctxnet_tag}_{len(folds)}_{subject}.csv"
+        frame = cached_cells(file, "ctxnet", structure, inputs, part.y,
+                             [("ctxnet", "octx", f) for f in folds], protocol,
+                             RecognizerFactory({"ctxnet": params}), **common)
         frames.append(frame)
-        print(f"  {encoder} pretrain={'loso' if pretrain else 'none'} {subject}: SqCov "
-              f"{frame.sqcov.mean():.3f} ZO {frame.zo.mean():.3f} "
-              f"({time.perf_counter() - start:.0f} s)", flush=True)
-    return pd.concat(frames, ignore_index=True)
+        print(f"  {setting} {subject}: CtxNet SqCov {frame.sqcov.mean():.3f} "
+              f"({len(folds)} folds)", flush=True)
+    cells = pd.concat(frames, ignore_index=True).assign(setting=setting)
+    return cells, time.perf_counter() - start
 
 
-def baseline_rows(structure, parts, inputs, classifiers, folds, n_jobs, path,
-                  cache) -> pd.DataFrame:
-    """scikit-learn OCtx cells: from an evaluate.py results.csv, or computed (cached)."""
-    if path:
-        frame = pd.read_csv(path)
-        frame = frame[(frame.method == "octx") & frame.subject.isin(list(parts))
-                      & frame.fold.isin(list(folds))]
-        return frame[frame.classifier.isin(classifiers)]
-    _, _, protocol = settings("mlp", [])
-    frames = []
-    for subject, part in parts.items():
-        file = cache / f"sklearn_{'-'.join(classifiers)}_{len(folds)}_{subject}.csv"
-        if not file.exists():
-            cells = [(c, "octx", f) for c in classifiers for f in folds]
-            rows = evaluate_subject(structure, inputs[subject]["features"], part.y, cells,
-                                    protocol, RecognizerFactory(), n_jobs=n_jobs,
-                                    subject=subject, groups=part.repetition)
-            cache.mkdir(parents=True, exist_ok=True)
-            pd.DataFrame(rows).assign(subject=subject).to_csv(file, index=False)
-        frames.append(pd.read_csv(file))
-    return pd.concat(frames, ignore_index=True)
+def summarise(cells: pd.DataFrame) -> dict:
+    """CtxNet against the best (classifier, features) baseline of one setting."""
+    net = cells[cells.classifier == "ctxnet"]
+    base = cells[cells.classifier != "ctxnet"]
+    means = base.groupby(["classifier", "features"])[["sqcov", "zo"]].mean()
+    best = means.sqcov.idxmax()
+    best_cells = base[(base.classifier == best[0]) & (base.features == best[1])]
+    errors = 1 - net.sqcov.mean(), 1 - best_cells.sqcov.mean()
+    ratio = errors[0] / errors[1] if errors[1] > 0 else (np.inf if errors[0] > 0 else 1.0)
+    per_subject = pd.DataFrame({
+        "CtxNet": net.groupby("subject").sqcov.mean(),
+        f"{best[0].upper()} ({best[1]})": best_cells.groupby("subject").sqcov.mean()})
+    return {"cells": len(net), "subjects": net.subject.nunique(),
+            "ctxnet": (net.sqcov.mean(), net.zo.mean()), "best": best,
+            "baseline": (best_cells.sqcov.mean(), best_cells.zo.mean()), "ratio": ratio,
+            "ranking": means.sort_values("sqcov", ascending=False), "per_subject": per_subject,
+            "fit_s": net.fit_seconds.mean()}
+
+
+def timing(args) -> float:
+    """(a): one MLP network (RCtx binding) on the first outer fold of contraction_intensity S1."""
+    cfg = compose_setting("ci-windows", [*args.override, "subjects=[S1]"])
+    structure = BoxStructure.from_dict(cfg.structure)
+    protocol = protocol_config(cfg.protocol)
+    params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+    part = instantiate(cfg.data, subjects=cfg.subjects).windows()
+    inputs = subject_inputs(instantiate(cfg.features), part.X, part.positions())
+    train, _ = outer_folds(part.y, protocol)[0]
+    binding = structure.sample_bindings(1, seed=protocol.seed)[0]
+    clf = ctxnet_recognizer("rctx", structure, protocol, binding, **params)
+    seconds = []
+    for _ in range(3):  # median of 3: the machine is shared
+        begin = time.perf_counter()
+        clf.fit(inputs[clf.input_kind][train], part.y[train],
+                **fit_params(clf, inputs, train))
+        seconds.append(time.perf_counter() - begin)
+    return float(np.median(seconds))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--root", default=str(REPO.parent / "shared/data/contraction_intensity"))
-    parser.add_argument("--encoders", default="mlp,cnn1d,tcn")
-    parser.add_argument("--pretrain", default="none,loso", help="none, loso or both")
-    parser.add_argument("--subjects", default=None, help="comma-separated (default: all 10)")
-    parser.add_argument("--folds", type=int, default=10, help="outer folds scored (of 10)")
-    parser.add_argument("--baseline", default=None, help="results.csv of evaluate.py")
-    parser.add_argument("--baseline-classifiers", default="svl,svr,nb,nn,rf")
+    parser.add_argument("--settings", default=",".join(SETTINGS))
+    parser.add_argument("--feature-sets", default="dwt,td,dwt_td")
+    parser.add_argument("--classifiers", default="svl,svr,nb,nn,rf")
+    parser.add_argument("--subjects", default="",
+                        help="only these subjects (comma-separated; e.g. development subjects)")
+    parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")
     parser.add_argument("--n-jobs", type=int, default=1, help="outer folds in parallel")
     parser.add_argument("--cache", default=str(REPO / "outputs/benchmarks/ctxnet"))
     parser.add_argument("--skip-timing", action="store_true")
-    parser.add_argument("--quick", action="store_true",
-                        help="subjects S1,S2, 3 folds, MLP only, no pretraining")
     args = parser.parse_args()
-    if args.quick:
-        args.subjects, args.folds, args.encoders, args.pretrain = "S1,S2", 3, "mlp", "none"
-
-    structure = BoxStructure.from_yaml(CONF_DIR / "structure" / "signalset3.yaml")
-    encoders = args.encoders.split(",")
-    subjects = args.subjects.split(",") if args.subjects else None
-    # LOSO pretraining needs every subject; the comparison covers the selected ones.
-    parts, inputs = load(args.root, None if "loso" in args.pretrain else subjects)
-    targets = {s: parts[s] for s in (subjects or parts)}
-    folds = list(range(args.folds))
+    args.feature_sets = args.feature_sets.split(",")
+    args.classifiers = args.classifiers.split(",")
+    args.subjects = [s for s in args.subjects.split(",") if s]
+    unknown = set(args.settings.split(",")) - set(SETTINGS)
+    if unknown:
+        parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")
     cache = Path(args.cache)
-
+    print(f"load average at start: {os.getloadavg()[0]:.1f}", flush=True)
     if not args.skip_timing:
-        print("(a) training time, one outer fold of", next(iter(targets)))
-        times = timing(structure, {s: targets[s] for s in list(targets)[:1]}, inputs, encoders,
-                       args.override)
-        print("\n| encoder | input | train windows | epochs | one network (s) | OCtx fit (s) |")
-        print("|---|---|---|---|---|---|")
-        for r in times:
-            print(f"| {r['encoder']} | {r['input']} | {r['train_windows']} | {r['epochs']} | "
-                  f"{r['rctx_seconds']:.1f} | {r['octx_seconds']:.1f} |")
-        mlp = [r for r in times if r["encoder"] == "mlp"]
-        if mlp:
-            verdict = "met" if mlp[0]["rctx_seconds"] <= 30 else "MISSED"
-            print(f"\nMLP one fold <= 30 s: {verdict} ({mlp[0]['rctx_seconds']:.1f} s)\n")
-
-    print(f"(b) OCtx on {len(targets)} subject(s), {len(folds)} fold(s) each")
-    base = baseline_rows(structure, targets, inputs, args.baseline_classifiers.split(","), folds,
-                         args.n_jobs, args.baseline, cache)
-    means = base.groupby("classifier")[["sqcov", "zo"]].mean()
-    best = means.sqcov.idxmax()
-    results = []
-    for encoder in encoders:
-        for pretrain in args.pretrain.split(","):
-            frame = ctxnet_rows(structure, parts, targets, inputs, encoder, pretrain == "loso",
-                                args.override, folds, args.n_jobs, cache)
-            results.append({"encoder": encoder, "pretrain": pretrain, "sqcov": frame.sqcov.mean(),
-                            "zo": frame.zo.mean(), "fit_s": frame.fit_seconds.mean(),
-                            "per_subject": frame.groupby("subject").sqcov.mean()})
-    print("\nbaseline OCtx means: " + ", ".join(
-        f"{c} {r.sqcov:.4f}/{r.zo:.4f}" for c, r in means.sort_values("sqcov").iterrows()))
-    print("\n| encoder | pretrain | CtxNet SqCov | CtxNet ZO | best sklearn (" + best.upper()
-          + ") SqCov | ZO | delta SqCov | goal (+0.01) | fit s/cell |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for r in results:
-        delta = r["sqcov"] - means.sqcov[best]
-        print(f"| {r['encoder']} | {r['pretrain']} | {r['sqcov']:.4f} | {r['zo']:.4f} | "
-              f"{means.sqcov[best]:.4f} | {means.zo[best]:.4f} | {delta:+.4f} | "
-              f"{'met' if delta >= 0.01 else 'not met'} | {r['fit_s']:.1f} |")
-    per = pd.DataFrame({f"{r['encoder']}/{r['pretrain']}": r["per_subject"] for r in results})
-    per[best.upper()] = base[base.classifier == best].groupby("subject").sqcov.mean()
-    print("\nper-subject SqCov\n")
-    print(per.round(3).to_string())
+        seconds = timing(args)
+        print(f"(a) one MLP training, contraction_intensity S1 fold 0: {seconds:.1f} s "
+              f"(<= 30 s: {'met' if seconds <= 30 else 'MISSED'})\n", flush=True)
+    rows, all_cells = [], []
+    for setting in args.settings.split(","):
+        cells, wall = run_setting(setting, args, cache)
+        all_cells.append(cells)
+        s = summarise(cells)
+        rows.append((setting, s, wall))
+        print(f"\n{setting}: baselines by mean OCtx SqCov\n{s['ranking'].round(4).to_string()}")
+        print(f"\nper-subject SqCov ({setting})\n{s['per_subject'].round(3).to_string()}\n",
+              flush=True)
+    pd.concat(all_cells, ignore_index=True).to_csv(cache / "cells.csv", index=False)
+    print(f"load average at the end: {os.getloadavg()[0]:.1f}\n")
+    print("| setting | cells (subjects) | CtxNet OCtx SqCov / ZO | best scikit-learn OCtx | "
+          "SqCov / ZO | error ratio (goal <= 0.7) | CtxNet fit s/cell | wall time |")
+    print("|---|---|---|---|---|---|---|---|")
+    for setting, s, wall in rows:
+        clf, feats = s["best"]
+        print(f"| {setting} | {s['cells']} ({s['subjects']}) | {s['ctxnet'][0]:.4f} / "
+              f"{s['ctxnet'][1]:.4f} | {clf.upper()} on {feats} | {s['baseline'][0]:.4f} / "
+              f"{s['baseline'][1]:.4f} | {s['ratio']:.2f} "
+              f"({'met' if s['ratio'] <= 0.7 else 'not met'}) | {s['fit_s']:.1f} | "
+              f"{wall / 60:.1f} min |")
 
 
 if __name__ == "__main__":

@@ -182,3 +182,15 @@ def test_a_two_trial_optuna_sweep_runs(tmp_path):
     assert run.returncode == 0, run.stderr[-2000:]
     result = (tmp_path / "optimization_results.yaml").read_text()
     assert "best_value" in result and (tmp_path / "1" / "metrics.csv").exists()
+
+
+def test_the_dense_model_option_builds_ctxnet_on_raw_windows():
+    from hydra import compose, initialize_config_dir
+
+    from ctxnet.jobs import network_params
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("evaluate", ["model@networks.ctxnet=ctxnet_dense"])
+    clf = CtxNetClassifier(**network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
+    assert clf.dense_step == 100 and clf.uses_positions and clf.input_kind == "windows"
+    assert [name for name, _ in clf.features.transformer_list] == ["dwt", "td"]
