@@ -6,11 +6,12 @@ Settings (``--settings``): contraction_intensity (10 subjects, the 6 active clas
 the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of the five
 base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
 time-domain set, both side by side): the best (classifier, features) pair by its mean
-SqCov over the setting's cells. CtxNet runs with the shipped configuration
-(``conf/model/ctxnet.yaml``, ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
-``--override`` takes Hydra overrides of ``conf/evaluate.yaml``, e.g.
-``networks.ctxnet.final_epochs=selected``). Goal: mean (1 - SqCov) of CtxNet <= 0.7 x that
-of the best baseline.
+SqCov over the setting's cells. CtxNet runs with a shipped configuration: ``--model``
+(default ``ctxnet_dense``, ``conf/model/ctxnet_dense.yaml``: DWT + time-domain features
+computed by CtxNet, dense training windows), ``conf/encoder/mlp.yaml``,
+``conf/trainer/default.yaml``; ``--override`` takes Hydra overrides of
+``conf/evaluate.yaml``, e.g. ``networks.ctxnet.final_epochs=selected``. Goal: mean
+(1 - SqCov) of CtxNet <= 0.7 x that of the best baseline.
 
 Part (a) times one MLP training on the first outer fold of contraction_intensity S1
 (target <= 30 s on 2 cores). Every finished (setting, subject, model) is cached under
@@ -18,6 +19,7 @@ Part (a) times one MLP training on the first outer fold of contraction_intensity
 folds of every subject (the same for every model).
 
     python -m benchmarks.ctxnet [--settings ci-windows,...] [--folds N] [--n-jobs 2]
+    python -m benchmarks.ctxnet --model ctxnet    # CtxNet as conf/model/ctxnet.yaml
 """
 
 from __future__ import annotations
@@ -45,7 +47,6 @@ from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, pr
 from ctxnet.protocol import evaluate_subject, fit_params, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared" / "data"
 SETTINGS = {
     "ci-windows": ["data=contraction_intensity", "data.classes=[2,3,4,5,6,7]",
                    "protocol.cv=windows"],
@@ -55,15 +56,15 @@ SETTINGS = {
     "3dc-reps": ["data=threedc", "data.classes=[2,4,6,5,9,8]", "protocol.cv=repetitions"],
     "synthetic": ["data=synthetic", "subjects=[A1,A9]", "protocol.cv=windows"],
 }
-ROOTS = {"ci": SHARED / "contraction_intensity", "3dc": SHARED / "3dc"}
+ROOTS = {"ci": "contraction_intensity", "3dc": "3dc"}  # under --data (../shared/data)
 
 
-def compose_setting(setting: str, overrides: list[str]):
-    """The evaluate.py configuration of one setting (data roots: ``../shared/data``)."""
+def compose_setting(setting: str, overrides: list[str], data: Path = REPO.parent / "shared/data"):
+    """The evaluate.py configuration of one setting (real data under ``data``)."""
     extra = list(SETTINGS[setting])
     prefix = setting.split("-")[0]
     if prefix in ROOTS:
-        extra.append(f"data.root={ROOTS[prefix]}")
+        extra.append(f"data.root={Path(data) / ROOTS[prefix]}")
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         return compose("evaluate", [*extra, *overrides])
 
@@ -92,7 +93,7 @@ def cached_cells(path: Path, label: str, *args, **kwargs) -> pd.DataFrame:
 def run_setting(setting, args, cache: Path) -> tuple[pd.DataFrame, float]:
     """Every cell of one setting: baselines per feature set, then CtxNet; and its wall time."""
     start = time.perf_counter()
-    cfg = compose_setting(setting, args.override)
+    cfg = compose_setting(setting, args.override, args.data)
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
     params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
@@ -149,7 +150,7 @@ def summarise(cells: pd.DataFrame) -> dict:
 
 def timing(args) -> float:
     """(a): one MLP network (RCtx binding) on the first outer fold of contraction_intensity S1."""
-    cfg = compose_setting("ci-windows", [*args.override, "subjects=[S1]"])
+    cfg = compose_setting("ci-windows", [*args.override, "subjects=[S1]"], args.data)
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
     params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
@@ -175,15 +176,20 @@ def main() -> None:
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
     parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
+    parser.add_argument("--model", default="ctxnet_dense",
+                        help="CtxNet's option of the model group (conf/model/)")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")
     parser.add_argument("--n-jobs", type=int, default=1, help="outer folds in parallel")
+    parser.add_argument("--data", default=str(REPO.parent / "shared/data"),
+                        help="folder holding contraction_intensity/ and 3dc/")
     parser.add_argument("--cache", default=str(REPO / "outputs/benchmarks/ctxnet"))
     parser.add_argument("--skip-timing", action="store_true")
     args = parser.parse_args()
     args.feature_sets = args.feature_sets.split(",")
     args.classifiers = args.classifiers.split(",")
     args.subjects = [s for s in args.subjects.split(",") if s]
+    args.override = [f"model@networks.ctxnet={args.model}", *args.override]
     unknown = set(args.settings.split(",")) - set(SETTINGS)
     if unknown:
         parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")
