@@ -40,7 +40,8 @@ def composed(config_name="train", overrides=(), hydra_config=False):
 def test_model_configs_instantiate(model):
     cfg = composed(overrides=[f"model={model}"])
     estimator = instantiate(cfg.model)
-    assert isinstance(estimator, CtxNetClassifier if model == "ctxnet" else ContextRecognizer)
+    assert isinstance(estimator,
+                      CtxNetClassifier if model.startswith("ctxnet") else ContextRecognizer)
 
 
 @pytest.mark.parametrize("encoder", ENCODERS)
