@@ -109,15 +109,15 @@ def run_setting(setting, args, cache: Path) -> tuple[pd.DataFrame, float]:
         n_folds = len(outer_folds(part.y, protocol, part.repetition))
         folds = list(range(min(n_folds, args.folds or n_folds)))
         common = {"subject": subject, "groups": part.repetition, "n_jobs": args.n_jobs}
-        for name, node in extractors.items():
-            inputs = subject_inputs(instantiate(node), part.X, part.positions())
+        by_features = {name: subject_inputs(instantiate(node), part.X, part.positions())
+                       for name, node in extractors.items()}
+        for name, inputs in by_features.items():
             for classifier in args.classifiers:  # one cache file per model: runs share them
                 file = cache / setting / f"sklearn_{name}_{classifier}_{len(folds)}_{subject}.csv"
                 frames.append(cached_cells(file, name, structure, inputs, part.y,
                                            [(classifier, "octx", f) for f in folds], protocol,
                                            RecognizerFactory(), **common))
-        inputs = subject_inputs(instantiate(extractors[args.feature_sets[0]]), part.X,
-                                part.positions())
+        inputs = by_features[args.feature_sets[0]]  # CtxNet's windows (or these features)
         file = cache / setting / f"ctxnet_{ctxnet_tag}_{len(folds)}_{subject}.csv"
         frame = cached_cells(file, "ctxnet", structure, inputs, part.y,
                              [("ctxnet", "octx", f) for f in folds], protocol,

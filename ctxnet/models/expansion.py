@@ -40,6 +40,13 @@ def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAug
     return augment
 
 
+def network_objects(features, X) -> np.ndarray:
+    """What the network takes for ``X``: its ``features``, or ``X`` itself, as float32."""
+    if features is None:
+        return np.asarray(X, dtype=np.float32)
+    return features.transform(X).astype(np.float32)
+
+
 @dataclass
 class TrainingSet:
     """One fit's inputs and the recipe of its training objects.
@@ -81,10 +88,8 @@ class TrainingSet:
         self.objects = self.to_objects(self.X)
 
     def to_objects(self, X) -> np.ndarray:
-        """The network's objects of ``X``: its features, or ``X`` itself, as float32."""
-        if self.features is None:
-            return np.asarray(X, dtype=np.float32)
-        return self.features.transform(X).astype(np.float32)
+        """The network's objects of ``X`` (see :func:`network_objects`)."""
+        return network_objects(self.features, X)
 
     def expander(self, index: np.ndarray, seed: int):
         """``expand(train)`` of one training on the objects ``index`` (``None``: nothing to do).

@@ -60,7 +60,6 @@ def save_classifier(clf, path) -> Path:
     return path
 
 
-
 def load_classifier(cls, path):
     """Rebuild a fitted ``cls`` written by :func:`save_classifier` (identical predictions)."""
     blob = torch.load(path, map_location="cpu", weights_only=True)
@@ -97,5 +96,3 @@ def load_classifier(cls, path):
     clf.final_epochs_ = blob.get("final_epochs")
     clf.reset()
     return clf
-
-

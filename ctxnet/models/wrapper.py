@@ -28,7 +28,7 @@ from sklearn.utils.validation import (
 )
 
 from ctxnet.models.encoders import encoder_name, encoder_spec
-from ctxnet.models.expansion import TrainingSet, check_expansion
+from ctxnet.models.expansion import TrainingSet, check_expansion, network_objects
 from ctxnet.models.heads import box_masks
 from ctxnet.models.network import Ensemble, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
@@ -357,9 +357,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     def box_logits(self, X) -> torch.Tensor:
         """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
         check_is_fitted(self, "network_")
-        X = self._check_X(X)
-        return _logits(self.network_, X if self.features_ is None
-                       else self.features_.transform(X).astype(np.float32))
+        return _logits(self.network_, network_objects(self.features_, self._check_X(X)))
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
         """Every box's prediction for every object (argmax of its masked logits, one pass)."""
