@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup demo test bench lint clean
+.PHONY: setup demo test test-libemg bench lint clean
 
 setup: $(STAMP)
 
@@ -30,6 +30,21 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# LibEMG pins numpy<2: its streaming test runs in a virtual environment of its own (numpy
+# 1.26), so the main one keeps numpy 2; the same file checks that features are bit-identical.
+LIBEMG_VENV  := .venv-libemg
+LIBEMG_STAMP := $(LIBEMG_VENV)/.installed
+$(LIBEMG_STAMP): pyproject.toml
+	test -d $(LIBEMG_VENV) || $(PYTHON) -m venv $(LIBEMG_VENV)
+	$(LIBEMG_VENV)/bin/pip install -q --upgrade pip
+	$(LIBEMG_VENV)/bin/pip install -q torch==2.13.0
+	$(LIBEMG_VENV)/bin/pip install -q -e ".[libemg]" pytest hypothesis
+	$(LIBEMG_VENV)/bin/python -c "import numpy; assert numpy.__version__ < '2', numpy.__version__"
+	touch $(LIBEMG_STAMP)
+
+test-libemg: $(LIBEMG_STAMP)
+	$(LIBEMG_VENV)/bin/python -m pytest -q -p no:cacheprovider tests/test_online_libemg.py
+
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.features
 	$(BIN)/python -m benchmarks.optimisers
@@ -42,4 +57,4 @@ lint: $(STAMP)
 	$(BIN)/ruff check ctxnet tests benchmarks train.py evaluate.py
 
 clean:
-	rm -rf $(VENV) outputs multirun .pytest_cache
+	rm -rf $(VENV) $(LIBEMG_VENV) outputs multirun .pytest_cache

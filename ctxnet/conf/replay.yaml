@@ -1,20 +1,19 @@
-# python -m ctxnet.online.replay [subjects=[S1,S2]] [classifier=nb] [online.reject_below=0.5]
+# python -m ctxnet.jobs.replay [data=threedc] [subjects=[S1,S2]] [classifier=nb]
+#                              [online.controller.reject_below=0.5] [replay.sweep=[1.5,2,3]]
 # Streams built from real recordings: the protocol's movement sequences performed as
-# contractions of the bound classes, separated by real rest; the recognizer of each
-# held-out repetition is fitted on the subject's other repetitions.
+# contractions of the bound classes, separated by real rest; the controller of each
+# held-out repetition (recognizer, calibration, thresholds, rest veto) comes from the
+# subject's other repetitions only.
 defaults:
   - data: contraction_intensity
   - structure: signalset3
   - features: dwt
   - classifier: svl
   - online: default
+  - replay_data@_global_: ${data}   # the dataset's active classes and rest class
   - _self_
 
-data:
-  classes: [2, 3, 4, 5, 6, 7]   # the recognizer's classes (the structure's C = 6)
-rest_class: 1                   # source code of the rest class (No Movement), for rest only
-
-subjects: [S1, S2]     # null: all
+subjects: null         # null: every subject of the dataset
 binding: random        # random (RCtx, drawn with seed) | optimised (OCtx)
 recognizer: null       # null: ContextRecognizer over `classifier`; or any recognizer with
                        # the box state machine, given structure/binding/random_state, e.g.
@@ -25,10 +24,19 @@ replay:
   trials: null         # held-out repetitions (null: each in turn)
   forces: null         # force levels streamed (null: data.forces)
   sequences: null      # indices of the movement sequences (null: all)
-  calibration: session # session: on the start of the held-out repetition's rest at that
-                       # force (rest streamed from the remainder); training: on the rest
-                       # recordings of the training repetitions
+  calibration: training  # training: on the rest recordings of the training repetitions;
+                       # session: on the first calibration_s of the held-out repetition's
+                       # rest at that force (the streamed rest is then the remainder)
   calibration_s: 1.0   # length of the session calibration
+  thresholds: chosen   # chosen: per subject and held-out repetition, the least sensitive
+                       # onset ratio that detects `sensitivity` of the training
+                       # contractions of every force (ctxnet.online.thresholds);
+                       # fixed: online.detector.on_ratio / off_ratio
+  ratios: [1.3, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0]  # candidate onset ratios (x rest level)
+  sensitivity: 0.98    # fraction of training contractions per force the ratio must detect
+  veto: true           # rest veto: a rest-vs-active model fitted on the training rest
+  veto_threshold: 0.5  # segment vetoed when its mean probability of rest reaches this
+  sweep: null          # extra fixed onset ratios streamed for the trade-off (tradeoff.png)
   rest_s: 1.5          # rest before and after every contraction
   chunk_ms: 20.0       # acquisition block fed to the controller
   max_attempts: 2      # attempts at a contraction the prosthesis did not act on

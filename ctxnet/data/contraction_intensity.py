@@ -41,6 +41,7 @@ class ContractionIntensity(PublishedSource):
     default_forces = LEVELS
     sampling_rate = 1000.0
     catalogue = CLASSES
+    rest_class = 1
 
     def index(self) -> list[Entry]:
         root = require_root(

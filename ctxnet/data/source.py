@@ -257,12 +257,13 @@ class Source:
 class PublishedSource(Source):
     """A published dataset read from a root folder: fixed sampling rate and class catalogue.
 
-    Subclasses set ``sampling_rate``, ``catalogue`` (the (code, name) pairs) and
-    :meth:`index`.
+    Subclasses set ``sampling_rate``, ``catalogue`` (the (code, name) pairs),
+    ``rest_class`` (the code of the rest / "no movement" class, or None) and :meth:`index`.
     """
 
     sampling_rate: float = 1000.0
     catalogue: Sequence[tuple[int | str, str]] = ()
+    rest_class: int | str | None = None
 
     def __init__(self, root=None, **selection):
         super().__init__(**selection)

@@ -64,6 +64,7 @@ class ThreeDC(PublishedSource):
     name = "threedc"
     sampling_rate = 1000.0
     catalogue = CLASSES
+    rest_class = 0
 
     def __init__(self, root=None, n_channels=N_CHANNELS, **selection):
         super().__init__(root, n_channels=n_channels, **selection)

@@ -1,19 +1,27 @@
-"""Replay of real recordings through the online controller.
+"""Replay of real recordings through the online controller, on every subject.
 
-``python -m ctxnet.jobs.replay data=contraction_intensity structure=signalset3 ...``
-(config ``conf/replay.yaml``). For every subject and every held-out repetition, the
-context recognizer is fitted on the windows of the subject's *other* repetitions, the
-detector is calibrated on their rest recordings, and each movement sequence of the
-protocol (:func:`ctxnet.criteria.sequences.movement_sequences`) is performed, at each
-force level, by a simulated user (:mod:`ctxnet.online.simulate`): the held-out
-repetition's recording of each step's bound class, separated by pieces of the same
-repetition's real rest ("No Movement") recording. A contraction the prosthesis did not
-act on (rejected or missed) is tried again, up to ``replay.max_attempts`` times, with the
-same recording started ``retry_shift_s`` later (other windows of the same contraction).
+``python -m ctxnet.jobs.replay [data=threedc] [subjects=[S1]] [replay.sweep=[1.5,2,3]]``
+(config ``conf/replay.yaml``, dataset settings ``conf/replay_data/``). For every subject
+and every held-out repetition, everything the controller knows comes from the subject's
+*other* repetitions: the context recognizer is fitted on their windows, the detector is
+calibrated on their rest recordings, its onset threshold is chosen on their contractions
+(:func:`ctxnet.online.thresholds.choose_on_ratio`) and the rest veto
+(:class:`ctxnet.online.veto.RestVeto`) is fitted on their rest against their
+contractions. Then each movement sequence of the protocol
+(:func:`ctxnet.criteria.sequences.movement_sequences`) is performed, at each force level,
+by a simulated user (:mod:`ctxnet.online.simulate`): the held-out repetition's recording
+of each step's bound class, separated by pieces of the same repetition's real rest
+recording, which the controller has never seen. A contraction the prosthesis did not act
+on is tried again, up to ``replay.max_attempts`` times, with the same recording started
+``retry_shift_s`` later. ``replay.sweep`` adds fixed onset ratios, streamed with the same
+fitted controllers, for the sensitivity trade-off.
 
-Writes to ``out_dir``: ``replay.csv`` (one row per subject x repetition x force x
-sequence), ``events.csv`` (every event), ``summary.md`` (per force level) and
-``timeline.png`` (one replay, see :mod:`ctxnet.online.timeline`).
+Writes to ``out_dir``: ``replay.csv`` (one row per subject x repetition x force x sequence
+x detector setting), ``events.csv``, ``summary.csv`` / ``summary.md`` (per force level and
+overall, :mod:`ctxnet.online.report`), ``thresholds.csv`` (the chosen settings),
+``timeline.png`` (one replay, wrong decisions marked), ``structure.png`` (the box tree
+with that replay's binding) and, with a sweep, ``tradeoff.png``. Nothing is written before every
+replay has run.
 """
 
 from __future__ import annotations
@@ -26,31 +34,43 @@ import numpy as np
 import pandas as pd
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
+from tqdm.auto import tqdm
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import format_sequence, movement_sequences, step_classes
 from ctxnet.data import ms_to_samples, window_recordings
-from ctxnet.online import Controller
+from ctxnet.online import Controller, DetectorConfig
+from ctxnet.online.detector import calibrate_rest
+from ctxnet.online.report import plot_tradeoff, summary_table, to_markdown
 from ctxnet.online.simulate import perform_sequence, score_outcome
+from ctxnet.online.thresholds import choose_on_ratio, with_on_ratio
 from ctxnet.online.timeline import plot_timeline
+from ctxnet.online.veto import RestVeto
 from ctxnet.recognizers import ContextRecognizer
 
-CALIBRATIONS = ("session", "training")
+CALIBRATIONS = ("session", "training", "training_force")
+THRESHOLDS = ("chosen", "fixed")
+NO_FORCE = "-"  # datasets without force levels (3DC)
 
 
 def load_sources(cfg) -> tuple[list, list[int], list[str], list]:
     """Active recordings (the recognizer's classes) and rest recordings (``rest_class``)."""
+    source = instantiate(cfg.data)
+    rest_class = cfg.rest_class if cfg.rest_class is not None else source.rest_class
+    if rest_class is None:
+        raise ValueError(f"dataset {source.name!r} names no rest class: set rest_class=<code> "
+                         "(the class streamed as rest)")
     classes = [str(c) for c in (cfg.data.classes or [])]
-    if str(cfg.rest_class) in classes:
-        raise ValueError(f"rest_class={cfg.rest_class} is also in data.classes={classes}: the "
+    if str(rest_class) in classes:
+        raise ValueError(f"rest_class={rest_class} is also in data.classes={classes}: the "
                          "rest class is streamed as rest, not recognised")
-    recs, labels, names = instantiate(cfg.data).recordings()
-    rest, _, _ = instantiate(cfg.data, classes=[cfg.rest_class]).recordings()
+    recs, labels, names = source.recordings()
+    rest, _, _ = instantiate(cfg.data, classes=[rest_class]).recordings()
     return recs, labels, names, rest
 
 
-def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs) -> Controller:
-    """Recognizer on the training recordings' windows, controller calibrated on their rest.
+def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs):
+    """Controller from training recordings only, and the chosen thresholds' report.
 
     With ``replay.calibration=session`` the calibration is replaced, per force level, by
     one on the first ``calibration_s`` of the held-out repetition's own rest recording
@@ -58,10 +78,9 @@ def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs) -
     contractions is then cut from the remainder only.
     """
     settings = OmegaConf.to_container(cfg.online.controller, resolve=True)
-    step = settings["step_ms"]
-    windows = window_recordings(train, train_labels, names,
-                                ms_to_samples(settings["window_ms"], fs),
-                                None if step is None else ms_to_samples(step, fs))
+    window = ms_to_samples(settings["window_ms"], fs)
+    step = None if settings["step_ms"] is None else ms_to_samples(settings["step_ms"], fs)
+    windows = window_recordings(train, train_labels, names, window, step)
     if cfg.recognizer is None:
         recognizer = ContextRecognizer(structure, base_estimator=instantiate(cfg.classifier),
                                        binding=cfg.binding, random_state=cfg.seed)
@@ -74,9 +93,21 @@ def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs) -
         recognizer.fit(extractor.transform(windows.X), windows.y)
     else:
         recognizer.fit(windows.X, windows.y)
-    controller = Controller(recognizer, extractor, fs=fs, **settings,
-                            detector=OmegaConf.to_container(cfg.online.detector, resolve=True))
-    return controller.calibrate([r.signal for r in rest_train])
+    detector = DetectorConfig(**OmegaConf.to_container(cfg.online.detector, resolve=True))
+    calibration = calibrate_rest([r.signal for r in rest_train], detector, fs)
+    report = {"on_ratio": detector.on_ratio, "off_ratio": detector.off_ratio}
+    if cfg.replay.thresholds == "chosen":
+        detector, report = choose_on_ratio(
+            detector, calibration, [r.signal for r in train], fs, [r.force for r in train],
+            ratios=cfg.replay.ratios, sensitivity=cfg.replay.sensitivity)
+    veto = None
+    if cfg.replay.veto:
+        rest_windows = window_recordings(rest_train, [0] * len(rest_train), ["rest"], window,
+                                         step).X
+        veto = RestVeto(threshold=cfg.replay.veto_threshold).fit(rest_windows, windows.X)
+    controller = Controller(recognizer, extractor, fs=fs, **settings, detector=detector,
+                            calibration=calibration, veto=veto)
+    return controller, report
 
 
 def _selected(value, available):
@@ -95,83 +126,107 @@ def _rest_pieces(signals: list[np.ndarray], length: int, rng: np.random.Generato
     return piece
 
 
+def detector_variants(cfg, controller) -> list[tuple[str, Controller]]:
+    """The shipped controller and one per ``replay.sweep`` onset ratio (same models)."""
+    shipped = ("chosen" if cfg.replay.thresholds == "chosen"
+               else f"on={controller.detector_config.on_ratio:g}")
+    out = [(shipped, controller)]
+    for ratio in cfg.replay.sweep or []:
+        config = with_on_ratio(controller.detector_config, ratio)
+        out.append((f"on={float(ratio):g}", Controller(
+            controller.recognizer, controller.features, **controller.settings(),
+            detector=config, calibration=controller.calibration, veto=controller.veto,
+            scorer=controller.scorer)))
+    return out
+
+
+def check_selection(cfg, recs) -> None:
+    """Refuse trials and forces that no subject has, before any work."""
+    for key, have in (("trials", {str(r.trial) for r in recs}),
+                      ("forces", {str(r.force) for r in recs})):
+        wanted = cfg.replay[key]
+        missing = [] if wanted is None else sorted({str(v) for v in wanted} - have)
+        if missing:
+            raise ValueError(f"replay.{key}={list(wanted)}: no recording has {missing}; the "
+                             f"data has {sorted(have, key=str)}")
+
+
 def replay_subject(cfg, structure, subject, recs, labels, names, rest, want_timeline):
-    """Rows, events and the timeline replay (the first that ``want_timeline`` accepts)."""
+    """Rows, events, chosen thresholds and the timeline replay of one subject."""
     fs = recs[0].fs
     mine = [(r, y) for r, y in zip(recs, labels, strict=True) if r.subject == subject]
     rest_mine = [r for r in rest if r.subject == subject]
     sequences = movement_sequences(structure)
     seq_ids = _selected(cfg.replay.sequences, range(len(sequences)))
-    rows, events, timeline = [], [], None
-    trials = list(dict.fromkeys(r.trial for r, _ in mine))
-    for trial in _selected(cfg.replay.trials, trials):
+    trials = _selected(cfg.replay.trials, list(dict.fromkeys(r.trial for r, _ in mine)))
+    order = [str(f) for f in cfg.data.get("forces") or []]  # weakest first, as configured
+    forces_all = sorted(dict.fromkeys(r.force for r, _ in mine),
+                        key=lambda f: order.index(str(f)) if str(f) in order else len(order))
+    forces = _selected(cfg.replay.forces, forces_all) if forces_all != [None] else [None]
+    n_variants = 1 + len(cfg.replay.sweep or [])
+    bar = tqdm(total=len(trials) * len(forces) * len(seq_ids) * n_variants, leave=False,
+               desc=f"{subject} sequences", unit="seq")
+    rows, events, chosen, timeline = [], [], [], None
+    for trial in trials:
         train = [(r, y) for r, y in mine if r.trial != trial]
-        controller = fit_controller(cfg, structure, [r for r, _ in train], [y for _, y in train],
-                                    names, [r for r in rest_mine if r.trial != trial], fs)
+        controller, report = fit_controller(
+            cfg, structure, [r for r, _ in train], [y for _, y in train], names,
+            [r for r in rest_mine if r.trial != trial], fs)
+        chosen.append({"subject": subject, "trial": trial, **report})
         binding = controller.recognizer.binding_
         test = {(r.force, y): r.signal for r, y in mine if r.trial == trial}
         test_rest = defaultdict(list)
         for r in rest_mine:
             if r.trial == trial:
                 test_rest[r.force].append(r.signal)
-        forces = list(dict.fromkeys(f for f, _ in test))
-        for force in _selected(cfg.replay.forces, forces):
-            streamed = test_rest[force]
-            if not streamed:
-                raise ValueError(f"{subject}: no rest recording (rest_class={cfg.rest_class}) "
-                                 f"of repetition {trial} at force {force}")
-            if cfg.replay.calibration == "session":
-                # Calibrate on the start of this session's rest, stream the remainder.
-                n_cal = int(round(cfg.replay.calibration_s * fs))
-                controller.calibrate([x[:n_cal] for x in streamed])
-                streamed = [x[n_cal:] for x in streamed]
-            shift = int(round(cfg.replay.retry_shift_s * fs))
-            for s in seq_ids:
-                seq = sequences[s]
-                classes = step_classes(structure, seq, binding)
-                rng = np.random.default_rng([cfg.seed, s, *map(ord, f"{subject}{trial}{force}")])
-                keep = (timeline is None and want_timeline is not None
-                        and want_timeline(subject, trial, force, s))
+        variants = detector_variants(cfg, controller)
+        for label, ctl in variants:
+            for force in forces:
+                streamed = test_rest[force]
+                if not streamed:
+                    raise ValueError(f"{subject}: no rest recording (rest class) of repetition "
+                                     f"{trial} at force {force}")
+                if cfg.replay.calibration == "session":
+                    # Calibrate on the start of this session's rest, stream the remainder.
+                    n_cal = int(round(cfg.replay.calibration_s * fs))
+                    ctl.calibrate([x[:n_cal] for x in streamed])
+                    streamed = [x[n_cal:] for x in streamed]
+                elif cfg.replay.calibration == "training_force" and force is not None:
+                    # The training repetitions' rest of this force block only.
+                    ctl.calibrate([r.signal for r in rest_mine
+                                   if r.trial != trial and r.force == force])
+                shift = int(round(cfg.replay.retry_shift_s * fs))
+                for s in seq_ids:
+                    seq = sequences[s]
+                    classes = step_classes(structure, seq, binding)
+                    rng = np.random.default_rng(
+                        [cfg.seed, s, *map(ord, f"{subject}{trial}{force}")])
+                    keep = (timeline is None and want_timeline is not None
+                            and label == variants[0][0] and want_timeline(subject, trial, force, s))
 
-                def recording(k, attempt, c=classes, f=force, t=test, shift=shift):
-                    # A retry is the same held-out recording, later in the contraction.
-                    return t[(f, int(c[k]))][attempt * shift:]
+                    def recording(k, attempt, c=classes, f=force, t=test, shift=shift):
+                        # A retry is the same held-out recording, later in the contraction.
+                        return t[(f, int(c[k]))][attempt * shift:]
 
-                outcome = perform_sequence(
-                    controller, len(seq), recording,
-                    _rest_pieces(streamed, int(round(cfg.replay.rest_s * fs)), rng),
-                    chunk=max(1, int(round(cfg.replay.chunk_ms * fs / 1000.0))),
-                    max_attempts=int(cfg.replay.max_attempts), keep_signal=keep)
-                intended = [(step.box, step.movement) for step in seq]
-                key = {"subject": subject, "trial": trial, "force": force, "sequence": s}
-                deepest = max((step.box for step in seq), key=lambda b: structure.boxes[b].order)
-                rows.append({**key, "path": structure.boxes[deepest].name,
-                             "binding": "-".join(map(str, binding)),
-                             **score_outcome(outcome, intended, fs)})
-                events += [{**key, **e.to_dict()} for e in outcome.events]
-                if keep:
-                    timeline = (controller, outcome, seq, key)
-    return rows, events, timeline
-
-
-def summarise(results: pd.DataFrame, events: pd.DataFrame) -> str:
-    """Markdown summary per force level (and overall)."""
-    lat = events[events.kind.isin(["decision", "rejected"]) & events.latency_ms.notna()]
-    lines = ["| force | sequences | task success | false activations / min rest | "
-             "rejected / contraction | missed / contraction | latency median / p99 (ms) | "
-             "detection delay (ms) | response (ms) |", "|" + "---|" * 9]
-    groups = [(f, results[results.force == f], lat[lat.force == f]) for f in results.force.unique()]
-    for force, part, lp in [*groups, ("all", results, lat)]:
-        contractions = part.n_contractions.sum()
-        lines.append(
-            f"| {force} | {len(part)} | {part.success.mean():.1%} | "
-            f"{part.false_activations.sum() / (part.rest_seconds.sum() / 60):.2f} | "
-            f"{part.n_rejected.sum() / contractions:.1%} | "
-            f"{part.missed.sum() / contractions:.1%} | "
-            f"{lp.latency_ms.median():.2f} / {lp.latency_ms.quantile(0.99):.2f} | "
-            f"{part.median_detection_delay_ms.median():.0f} | "
-            f"{part.median_response_ms.median():.0f} |")
-    return "\n".join(lines) + "\n"
+                    outcome = perform_sequence(
+                        ctl, len(seq), recording,
+                        _rest_pieces(streamed, int(round(cfg.replay.rest_s * fs)), rng),
+                        chunk=max(1, int(round(cfg.replay.chunk_ms * fs / 1000.0))),
+                        max_attempts=int(cfg.replay.max_attempts), keep_signal=keep)
+                    intended = [(step.box, step.movement) for step in seq]
+                    key = {"subject": subject, "trial": trial,
+                           "force": NO_FORCE if force is None else force, "sequence": s,
+                           "detector": label}
+                    deepest = max((st.box for st in seq), key=lambda b: structure.boxes[b].order)
+                    rows.append({**key, "path": structure.boxes[deepest].name,
+                                 "binding": "-".join(map(str, binding)),
+                                 **score_outcome(outcome, intended, fs)})
+                    events += [{**key, **e.to_dict()} for e in outcome.events]
+                    if keep:
+                        timeline = (ctl, outcome, seq, key)
+                    bar.update()
+    bar.close()
+    return rows, events, chosen, timeline
 
 
 def run_replay(cfg: DictConfig) -> pd.DataFrame:
@@ -179,11 +234,15 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
     if cfg.replay.calibration not in CALIBRATIONS:
         raise ValueError(f"replay.calibration must be one of {CALIBRATIONS}, not "
                          f"{cfg.replay.calibration!r}")
+    if cfg.replay.thresholds not in THRESHOLDS:
+        raise ValueError(f"replay.thresholds must be one of {THRESHOLDS}, not "
+                         f"{cfg.replay.thresholds!r}")
     structure = BoxStructure.from_dict(cfg.structure)
     recs, labels, names, rest = load_sources(cfg)
     if len(names) != structure.n_classes:
         raise ValueError(f"data.classes selects {len(names)} classes {names}, structure "
                          f"{structure.name!r} has {structure.n_classes}")
+    check_selection(cfg, recs)
     pick = cfg.replay.timeline
     sequences = movement_sequences(structure)
     # By default the longest sequence: it shows the deepest boxes.
@@ -195,22 +254,35 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
                    ((pick.subject, subject), (pick.trial, trial), (pick.force, force),
                     (show, seq)))
 
-    rows, events, timeline = [], [], None
-    for subject in dict.fromkeys(r.subject for r in recs):
-        r, e, t = replay_subject(cfg, structure, subject, recs, labels, names, rest,
-                                 want if timeline is None else None)
-        rows, events, timeline = rows + r, events + e, timeline or t
+    rows, events, chosen, timeline = [], [], [], None
+    subjects = list(dict.fromkeys(r.subject for r in recs))
+    for subject in tqdm(subjects, desc="replay subjects", unit="subject"):
+        r, e, c, t = replay_subject(cfg, structure, subject, recs, labels, names, rest,
+                                    want if timeline is None else None)
+        rows, events, chosen, timeline = rows + r, events + e, chosen + c, timeline or t
+    results, event_frame = pd.DataFrame(rows), pd.DataFrame(events)
+    shipped = results.detector.iloc[0]
+    tables = pd.concat([summary_table(results[results.detector == d],
+                                      event_frame[event_frame.detector == d]).assign(detector=d)
+                        for d in dict.fromkeys(results.detector)], ignore_index=True)
     out = Path(cfg.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    results, event_frame = pd.DataFrame(rows), pd.DataFrame(events)
     results.to_csv(out / "replay.csv", index=False)
     event_frame.to_csv(out / "events.csv", index=False)
-    (out / "summary.md").write_text(summarise(results, event_frame))
+    tables.to_csv(out / "summary.csv", index=False)
+    pd.DataFrame(chosen).to_csv(out / "thresholds.csv", index=False)
+    (out / "summary.md").write_text(to_markdown(tables[tables.detector == shipped]))
+    if cfg.replay.sweep:
+        forces = [f for f in dict.fromkeys(results.force) if f != NO_FORCE]
+        plot_tradeoff(tables, out / "tradeoff.png", shipped=shipped,
+                      weakest=forces[0] if forces else None)  # forces run weakest first
     if timeline is not None:
         controller, outcome, seq, key = timeline
         title = (f"{key['subject']} repetition {key['trial']} {key['force']}: "
                  f"{format_sequence(seq)}")
-        plot_timeline(controller, outcome, out / "timeline.png", title=title)
+        plot_timeline(controller, outcome, out / "timeline.png", title=title,
+                      intended=[(st.box, st.movement) for st in seq])
+        structure.plot(out / "structure.png", controller.recognizer.binding_)
     return results
 
 
@@ -219,7 +291,7 @@ def main(cfg: DictConfig) -> None:
     results = run_replay(cfg)
     print((Path(cfg.out_dir) / "summary.md").read_text())
     print(f"{len(results)} sequences; results: {cfg.out_dir}/replay.csv, events.csv, "
-          "summary.md, timeline.png")
+          "summary.csv, summary.md, thresholds.csv, timeline.png, structure.png")
 
 
 if __name__ == "__main__":

@@ -15,9 +15,10 @@ replaced by the last full window ending at its stop, taken from the ring buffer 
 begins before the onset). Windows holding dropped (NaN/inf) samples are left out. Each
 window is scored by the current box's classifier and the scores are combined (mean by
 default, see :mod:`ctxnet.online.scoring`) into one class of the box and a confidence in
-[0, 1]. Below ``reject_below`` the decision is *rejected*: a ``rejected`` event and no
-state change. Otherwise the transition is applied and ``decision`` (plus ``box_opened`` or
-``box_closed``) events are emitted.
+[0, 1]. With a rest veto (:mod:`~ctxnet.online.veto`) the segment is first asked whether
+it is rest: if so, a ``vetoed`` event and no state change. Below ``reject_below`` the
+decision is *rejected*: a ``rejected`` event and no state change. Otherwise the transition
+is applied and ``decision`` (plus ``box_opened`` or ``box_closed``) events are emitted.
 
 Invalid input: rows of a chunk holding NaN or inf are reported by one ``invalid_input``
 event per chunk and *dropped*: stored as 0 and flagged invalid in the ring buffer, they
@@ -44,6 +45,7 @@ from ctxnet.online.events import (
     OFFSET,
     REJECTED,
     TIMEOUT,
+    VETOED,
     Event,
 )
 from ctxnet.online.scorers import make_scorer
@@ -124,6 +126,9 @@ class Controller:
         Score linear box pipelines (``svl``) by one folded matrix product
         (:class:`~ctxnet.online.scorers.FoldedLinearScorer`): same decisions up to
         rounding, a fraction of scikit-learn's per-call overhead.
+    veto : RestVeto or None
+        Fitted rest-vs-active model asked about every detected segment first (None: no
+        veto).
     threads : int or None
         torch's intra-op threads while deciding (None: as they are). One thread is
         fastest for these small networks; with more, torch's thread pool fights the
@@ -134,7 +139,8 @@ class Controller:
 
     def __init__(self, recognizer, features=None, *, fs=None, window_ms=500.0, step_ms=None,
                  combine="mean", score="auto", temperature=1.0, reject_below=0.0,
-                 detector=None, calibration=None, scorer=None, fold_linear=False, threads=1):
+                 detector=None, calibration=None, scorer=None, fold_linear=False, threads=1,
+                 veto=None):
         fs = fs if fs is not None else getattr(recognizer, "fs_", None)
         if fs is None or not float(fs) > 0:
             raise ValueError("the controller needs the sampling rate: pass fs=...")
@@ -159,6 +165,9 @@ class Controller:
         self.fold_linear = bool(fold_linear)
         self.scorer = scorer if scorer is not None else make_scorer(recognizer, score, fold_linear)
         self.threads = None if threads is None else int(threads)
+        if veto is not None and getattr(veto, "model_", None) is None:
+            raise ValueError("veto must be a fitted RestVeto (call fit(rest, active) first)")
+        self.veto = veto
         self.calibration = None
         recognizer.reset()
         if calibration is not None:
@@ -211,9 +220,16 @@ class Controller:
 
     @property
     def thresholds(self) -> tuple[float, float]:
-        """Onset and offset thresholds of the envelope."""
+        """Onset and offset thresholds of the envelope at the calibration's rest level."""
         self._require_calibration()
-        return self._detector.on, self._detector.off
+        level = self._detector.calibrated_level
+        return self.detector_config.on_ratio * level, self.detector_config.off_ratio * level
+
+    @property
+    def rest_level(self) -> float:
+        """The detector's (adaptive) rest level of the envelope at the latest sample."""
+        self._require_calibration()
+        return self._detector.level
 
     @property
     def samples_seen(self) -> int:
@@ -225,6 +241,16 @@ class Controller:
         self._require_calibration()
         x = np.asarray(signal, dtype=np.float64)
         return Envelope(self.detector_config, self.fs, self.calibration.scale).process(x)
+
+    def threshold_curves(self, envelope) -> tuple[np.ndarray, np.ndarray]:
+        """Onset and offset thresholds at every sample of a whole stream's ``envelope``."""
+        self._require_calibration()
+        env = np.asarray(envelope, dtype=np.float64)
+        detector = OnsetDetector(self.detector_config, self.fs, self.calibration)
+        detector.trace = []
+        detector.process(env, np.arange(env.size), env.size)
+        levels = np.concatenate([*detector.trace, np.empty(0)])
+        return self.detector_config.on_ratio * levels, self.detector_config.off_ratio * levels
 
     def _require_calibration(self) -> None:
         if self.calibration is None:
@@ -319,6 +345,10 @@ class Controller:
             return [self._event(REJECTED, det.sample, start=det.start, stop=det.stop,
                                 box=self.current_box, detail=TOO_SHORT)]
         segment, valid = self._buffer.get(first, det.stop)
+        if self.veto is not None:
+            vetoed = self._veto(segment, valid, det, tick)
+            if vetoed is not None:
+                return vetoed
         d = self.decide_segment(segment, valid)
         latency = (time.perf_counter() - tick) * 1000.0
         common = dict(start=det.start, stop=det.stop, box=d.box, predicted_class=d.predicted_class,
@@ -332,6 +362,18 @@ class Controller:
         if d.closed is not None:
             out.append(self._event(BOX_CLOSED, det.sample, box=d.closed))
         return out
+
+    def _veto(self, segment, valid, det, tick) -> list[Event] | None:
+        """The ``vetoed`` event of a rest segment, else None."""
+        windows = self.segment_windows(segment, valid)
+        if windows.shape[0] == 0:
+            return None  # decide_segment reports the invalid segment
+        is_rest, p_rest = self.veto.vetoes(windows)
+        if not is_rest:
+            return None
+        return [self._event(VETOED, det.sample, start=det.start, stop=det.stop,
+                            box=self.current_box, confidence=p_rest,
+                            latency_ms=(time.perf_counter() - tick) * 1000.0)]
 
     def _event(self, kind: str, sample: int, **fields) -> Event:
         return Event(kind, int(sample), sample / self.fs, tuple(self.recognizer.state_), **fields)

@@ -27,6 +27,19 @@ envelope mean, ``on = on_ratio * rest_mean`` and ``off = off_ratio * rest_mean``
 - after an offset or timeout, onsets are ignored for ``refractory_ms`` (the prosthesis
   performing the movement).
 
+The rest level can be *adaptive* (``adapt_s > 0``; off by default, see below): rest
+amplitude drifts between recordings of one user (1.4-3.2x on contraction_intensity). The
+level then follows the *minimum* of the envelope over the last ``adapt_s`` seconds of
+samples heard outside a recorded contraction (minimum statistics, as speech detectors
+track their noise floor), scaled by the calibration's mean-to-minimum ratio and bounded to
+``[1/adapt_limit, adapt_limit]`` times the calibration's level; both thresholds follow it.
+It is frozen from an onset to the offset or timeout, so a contraction shorter than
+``timeout_s + adapt_s`` never raises it, while a lasting change of the rest level is
+followed within ``adapt_s`` (after a timeout the detector keeps tracking while it waits for
+the envelope to fall). The first ``settle_ms`` of a stream (filter transients) do not
+enter the minimum and start no contraction. The level depends only on past envelope
+samples, so it does not depend on how the stream is cut into chunks either.
+
 Samples the controller drops as invalid (NaN/inf) are simply absent: they neither update
 the filters nor count towards a run, while the timeout runs on the clock of all samples.
 """
@@ -38,12 +51,14 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy import signal
+from scipy.ndimage import minimum_filter1d
 
 from ctxnet.data import ms_to_samples
 from ctxnet.online.events import OFFSET, ONSET, TIMEOUT
 
 LISTEN, ACTIVE, WAIT_REST = "listen", "active", "wait_rest"
 CHANNEL_MODES = ("mean", "max")
+REST_COMBINE = ("pooled", "median")
 
 
 @dataclass(frozen=True)
@@ -69,6 +84,15 @@ class DetectorConfig:
         Onsets ignored for this long after each offset or timeout.
     settle_ms : float
         Start of each rest recording left out of the calibration (filter transients).
+    adapt_s : float
+        Length of the minimum tracked for the adaptive rest level (0: the calibration's
+        level is kept); longer than a typical contraction.
+    adapt_limit : float
+        The adaptive rest level stays within ``[1/adapt_limit, adapt_limit]`` times the
+        calibration's; >= 1.
+    rest_combine : {"pooled", "median"}
+        How a calibration on several rest recordings combines them (see
+        :func:`calibrate_rest`).
     """
 
     highpass_hz: float | None = 20.0
@@ -81,6 +105,9 @@ class DetectorConfig:
     timeout_s: float = 1.5
     refractory_ms: float = 0.0
     settle_ms: float = 250.0
+    adapt_s: float = 2.0
+    adapt_limit: float = 3.0
+    rest_combine: str = "pooled"
 
     def __post_init__(self):
         if not 0 < self.off_ratio < self.on_ratio:
@@ -94,6 +121,12 @@ class DetectorConfig:
         for name in ("min_on_ms", "min_off_ms", "refractory_ms", "settle_ms"):
             if getattr(self, name) < 0:
                 raise ValueError(f"detector {name} must be >= 0, got {getattr(self, name)}")
+        if self.rest_combine not in REST_COMBINE:
+            raise ValueError(f"detector rest_combine must be one of {REST_COMBINE}, not "
+                             f"{self.rest_combine!r}")
+        if not self.adapt_s >= 0 or not self.adapt_limit >= 1:
+            raise ValueError(f"detector adapt_s must be >= 0 and adapt_limit >= 1; got "
+                             f"{self.adapt_s}, {self.adapt_limit}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -115,20 +148,26 @@ class RestCalibration:
         Mean and standard deviation of the envelope over the rest recording(s).
     n_samples : int
         Rest samples used.
+    floor : float or None
+        Mean of the envelope's running minimum over ``adapt_s`` (the adaptive level's
+        reference; None without adaptation).
     """
 
     scale: tuple[float, ...]
     mean: float
     std: float
     n_samples: int
+    floor: float | None = None
 
     def to_dict(self) -> dict:
         return {**asdict(self), "scale": list(self.scale)}
 
     @classmethod
     def from_dict(cls, data: dict) -> RestCalibration:
+        floor = data.get("floor")
         return cls(tuple(float(s) for s in data["scale"]), float(data["mean"]),
-                   float(data["std"]), int(data["n_samples"]))
+                   float(data["std"]), int(data["n_samples"]),
+                   None if floor is None else float(floor))
 
 
 class Envelope:
@@ -182,6 +221,9 @@ def calibrate_rest(rest, config: DetectorConfig, fs: float) -> RestCalibration:
     """Rest calibration from one rest recording (n, n_channels) or a list of them.
 
     Each recording is filtered from a fresh state and its first ``settle_ms`` left out.
+    Several recordings are pooled (``rest_combine="pooled"``: every sample counts alike) or
+    combined by their median (``"median"``: per channel amplitude and envelope level, so
+    that one loud or artefact-laden recording does not set the level).
     A channel whose rest amplitude is below a tenth of the median channel's is floored
     there, so that a nearly silent channel cannot dominate the envelope.
     """
@@ -196,14 +238,38 @@ def calibrate_rest(rest, config: DetectorConfig, fs: float) -> RestCalibration:
                          f"{config.settle_ms} ms ({skip} samples)")
     n_channels = parts[0].shape[1]
     raw = np.ones(n_channels)
-    scale = np.concatenate([np.abs(Envelope(config, fs, raw).highpassed(p))[skip:]
-                            for p in parts]).mean(axis=0)
+    amplitudes = [np.abs(Envelope(config, fs, raw).highpassed(p))[skip:] for p in parts]
+    if config.rest_combine == "median":  # robust to one loud or artefact-laden recording
+        scale = np.median([a.mean(axis=0) for a in amplitudes], axis=0)
+    else:
+        scale = np.concatenate(amplitudes).mean(axis=0)
     if not np.median(scale) > 0:
         raise ValueError("rest calibration: the rest recording is flat on most channels")
     scale = np.maximum(scale, 0.1 * np.median(scale))
-    env = np.concatenate([Envelope(config, fs, scale).process(p)[skip:] for p in parts])
-    return RestCalibration(tuple(float(s) for s in scale), float(env.mean()), float(env.std()),
-                           int(env.size))
+    envs = [Envelope(config, fs, scale).process(p)[skip:] for p in parts]
+    env = np.concatenate(envs)
+    level = (float(np.median([e.mean() for e in envs])) if config.rest_combine == "median"
+             else float(env.mean()))
+    floor = None
+    if config.adapt_s > 0:
+        n = config.samples(config.adapt_s * 1000.0, fs)
+        floor = float(np.concatenate([running_min(e, np.empty(0), n)[0] for e in envs]).mean())
+        if not floor > 0:
+            raise ValueError("rest calibration: the rest envelope's minimum is 0; is the "
+                             "recording flat?")
+    return RestCalibration(tuple(float(s) for s in scale), level, float(env.std()),
+                           int(env.size), floor)
+
+
+def running_min(values: np.ndarray, history: np.ndarray, n: int):
+    """Minimum of the last ``n`` values at each element (``history``: the values before).
+
+    Returns the minima and the history to carry (the last ``n - 1`` values); exact, so
+    it does not depend on how the values are split into calls.
+    """
+    x = np.concatenate([history, values])
+    m = minimum_filter1d(x, n, origin=(n - 1) // 2, mode="constant", cval=np.inf)
+    return m[history.size:], x[max(x.size - (n - 1), 0):]
 
 
 class Detection(NamedTuple):
@@ -243,19 +309,61 @@ class OnsetDetector:
 
     def __init__(self, config: DetectorConfig, fs: float, calibration: RestCalibration):
         self.config = config
-        self.on = config.on_ratio * calibration.mean
-        self.off = config.off_ratio * calibration.mean
+        self.calibrated_level = float(calibration.mean)
+        adapt = config.adapt_s > 0 and calibration.floor is not None
+        self.n_track = config.samples(config.adapt_s * 1000.0, fs) if adapt else 0
+        self.gain = calibration.mean / calibration.floor if adapt else 1.0
+        self.n_settle = config.samples(config.settle_ms, fs)
+        self.trace: list[np.ndarray] | None = None  # a list: the level of every sample
         self.n_on = max(config.samples(config.min_on_ms, fs), 1)
         self.n_off = max(config.samples(config.min_off_ms, fs), 1)
         self.n_timeout = max(config.samples(config.timeout_s * 1000.0, fs), 1)
         self.n_refractory = config.samples(config.refractory_ms, fs)
         self.reset()
 
+    def tracked_levels(self, env: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """The rest level at each sample if the detector listens through all of them.
+
+        Only samples heard while listening (after the stream's first ``settle_ms``) enter
+        the running minimum; the level is frozen while a contraction is active or ending.
+        """
+        if not self.n_track:
+            return np.full(env.shape, self.level)
+        tracked = positions >= self.n_settle
+        low, _ = running_min(env[tracked], self._history, self.n_track)
+        limit, cal = self.config.adapt_limit, self.calibrated_level
+        level = np.full(env.shape, self.level)
+        level[tracked] = np.clip(self.gain * low, cal / limit, cal * limit)
+        return level
+
+    def _record(self, positions, level) -> None:
+        if self.trace is not None and len(positions):
+            self.trace.append(np.broadcast_to(np.asarray(level, float), len(positions)).copy())
+
+    def _tracked(self, env, positions, level, k: int) -> None:
+        """The first ``k`` samples were tracked: advance the running minimum."""
+        if self.n_track and k:
+            tracked = positions[:k] >= self.n_settle
+            _, self._history = running_min(env[:k][tracked], self._history, self.n_track)
+            self.level = float(level[k - 1])
+
+    @property
+    def on(self) -> float:
+        """Onset threshold at the latest sample heard while listening."""
+        return self.config.on_ratio * self.level
+
+    @property
+    def off(self) -> float:
+        """Offset threshold: at the level of the latest sample heard while listening."""
+        return self.config.off_ratio * self.level
+
     def reset(self) -> None:
+        self.level = self.calibrated_level
+        self._history = np.empty(0)
         self.phase = LISTEN
         self.onset: int | None = None
         self.deadline: int | None = None
-        self.blocked_until = 0
+        self.blocked_until = self.n_settle if self.n_track else 0  # filters settling
         self._carry = (0, 0)
 
     def process(self, env: np.ndarray, positions: np.ndarray, block_stop: int) -> list[Detection]:
@@ -280,32 +388,41 @@ class OnsetDetector:
                 hits = np.flatnonzero(length >= self.n_off)
                 if hits.size and p[hits[0]] < self.deadline:
                     i = hits[0]
+                    self._record(p[:i + 1], self.level)
                     out.append(Detection(OFFSET, int(p[i]), self.onset, int(start[i])))
                     self._end(int(p[i]) + 1, LISTEN, (0, 0))
                     pos += i + 1
                 elif self.deadline <= block_stop:  # the deadline's sample has arrived
                     out.append(Detection(TIMEOUT, self.deadline - 1, self.onset, self.deadline))
                     k = int(np.searchsorted(p, self.deadline))
+                    self._record(p[:k], self.level)
                     carry = (int(length[k - 1]), int(start[k - 1])) if k else self._carry
                     self._end(self.deadline, WAIT_REST, carry)
                     pos += k
                 else:
                     if e.size:
                         self._carry = (int(length[-1]), int(start[-1]))
+                    self._record(p, self.level)
                     break
                 continue
             if not e.size:
                 break
+            level = self.tracked_levels(e, p)  # listening or waiting: the level is tracked
             if self.phase == LISTEN:
-                mask, need = (e > self.on) & (p >= self.blocked_until), self.n_on
+                mask = (e > self.config.on_ratio * level) & (p >= self.blocked_until)
+                need = self.n_on
             else:  # WAIT_REST: the contraction that timed out must end first
-                mask, need = e < self.off, self.n_off
+                mask, need = e < self.config.off_ratio * level, self.n_off
             length, start = run_lengths(mask, p, self._carry)
             hits = np.flatnonzero(length >= need)
             if not hits.size:
                 self._carry = (int(length[-1]), int(start[-1]))
+                self._record(p, level)
+                self._tracked(e, p, level, e.size)
                 break
             i = hits[0]
+            self._record(p[:i + 1], level[:i + 1])
+            self._tracked(e, p, level, i + 1)
             if self.phase == LISTEN:
                 self.onset = int(start[i])
                 self.deadline = self.onset + self.n_timeout

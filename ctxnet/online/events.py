@@ -14,6 +14,8 @@ decision       ``box`` decided ``predicted_class`` -> ``movement`` with ``confid
                ``latency_ms``: processing time of the decision; ``n_windows``
 box_opened     ``box``: the box entered by the decision
 box_closed     ``box``: the box left by the decision
+vetoed         the rest veto recognised the segment as rest: no state change;
+               ``start``/``stop``: the segment, ``confidence``: its probability of rest
 rejected       no state change; ``detail``: ``low_confidence`` (then ``predicted_class``
                and ``confidence`` are set), ``invalid_input`` or ``too_short``
 invalid_input  NaN/inf samples in a chunk; ``start``/``stop``: first and one past the
@@ -29,8 +31,9 @@ from dataclasses import asdict, dataclass, fields
 
 ONSET, OFFSET, TIMEOUT = "onset", "offset", "timeout"
 DECISION, BOX_OPENED, BOX_CLOSED = "decision", "box_opened", "box_closed"
-REJECTED, INVALID_INPUT = "rejected", "invalid_input"
-KINDS = (ONSET, OFFSET, TIMEOUT, DECISION, BOX_OPENED, BOX_CLOSED, REJECTED, INVALID_INPUT)
+REJECTED, VETOED, INVALID_INPUT = "rejected", "vetoed", "invalid_input"
+KINDS = (ONSET, OFFSET, TIMEOUT, DECISION, BOX_OPENED, BOX_CLOSED, REJECTED, VETOED,
+         INVALID_INPUT)
 
 #: Fields that measure the machine rather than the behaviour (left out of :meth:`Event.key`).
 TIMING_FIELDS = ("latency_ms",)

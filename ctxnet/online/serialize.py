@@ -5,7 +5,8 @@ A controller folder holds
 - ``controller.json``: format name and version, the ctxnet version, the decision
   settings, the detector settings and rest calibration (thresholds), the structure (as
   :meth:`BoxStructure.to_dict`), the binding and the recognizer's class;
-- ``model.joblib``: the fitted recognizer and feature extractor (pickled by joblib);
+- ``model.joblib``: the fitted recognizer, feature extractor and rest veto (or None),
+  pickled by joblib;
 - ``model.onnx`` (only for a controller scoring with onnxruntime): the exported network.
 
 :func:`load_controller` checks the format and version first, then that the recognizer in
@@ -54,6 +55,7 @@ def describe(controller) -> dict:
         "structure": rec.bound_.structure.to_dict(),
         "binding": list(rec.binding_),
         "scorer": "onnx" if getattr(controller.scorer, "onnx_model", None) else "native",
+        "veto": None if controller.veto is None else {"threshold": controller.veto.threshold},
     }
 
 
@@ -62,8 +64,8 @@ def save_controller(controller, path) -> Path:
     folder = Path(path)
     folder.mkdir(parents=True, exist_ok=True)
     doc = describe(controller)
-    joblib.dump({"recognizer": controller.recognizer, "features": controller.features},
-                folder / MODEL_FILE)
+    joblib.dump({"recognizer": controller.recognizer, "features": controller.features,
+                 "veto": controller.veto}, folder / MODEL_FILE)
     if doc["scorer"] == "onnx":
         (folder / ONNX_FILE).write_bytes(controller.scorer.onnx_model)
     (folder / JSON_FILE).write_text(json.dumps(doc, indent=2, sort_keys=True))
@@ -97,7 +99,7 @@ def load_controller(path, controller_class):
     model_path = folder / MODEL_FILE
     try:
         parts = joblib.load(model_path)
-        recognizer, features = parts["recognizer"], parts["features"]
+        recognizer, features, veto = parts["recognizer"], parts["features"], parts.get("veto")
     except FileNotFoundError:
         raise ControllerFileError(f"{model_path}: missing (saved together with "
                                   f"{JSON_FILE})") from None
@@ -109,6 +111,10 @@ def load_controller(path, controller_class):
         raise ControllerFileError(f"{model_path}: its recognizer's structure or binding differs "
                                   f"from {folder / JSON_FILE}: the files belong to different "
                                   "controllers")
+    if (doc.get("veto") is None) != (veto is None):
+        raise ControllerFileError(f"{model_path}: {'no' if veto is None else 'a'} rest veto, but "
+                                  f"{folder / JSON_FILE} says veto={doc.get('veto')}: the files "
+                                  "belong to different controllers")
     scorer = None
     if doc["scorer"] == "onnx":
         from ctxnet.online.onnx_export import OnnxScorer
@@ -123,4 +129,4 @@ def load_controller(path, controller_class):
     return controller_class(recognizer, features, **doc["settings"],
                             detector=DetectorConfig(**doc["detector"]),
                             calibration=None if cal is None else RestCalibration.from_dict(cal),
-                            scorer=scorer)
+                            scorer=scorer, veto=veto)

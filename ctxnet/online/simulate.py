@@ -3,7 +3,7 @@
 :func:`perform_sequence` streams, chunk by chunk, what a user of the prosthesis produces:
 rest, the contraction of the first step's class, rest, ... For each step the user
 contracts, then rests while the prosthesis decides; if it did not move (the contraction
-was rejected or never detected) the user tries again, up to ``max_attempts`` times; a
+was rejected, vetoed or never detected) the user tries again, up to ``max_attempts`` times; a
 wrong movement is not corrected (the sequence has failed). :func:`score_outcome` turns
 what happened into the replay's metrics.
 """
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ctxnet.online.events import DECISION, ONSET, REJECTED, Event
+from ctxnet.online.events import DECISION, ONSET, REJECTED, VETOED, Event
 
 
 @dataclass
@@ -32,8 +32,9 @@ class Outcome:
     final_state : list of int
     signal, envelope : ndarray or None
         The whole stream and its envelope (kept on request, for plots).
-    thresholds : tuple or None
-        The onset and offset thresholds the stream was detected with.
+    thresholds : tuple of ndarray or None
+        The onset and offset thresholds at every sample (they follow the adaptive rest
+        level).
     """
 
     events: list[Event] = field(default_factory=list)
@@ -42,7 +43,7 @@ class Outcome:
     final_state: list[int] = field(default_factory=list)
     signal: np.ndarray | None = None
     envelope: np.ndarray | None = None
-    thresholds: tuple[float, float] | None = None
+    thresholds: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def perform_sequence(controller, n_steps: int, contraction: Callable[[int, int], np.ndarray],
@@ -90,7 +91,8 @@ def perform_sequence(controller, n_steps: int, contraction: Callable[[int, int],
     out.final_state = controller.state
     if keep_signal:  # now: the controller may be calibrated anew later
         out.signal = np.concatenate(pieces)
-        out.envelope, out.thresholds = controller.envelope(out.signal), controller.thresholds
+        out.envelope = controller.envelope(out.signal)
+        out.thresholds = controller.threshold_curves(out.envelope)
     return out
 
 
@@ -116,10 +118,14 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
     state and the sequence ends in the intended state); ``final_state_ok``: it ends with
     only the initial box open (possibly by luck); ``n_correct_prefix``: steps performed
     right before the first wrong or missing one; ``n_contractions``: attempts made;
-    ``false_activations``: onsets detected during rest; ``missed``: contractions without
-    an onset. Latencies in ms: ``latency`` is the processing time of a decision (from the
-    offset/timeout detection to the movement), ``detection_delay`` the onset detection
-    after the true onset, ``response`` the decision after the true onset.
+    ``false_activations``: onsets detected during rest; ``false_movements``: accepted
+    decisions (state changes) whose segment started during rest; ``vetoed_rest`` /
+    ``vetoed_contractions``: segments the rest veto stopped, started at rest / in a
+    contraction; ``missed``: contractions without an onset; ``not_acted``: contractions
+    the prosthesis did not act on (no decision of a segment started in it). Latencies in
+    ms: ``latency`` is the processing time of a decision (from the offset/timeout
+    detection to the movement), ``detection_delay`` the onset detection after the true
+    onset, ``response`` the decision after the true onset.
     """
     events = outcome.events
     decisions = [e for e in events if e.kind == DECISION]
@@ -137,7 +143,9 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
     response = [after_onset(k, e) for e in decisions
                 if (k := _inside(e.start, outcome.contractions)) is not None]
     latency = [e.latency_ms for e in events
-               if e.kind in (DECISION, REJECTED) and e.latency_ms is not None]
+               if e.kind in (DECISION, REJECTED, VETOED) and e.latency_ms is not None]
+    acted = {k for e in decisions if (k := _inside(e.start, outcome.contractions)) is not None}
+    vetoed = [e for e in events if e.kind == VETOED]
     rest_s = sum(end - begin for begin, end in outcome.rests) / fs
 
     def median(values):
@@ -153,6 +161,11 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
         "n_rejected": sum(e.kind == REJECTED for e in events),
         "missed": len(outcome.contractions) - len(in_contraction),
         "false_activations": sum(_inside(e.sample, outcome.rests) is not None for e in onsets),
+        "false_movements": sum(_inside(e.start, outcome.rests) is not None for e in decisions),
+        "vetoed_rest": sum(_inside(e.start, outcome.rests) is not None for e in vetoed),
+        "vetoed_contractions": sum(_inside(e.start, outcome.contractions) is not None
+                                   for e in vetoed),
+        "not_acted": len(outcome.contractions) - len(acted),
         "rest_seconds": rest_s,
         "median_latency_ms": median(latency),
         "max_latency_ms": max(latency) if latency else float("nan"),

@@ -1,0 +1,152 @@
+"""LibEMG streamers as the controller's input, and features identical on numpy 1.26 and 2.x.
+
+The streaming test needs LibEMG (``make test-libemg`` runs this file in its own virtual
+environment with numpy 1.26, which LibEMG pins); the adapter's own logic and the feature
+digest are tested in every environment.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+from ctxnet.data import ContractionIntensity
+from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.online import Controller
+from ctxnet.online.libemg_source import LibEMGSource, SamplesLost
+from tests.test_online_fixtures import keys
+
+# sha256 of the float64 bytes of DWT and TD features of a fixed batch, computed on numpy 2.x;
+# the numpy 1.26 environment of `make test-libemg` must give the very same bytes.
+FEATURE_DIGEST = "ccb8e5a85c34ccf1a7a27618ae48622fdb5134e375dd230ba9b3f794b44e60ee"
+
+
+class FakeHandler:
+    """A LibEMG-like handler: a newest-first buffer and a running count."""
+
+    def __init__(self, n_channels=3, size=10):
+        self.buffer = np.zeros((size, n_channels))
+        self.count = 0
+
+    def write(self, rows):
+        self.buffer = np.vstack([rows[::-1], self.buffer])[: self.buffer.shape[0]]
+        self.count += rows.shape[0]
+
+    def get_data(self, N=0, filter=True):
+        assert filter is False  # the controller filters itself
+        return {"emg": self.buffer.copy()}, {"emg": np.array([[self.count]], dtype=np.int32)}
+
+
+def test_source_passes_new_rows_oldest_first_and_warns_when_behind():
+    handler = FakeHandler()
+    source = LibEMGSource(handler)
+    handler.write(np.arange(12.0).reshape(4, 3))
+    assert source.poll().shape == (0, 3)  # a live source starts with what comes next
+    rows = np.arange(100.0, 121.0).reshape(7, 3)
+    handler.write(rows[:3])
+    handler.write(rows[3:])
+    assert np.array_equal(source.poll(), rows)
+    assert source.poll().shape == (0, 3)
+    big = np.arange(300.0, 336.0).reshape(12, 3)  # 12 rows into a buffer of 10
+    handler.write(big)
+    with pytest.warns(SamplesLost, match="2 samples lost"):
+        got = source.poll()
+    assert np.array_equal(got, big[2:]) and source.samples_lost == 2
+    start = LibEMGSource(handler, from_start=True)  # 23 written, the buffer holds the last 10
+    with pytest.warns(SamplesLost, match="13 samples lost"):
+        assert np.array_equal(start.poll(), handler.buffer[::-1])
+    with pytest.raises(KeyError, match="no modality 'imu'"):
+        LibEMGSource(handler, "imu").poll()
+
+
+def test_features_are_bit_identical_across_numpy_versions():
+    rng = np.random.default_rng(20261218)
+    windows = rng.normal(0.0, 1.0, (16, 500, 8)).cumsum(axis=1) * 1e-3
+    dwt = DWTFeatures().fit(windows).transform(windows)
+    td = TimeDomainFeatures().fit(windows).transform(windows)
+    digest = hashlib.sha256(np.ascontiguousarray(np.hstack([dwt, td]), "<f8").tobytes())
+    assert digest.hexdigest() == FEATURE_DIGEST, f"numpy {np.__version__}"
+
+
+# -- the real LibEMG, a child process streaming into its shared memory ---------------------
+BUFFER = 4000
+BLOCK = 20  # samples per write, at the recording's sampling rate
+
+
+def write_stream(signal, items, fs, done):
+    """Child: LibEMG-style shared memory, written block by block in real time, newest first."""
+    from libemg.shared_memory_manager import SharedMemoryManager
+
+    smm = SharedMemoryManager()
+    for item in items:
+        smm.create_variable(*item)
+    tick = time.monotonic()
+    for k, lo in enumerate(range(0, signal.shape[0], BLOCK)):
+        block = signal[lo:lo + BLOCK]
+        smm.modify_variable("emg", lambda x, b=block: np.vstack((np.flip(b, 0), x))[:x.shape[0]])
+        smm.modify_variable("emg_count", lambda x, n=block.shape[0]: x + n)
+        time.sleep(max(0.0, tick + (k + 1) * BLOCK / fs - time.monotonic()))
+    done.wait(30)
+    smm.cleanup()
+
+
+def real_stream(root):
+    rest, _, _ = ContractionIntensity(root=root, subjects=["S1"], classes=[1],
+                                      forces=["Medium"]).recordings()
+    recs, labels, names = ContractionIntensity(root=root, subjects=["S1"],
+                                               classes=[2, 3, 4, 5, 6, 7]).recordings()
+    calibration = rest[0].signal
+    wanted = next(r for r in recs if r.trial == "1" and r.force == "Hard").signal
+    stream = np.concatenate([rest[1].signal[:2000], wanted[:2500], rest[1].signal[2000:3000]])
+    return recs, labels, names, calibration, stream
+
+
+def test_libemg_shared_memory_feeds_the_controller_without_loss(contraction_root, tmp_path):
+    pytest.importorskip("libemg", reason="LibEMG is an extra: make test-libemg installs it")
+    from libemg.data_handler import OnlineDataHandler
+
+    from ctxnet.data import window_recordings
+    from ctxnet.recognizers import ContextRecognizer
+    from tests.test_online_fixtures import structure
+
+    recs, labels, names, calibration, stream = real_stream(contraction_root)
+    windows = window_recordings([r for r in recs if r.trial != "1"],
+                                [y for r, y in zip(recs, labels, strict=True) if r.trial != "1"],
+                                names, 500, None)
+    features = DWTFeatures().fit(windows.X)
+    recognizer = ContextRecognizer(structure(), "nb", binding="random", random_state=0)
+    recognizer.fit(features.transform(windows.X), windows.y)
+    Controller(recognizer, features, fs=1000.0).calibrate(calibration).save(tmp_path / "ctl")
+
+    context = multiprocessing.get_context("spawn")
+    lock, done = context.Lock(), context.Event()
+    items = [["emg", (BUFFER, stream.shape[1]), np.double, lock],
+             ["emg_count", (1, 1), np.int32, lock]]
+    child = context.Process(target=write_stream, args=(stream, items, 1000.0, done))
+    child.start()
+    try:
+        handler = OnlineDataHandler(items)
+        source = LibEMGSource(handler, from_start=True)
+        live = Controller.load(tmp_path / "ctl")
+        chunks, events = [], []
+        deadline = time.monotonic() + 60
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", SamplesLost)  # no sample may be lost
+            while source.samples_read < stream.shape[0] and time.monotonic() < deadline:
+                rows = source.poll()
+                chunks.append(rows)
+                events += live.process(rows) if rows.shape[0] else []
+                time.sleep(0.01)
+    finally:
+        done.set()
+        child.join(30)
+    received = np.concatenate(chunks)
+    assert received.shape == stream.shape and np.array_equal(received, stream)
+    direct = Controller.load(tmp_path / "ctl").process(stream)
+    assert any(e.kind == "decision" for e in direct)
+    assert keys(events) == keys(direct)
