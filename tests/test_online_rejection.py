@@ -58,7 +58,7 @@ def test_running_min_is_exact_whatever_the_split(values, cuts, n):
 
 
 def test_rest_level_follows_louder_rest_and_stays_bounded():
-    ctl = make_controller("nb")  # adapt_s = 2 s by default
+    ctl = make_controller("nb", detector={"adapt_s": 2.0})
     calibrated = ctl.calibration.mean
     ctl.process(rest(4000, seed=5) * 2.0)  # the rest got twice as loud
     assert 1.6 * calibrated < ctl.rest_level < 2.5 * calibrated
@@ -66,7 +66,7 @@ def test_rest_level_follows_louder_rest_and_stays_bounded():
     assert ctl.rest_level == pytest.approx(3.0 * calibrated)
     ctl.reset()
     assert ctl.rest_level == calibrated
-    fixed = make_controller("nb", detector={"adapt_s": 0.0})
+    fixed = make_controller("nb")  # the default: a fixed level
     fixed.process(rest(4000, seed=5) * 2.0)
     assert fixed.rest_level == fixed.calibration.mean
 
@@ -74,12 +74,28 @@ def test_rest_level_follows_louder_rest_and_stays_bounded():
 def test_adaptive_level_keeps_loud_rest_from_firing_but_not_contractions():
     loud = np.concatenate([rest(6000, seed=7) * 2.2, contraction(3, 1500),
                            rest(2000, seed=8) * 2.2])
-    fixed = make_controller("nb", detector={"adapt_s": 0.0})
-    adaptive = make_controller("nb")
+    fixed = make_controller("nb")
+    adaptive = make_controller("nb", detector={"adapt_s": 2.0})
     onsets_fixed = [e for e in fixed.process(loud) if e.kind == "onset"]
     onsets = [e for e in adaptive.process(loud) if e.kind == "onset"]
     assert any(e.start < 6000 for e in onsets_fixed)  # the fixed level fires at loud rest
     assert [6000 <= e.start < 7500 for e in onsets] == [True]  # only the contraction
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(parts=st.lists(st.tuples(st.sampled_from(["rest", 0, 2, 4]), st.integers(200, 2500),
+                                st.floats(0.5, 3.0)), min_size=1, max_size=6),
+       chunks=st.lists(st.integers(3, 700), min_size=1, max_size=4))
+def test_adaptive_level_does_not_depend_on_the_chunking(parts, chunks):
+    stream = np.concatenate([rest(n, seed=k) * g if what == "rest" else contraction(what, n)
+                             for k, (what, n, g) in enumerate(parts)])
+    whole = make_controller("nb", detector={"adapt_s": 1.0}).process(stream)
+    ctl = make_controller("nb", detector={"adapt_s": 1.0})
+    events, lo, k = [], 0, 0
+    while lo < stream.shape[0]:
+        events += ctl.process(stream[lo:lo + chunks[k % len(chunks)]])
+        lo, k = lo + chunks[k % len(chunks)], k + 1
+    assert keys(events) == keys(whole)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -107,11 +123,11 @@ def test_veto_never_lets_rest_change_the_state(gains, lengths, seed, chunk):
 def test_veto_lets_contractions_through_and_is_chunk_invariant():
     stream = np.concatenate([rest(1500, seed=1) * 2.5, contraction(2, 1200), rest(1500, seed=2),
                              contraction(4, 1200), rest(1500, seed=3) * 2.5])
-    ctl = vetoing_controller()
+    ctl = vetoing_controller(adapt_s=2.0)
     events = ctl.process(stream)
     assert sum(e.kind == DECISION for e in events) == 2
     assert all(valid_state(ctl.recognizer.bound_.structure, list(e.state)) for e in events)
-    again = vetoing_controller()
+    again = vetoing_controller(adapt_s=2.0)
     chunked = [e for lo in range(0, stream.shape[0], 37) for e in again.process(stream[lo:lo + 37])]
     assert keys(chunked) == keys(events)
 
@@ -186,7 +202,7 @@ def test_summary_counts_every_force_and_all():
 
 
 def test_threshold_curves_cover_every_sample_and_freeze_during_contractions():
-    ctl = make_controller("nb")
+    ctl = make_controller("nb", detector={"adapt_s": 2.0})
     stream = np.concatenate([rest(3000, seed=3), contraction(1, 1500), rest(3000, seed=4) * 2.0])
     env = ctl.envelope(stream)
     on, off = ctl.threshold_curves(env)

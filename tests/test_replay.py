@@ -32,13 +32,13 @@ def test_short_real_replay_writes_every_output(contraction_root, tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "ctxnet.jobs.replay", f"data.root={contraction_root}",
          "subjects=[S1]", "data.forces=[Light,Hard]", "replay.trials=[2]",
-         "replay.sequences=[0,3]", "replay.sweep=[2.0]", "classifier=nb", f"out_dir={out}"],
+         "replay.sequences=[0,3]", "replay.sweep=[1.75]", "classifier=nb", f"out_dir={out}"],
         cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     results = pd.read_csv(out / "replay.csv")
     assert list(results.columns) == COLUMNS and len(results) == 2 * 2 * 2
     assert set(results.sequence) == {0, 3} and set(results.force) == {"Light", "Hard"}
-    assert set(results.detector) == {"chosen", "on=2"}
+    assert set(results.detector) == {"on=2", "on=1.75"}
     assert (results.not_acted >= results.missed).all()
     assert (results.n_contractions >= results.n_steps).all()
     assert (results.median_latency_ms < 100).all()  # far inside the controller-delay budget
@@ -77,9 +77,12 @@ def test_calibration_never_uses_streamed_rest(contraction_root, tmp_path, monkey
     monkeypatch.setattr(replay, "_rest_pieces", spy_pieces)
     cfg = replay_config([f"data.root={contraction_root}", "subjects=[S2]", "data.forces=[Light]",
                          "replay.trials=[3]", "replay.sequences=[0]", "classifier=nb",
-                         f"replay.calibration={mode}", f"out_dir={tmp_path}"])
+                         f"replay.calibration={mode}", "replay.thresholds=chosen",
+                         "online.detector.adapt_s=2.0", f"out_dir={tmp_path}"])
     replay.run_replay(cfg)
     assert calibrated and streamed
+    chosen = pd.read_csv(tmp_path / "thresholds.csv")
+    assert chosen.on_ratio.iloc[0] in cfg.replay.ratios and "Light" in chosen.detected.iloc[0]
     for c in calibrated:
         for s in streamed:
             assert not np.shares_memory(c, s)

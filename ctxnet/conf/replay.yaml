@@ -28,7 +28,7 @@ replay:
                        # session: on the first calibration_s of the held-out repetition's
                        # rest at that force (the streamed rest is then the remainder)
   calibration_s: 1.0   # length of the session calibration
-  thresholds: chosen   # chosen: per subject and held-out repetition, the least sensitive
+  thresholds: fixed    # chosen: per subject and held-out repetition, the least sensitive
                        # onset ratio that detects `sensitivity` of the training
                        # contractions of every force (ctxnet.online.thresholds);
                        # fixed: online.detector.on_ratio / off_ratio

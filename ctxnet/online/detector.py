@@ -58,7 +58,6 @@ from ctxnet.online.events import OFFSET, ONSET, TIMEOUT
 
 LISTEN, ACTIVE, WAIT_REST = "listen", "active", "wait_rest"
 CHANNEL_MODES = ("mean", "max")
-REST_COMBINE = ("pooled", "median")
 
 
 @dataclass(frozen=True)
@@ -90,9 +89,6 @@ class DetectorConfig:
     adapt_limit : float
         The adaptive rest level stays within ``[1/adapt_limit, adapt_limit]`` times the
         calibration's; >= 1.
-    rest_combine : {"pooled", "median"}
-        How a calibration on several rest recordings combines them (see
-        :func:`calibrate_rest`).
     """
 
     highpass_hz: float | None = 20.0
@@ -105,9 +101,8 @@ class DetectorConfig:
     timeout_s: float = 1.5
     refractory_ms: float = 0.0
     settle_ms: float = 250.0
-    adapt_s: float = 2.0
+    adapt_s: float = 0.0
     adapt_limit: float = 3.0
-    rest_combine: str = "pooled"
 
     def __post_init__(self):
         if not 0 < self.off_ratio < self.on_ratio:
@@ -121,9 +116,6 @@ class DetectorConfig:
         for name in ("min_on_ms", "min_off_ms", "refractory_ms", "settle_ms"):
             if getattr(self, name) < 0:
                 raise ValueError(f"detector {name} must be >= 0, got {getattr(self, name)}")
-        if self.rest_combine not in REST_COMBINE:
-            raise ValueError(f"detector rest_combine must be one of {REST_COMBINE}, not "
-                             f"{self.rest_combine!r}")
         if not self.adapt_s >= 0 or not self.adapt_limit >= 1:
             raise ValueError(f"detector adapt_s must be >= 0 and adapt_limit >= 1; got "
                              f"{self.adapt_s}, {self.adapt_limit}")
@@ -221,9 +213,8 @@ def calibrate_rest(rest, config: DetectorConfig, fs: float) -> RestCalibration:
     """Rest calibration from one rest recording (n, n_channels) or a list of them.
 
     Each recording is filtered from a fresh state and its first ``settle_ms`` left out.
-    Several recordings are pooled (``rest_combine="pooled"``: every sample counts alike) or
-    combined by their median (``"median"``: per channel amplitude and envelope level, so
-    that one loud or artefact-laden recording does not set the level).
+    Several recordings are pooled: every sample counts alike (a median over recordings,
+    robust to one loud recording, was tried and missed more contractions).
     A channel whose rest amplitude is below a tenth of the median channel's is floored
     there, so that a nearly silent channel cannot dominate the envelope.
     """
@@ -238,18 +229,14 @@ def calibrate_rest(rest, config: DetectorConfig, fs: float) -> RestCalibration:
                          f"{config.settle_ms} ms ({skip} samples)")
     n_channels = parts[0].shape[1]
     raw = np.ones(n_channels)
-    amplitudes = [np.abs(Envelope(config, fs, raw).highpassed(p))[skip:] for p in parts]
-    if config.rest_combine == "median":  # robust to one loud or artefact-laden recording
-        scale = np.median([a.mean(axis=0) for a in amplitudes], axis=0)
-    else:
-        scale = np.concatenate(amplitudes).mean(axis=0)
+    scale = np.concatenate([np.abs(Envelope(config, fs, raw).highpassed(p))[skip:]
+                            for p in parts]).mean(axis=0)
     if not np.median(scale) > 0:
         raise ValueError("rest calibration: the rest recording is flat on most channels")
     scale = np.maximum(scale, 0.1 * np.median(scale))
     envs = [Envelope(config, fs, scale).process(p)[skip:] for p in parts]
     env = np.concatenate(envs)
-    level = (float(np.median([e.mean() for e in envs])) if config.rest_combine == "median"
-             else float(env.mean()))
+    level = float(env.mean())
     floor = None
     if config.adapt_s > 0:
         n = config.samples(config.adapt_s * 1000.0, fs)

@@ -24,6 +24,5 @@ detector:              # envelope and onset/offset detection (ctxnet.online.dete
   timeout_s: 1.5       # the paper's T: longest segment recorded for one decision
   refractory_ms: 0.0   # onsets ignored this long after each decision (movement time)
   settle_ms: 250.0     # start of each rest recording (and stream) left out of the calibration
-  adapt_s: 2.0         # rest level: running minimum of the envelope over this long (0: fixed)
+  adapt_s: 0.0         # adaptive rest level: running minimum over this long (0: off)
   adapt_limit: 3.0     # ... within [1/3, 3] x the calibration level
-  rest_combine: pooled # pooled | median: how several calibration recordings combine
