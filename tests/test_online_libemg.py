@@ -74,17 +74,19 @@ def test_features_are_bit_identical_across_numpy_versions():
 
 
 # -- the real LibEMG, a child process streaming into its shared memory ---------------------
-BUFFER = 4000
+BUFFER = 4000  # shorter than the stream: the adapter must keep up
 BLOCK = 20  # samples per write, at the recording's sampling rate
 
 
-def write_stream(signal, items, fs, done):
+def write_stream(signal, items, fs, done, start=None):
     """Child: LibEMG-style shared memory, written block by block in real time, newest first."""
     from libemg.shared_memory_manager import SharedMemoryManager
 
     smm = SharedMemoryManager()
     for item in items:
         smm.create_variable(*item)
+    if start is not None:
+        start.wait(60)
     tick = time.monotonic()
     for k, lo in enumerate(range(0, signal.shape[0], BLOCK)):
         block = signal[lo:lo + BLOCK]
@@ -106,22 +108,27 @@ def real_stream(root):
     return recs, labels, names, calibration, stream
 
 
-def test_libemg_shared_memory_feeds_the_controller_without_loss(contraction_root, tmp_path):
-    pytest.importorskip("libemg", reason="LibEMG is an extra: make test-libemg installs it")
-    from libemg.data_handler import OnlineDataHandler
-
+def fitted_controller(root, calibration, folder):
+    """A controller of S1 (nb, DWT features; repetition 1 held out), saved to ``folder``."""
     from ctxnet.data import window_recordings
     from ctxnet.recognizers import ContextRecognizer
     from tests.test_online_fixtures import structure
 
-    recs, labels, names, calibration, stream = real_stream(contraction_root)
-    windows = window_recordings([r for r in recs if r.trial != "1"],
-                                [y for r, y in zip(recs, labels, strict=True) if r.trial != "1"],
-                                names, 500, None)
+    recs, labels, names, _, _ = real_stream(root)
+    train = [(r, y) for r, y in zip(recs, labels, strict=True) if r.trial != "1"]
+    windows = window_recordings([r for r, _ in train], [y for _, y in train], names, 500, None)
     features = DWTFeatures().fit(windows.X)
     recognizer = ContextRecognizer(structure(), "nb", binding="random", random_state=0)
     recognizer.fit(features.transform(windows.X), windows.y)
-    Controller(recognizer, features, fs=1000.0).calibrate(calibration).save(tmp_path / "ctl")
+    return Controller(recognizer, features, fs=1000.0).calibrate(calibration).save(folder / "ctl")
+
+
+def test_libemg_shared_memory_feeds_the_controller_without_loss(contraction_root, tmp_path):
+    pytest.importorskip("libemg", reason="LibEMG is an extra: make test-libemg installs it")
+    from libemg.data_handler import OnlineDataHandler
+
+    _, _, _, calibration, stream = real_stream(contraction_root)
+    fitted_controller(contraction_root, calibration, tmp_path)
 
     context = multiprocessing.get_context("spawn")
     lock, done = context.Lock(), context.Event()
@@ -150,3 +157,52 @@ def test_libemg_shared_memory_feeds_the_controller_without_loss(contraction_root
     direct = Controller.load(tmp_path / "ctl").process(stream)
     assert any(e.kind == "decision" for e in direct)
     assert keys(events) == keys(direct)
+
+
+def test_live_command_sends_the_controllers_events_over_udp(contraction_root, tmp_path):
+    pytest.importorskip("libemg", reason="LibEMG is an extra: make test-libemg installs it")
+    import json
+    import socket
+    import subprocess
+    import sys
+
+    from tests.conftest import REPO
+
+    _, _, _, calibration, stream = real_stream(contraction_root)
+    ctl_dir = fitted_controller(contraction_root, calibration, tmp_path)
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    listener.bind(("127.0.0.1", 0))
+    listener.settimeout(1.0)
+    port = listener.getsockname()[1]
+    context = multiprocessing.get_context("spawn")
+    lock, done, go = context.Lock(), context.Event(), context.Event()
+    size = stream.shape[0] + 100  # the live command may attach late: keep every sample
+    items = [["emg", (size, stream.shape[1]), np.double, lock],
+             ["emg_count", (1, 1), np.int32, lock]]
+    child = context.Process(target=write_stream, args=(stream, items, 1000.0, done, go))
+    child.start()
+    live = subprocess.Popen(
+        [sys.executable, "-m", "ctxnet.online.live", "--controller", str(ctl_dir),
+         "--shared-memory", f"emg:{size}x{stream.shape[1]}", "--from-start", "--udp", str(port),
+         "--duration-s", "10", "--kinds", "all"], cwd=REPO, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True)
+    go.set()
+    received = []
+    try:
+        while live.poll() is None:
+            try:
+                received.append(json.loads(listener.recv(65536)))
+            except TimeoutError:
+                pass
+        out, err = live.communicate(timeout=30)
+    finally:
+        done.set()
+        child.join(30)
+    assert live.returncode == 0, err[-2000:]
+    printed = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    direct = [e.to_dict() for e in Controller.load(ctl_dir).process(stream)]
+    fields = ("kind", "sample", "start", "stop", "state", "box", "predicted_class", "movement")
+    assert any(e["kind"] == "decision" for e in direct)
+    for got in (received, printed):
+        assert [tuple(e[f] for f in fields) for e in got] == [tuple(e[f] for f in fields)
+                                                            for e in direct]

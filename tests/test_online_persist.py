@@ -13,9 +13,11 @@ from ctxnet.recognizers import ContextRecognizer
 from tests.test_online_fixtures import (
     FS,
     build_stream,
+    contraction,
     enter,
     keys,
     make_controller,
+    rest,
     run,
     structure,
     synthetic,
@@ -126,3 +128,20 @@ def test_onnx_decisions_equal_torch(ctxnet, tmp_path):
     loaded = Controller.load(folder)
     assert type(loaded.scorer) is OnnxScorer
     assert keys(run(loaded, stream)) == keys(onnx_events)
+
+
+def test_rest_veto_works_for_ctxnet_as_for_scikit_learn(ctxnet):
+    from tests.test_online_rejection import veto
+
+    stream = np.concatenate([rest(1500, seed=1), contraction(2, 1200), rest(1500, seed=2),
+                             rest(1500, seed=3) * 2.5, rest(1500, seed=4), contraction(4, 1200),
+                             rest(1500, seed=5)])
+    sensitive = {"on_ratio": 1.3, "off_ratio": 1.1, "timeout_s": 1.0}
+    for recognizer in (ctxnet, make_controller("nb").recognizer):
+        controller = Controller(recognizer, synthetic()[3], fs=FS, veto=veto(),
+                                detector=sensitive).calibrate(rest(3000, seed=99))
+        events = run(controller, stream)
+        starts = [e.start for e in events if e.kind == "decision"]
+        assert len(starts) == 2 and 1500 <= starts[0] < 2700 and 7200 <= starts[1] < 8400
+        vetoed = [e for e in events if e.kind == "vetoed"]
+        assert vetoed and all(4200 <= e.start < 5700 for e in vetoed)  # the loud rest

@@ -210,3 +210,10 @@ def test_threshold_curves_cover_every_sample_and_freeze_during_contractions():
     onset = next(e for e in ctl.process(stream) if e.kind == "onset")
     assert np.ptp(on[onset.sample:onset.sample + 1000]) == 0  # frozen while active
     assert on[-1] > 1.5 * on[2900]  # it followed the louder rest afterwards
+
+
+def test_adaptive_level_refuses_a_calibration_made_without_it():
+    fixed = make_controller("nb")
+    with pytest.raises(ValueError, match="calibrate the controller again"):
+        Controller(recognizer("nb"), synthetic()[3], fs=FS, detector={"adapt_s": 2.0},
+                   calibration=fixed.calibration)

@@ -297,7 +297,10 @@ class OnsetDetector:
     def __init__(self, config: DetectorConfig, fs: float, calibration: RestCalibration):
         self.config = config
         self.calibrated_level = float(calibration.mean)
-        adapt = config.adapt_s > 0 and calibration.floor is not None
+        if config.adapt_s > 0 and calibration.floor is None:
+            raise ValueError("the adaptive rest level (adapt_s > 0) needs a calibration made "
+                             "with it: calibrate the controller again (calibrate(rest))")
+        adapt = config.adapt_s > 0
         self.n_track = config.samples(config.adapt_s * 1000.0, fs) if adapt else 0
         self.gain = calibration.mean / calibration.floor if adapt else 1.0
         self.n_settle = config.samples(config.settle_ms, fs)

@@ -75,6 +75,8 @@ def main(argv=None) -> int:
     parser.add_argument("--modality", default="emg")
     parser.add_argument("--poll-ms", type=float, default=10.0)
     parser.add_argument("--duration-s", type=float, default=None, help="default: until Ctrl-C")
+    parser.add_argument("--from-start", action="store_true",
+                        help="also process the samples already in the buffer")
     parser.add_argument("--udp", type=int, default=None, help="also send events to this port")
     parser.add_argument("--kinds", default="decision,box_opened,box_closed,rejected,vetoed",
                         help="event kinds to report (comma-separated; 'all' for every kind)")
@@ -84,7 +86,7 @@ def main(argv=None) -> int:
     kinds = None if args.kinds == "all" else set(args.kinds.split(","))
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if args.udp else None
     try:
-        src = LibEMGSource(handler, args.modality)
+        src = LibEMGSource(handler, args.modality, from_start=args.from_start)
         for event in feed(controller, src, interval_s=args.poll_ms / 1000.0,
                           duration_s=args.duration_s):
             if kinds is None or event.kind in kinds:
