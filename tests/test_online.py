@@ -8,7 +8,8 @@ from sklearn.svm import SVC
 
 from ctxnet.criteria.sequences import movement_sequences, step_classes
 from ctxnet.online import Controller, DetectorConfig, RestCalibration, RingBuffer
-from ctxnet.online.detector import Envelope, OnsetDetector
+from ctxnet.online.detector import OnsetDetector
+from ctxnet.online.envelope import Envelope
 from ctxnet.online.events import of_kind
 from ctxnet.online.scorers import fold_linear
 from ctxnet.online.scoring import WindowScores, combine, estimator_scores

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ctxnet.data import cut_windows
 from ctxnet.online import Controller, DetectorConfig
-from ctxnet.online.detector import calibrate_rest, running_min
+from ctxnet.online.envelope import calibrate_rest, running_min
 from ctxnet.online.events import DECISION, VETOED
 from ctxnet.online.report import binomial_upper, poisson_upper, summary_table
 from ctxnet.online.thresholds import choose_on_ratio, held_levels

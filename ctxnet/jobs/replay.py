@@ -40,7 +40,7 @@ from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import format_sequence, movement_sequences, step_classes
 from ctxnet.data import ms_to_samples, window_recordings
 from ctxnet.online import Controller, DetectorConfig
-from ctxnet.online.detector import calibrate_rest
+from ctxnet.online.envelope import calibrate_rest
 from ctxnet.online.report import plot_tradeoff, summary_table, to_markdown
 from ctxnet.online.simulate import perform_sequence, score_outcome
 from ctxnet.online.thresholds import choose_on_ratio, with_on_ratio

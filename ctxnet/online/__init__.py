@@ -12,7 +12,8 @@ recordings through it.
 
 from ctxnet.online.buffer import RingBuffer
 from ctxnet.online.controller import Controller, SegmentDecision
-from ctxnet.online.detector import DetectorConfig, RestCalibration
+from ctxnet.online.detector import DetectorConfig
+from ctxnet.online.envelope import RestCalibration
 from ctxnet.online.events import KINDS, Event
 from ctxnet.online.serialize import ControllerFileError
 

@@ -36,7 +36,8 @@ import numpy as np
 
 from ctxnet.data import cut_windows, ms_to_samples
 from ctxnet.online.buffer import RingBuffer
-from ctxnet.online.detector import DetectorConfig, Envelope, OnsetDetector, calibrate_rest
+from ctxnet.online.detector import DetectorConfig, OnsetDetector
+from ctxnet.online.envelope import Envelope, calibrate_rest
 from ctxnet.online.events import (
     BOX_CLOSED,
     BOX_OPENED,

@@ -21,7 +21,8 @@ from pathlib import Path
 
 import joblib
 
-from ctxnet.online.detector import DetectorConfig, RestCalibration
+from ctxnet.online.detector import DetectorConfig
+from ctxnet.online.envelope import RestCalibration
 
 FORMAT = "ctxnet-controller"
 VERSION = 1

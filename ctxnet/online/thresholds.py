@@ -17,7 +17,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ctxnet.online.detector import DetectorConfig, Envelope, RestCalibration
+from ctxnet.online.detector import DetectorConfig
+from ctxnet.online.envelope import Envelope, RestCalibration
 
 DEFAULT_RATIOS = (1.3, 1.5, 1.75, 2.0, 2.5, 3.0, 4.0)
 
