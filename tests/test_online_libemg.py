@@ -206,3 +206,14 @@ def test_live_command_sends_the_controllers_events_over_udp(contraction_root, tm
     for got in (received, printed):
         assert [tuple(e[f] for f in fields) for e in got] == [tuple(e[f] for f in fields)
                                                             for e in direct]
+
+
+def test_live_command_names_a_bad_controller_folder(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "ctxnet.online.live", "--controller",
+                           str(tmp_path / "none"), "--streamer", "myo_streamer"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"{tmp_path / 'none' / 'controller.json'}: missing" in proc.stderr

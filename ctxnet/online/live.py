@@ -24,6 +24,7 @@ import sys
 
 from ctxnet.online.controller import Controller
 from ctxnet.online.libemg_source import LibEMGSource, feed
+from ctxnet.online.serialize import ControllerFileError
 
 UDP_HOST = "127.0.0.1"
 
@@ -81,7 +82,14 @@ def main(argv=None) -> int:
     parser.add_argument("--kinds", default="decision,box_opened,box_closed,rejected,vetoed",
                         help="event kinds to report (comma-separated; 'all' for every kind)")
     args = parser.parse_args(argv)
-    controller = Controller.load(args.controller)
+    try:
+        json.loads(args.streamer_args)
+    except json.JSONDecodeError as exc:
+        parser.error(f"--streamer-args {args.streamer_args!r} is not JSON ({exc})")
+    try:
+        controller = Controller.load(args.controller)
+    except ControllerFileError as exc:
+        parser.exit(2, f"{parser.prog}: error: {exc}\n")
     handler, process = open_handler(args)
     kinds = None if args.kinds == "all" else set(args.kinds.split(","))
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if args.udp else None
