@@ -101,10 +101,14 @@ def test_unknown_trial_is_refused_before_any_work(contraction_root, tmp_path):
 def test_threedc_replay_streams_no_motion_as_rest(tmp_path):
     root = shared_path("3dc")
     cfg = replay_config(["data=threedc", f"data.root={root}", "subjects=[P1]",
-                         "replay.trials=[5]", "replay.sequences=[1]", "classifier=nb",
+                         "replay.trials=[4,5]", "replay.sequences=[1]", "classifier=nb",
                          f"out_dir={tmp_path}"])
     assert cfg.rest_class == 0 and list(cfg.data.classes) == [2, 4, 6, 5, 9, 8]
-    results = replay.run_replay(cfg)
-    assert list(results.force) == ["-"] and results.n_contractions.sum() >= results.n_steps.sum()
+    # P1's repetition 4 of Supination is 363 samples, shorter than a window: skipped, named.
+    with pytest.warns(UserWarning, match=r"P1: repetition 4 has no usable recording of "
+                                         r"\[\(None, 'Supination'\)\]"):
+        results = replay.run_replay(cfg)
+    assert list(results.trial) == ["5"] and list(results.force) == ["-"]
+    assert results.n_contractions.sum() >= results.n_steps.sum()
     summary = pd.read_csv(tmp_path / "summary.csv")
     assert list(summary.force) == ["all"]

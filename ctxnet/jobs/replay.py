@@ -13,7 +13,9 @@ by a simulated user (:mod:`ctxnet.online.simulate`): the held-out repetition's r
 of each step's bound class, separated by pieces of the same repetition's real rest
 recording, which the controller has never seen. A contraction the prosthesis did not act
 on is tried again, up to ``replay.max_attempts`` times, with the same recording started
-``retry_shift_s`` later. ``replay.sweep`` adds fixed onset ratios, streamed with the same
+``retry_shift_s`` later. A held-out repetition lacking a usable recording of some class
+(e.g. one shorter than a window) is skipped with a warning that names it.
+``replay.sweep`` adds fixed onset ratios, streamed with the same
 fitted controllers, for the sensitivity trade-off.
 
 Writes to ``out_dir``: ``replay.csv`` (one row per subject x repetition x force x sequence
@@ -26,6 +28,7 @@ replay has run.
 
 from __future__ import annotations
 
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
@@ -168,6 +171,15 @@ def replay_subject(cfg, structure, subject, recs, labels, names, rest, want_time
                desc=f"{subject} sequences", unit="seq")
     rows, events, chosen, timeline = [], [], [], None
     for trial in trials:
+        have = {(r.force, int(y)) for r, y in mine if r.trial == trial}
+        lacking = [(f, names[c]) for f in forces for c in range(structure.n_classes)
+                   if (f, c) not in have]
+        if lacking:  # e.g. a recording left out as shorter than one window
+            warnings.warn(f"{subject}: repetition {trial} has no usable recording of "
+                          f"{lacking} (force, class); that repetition is not replayed",
+                          stacklevel=2)
+            bar.update(len(forces) * len(seq_ids) * n_variants)
+            continue
         train = [(r, y) for r, y in mine if r.trial != trial]
         controller, report = fit_controller(
             cfg, structure, [r for r, _ in train], [y for _, y in train], names,
@@ -260,6 +272,9 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
         r, e, c, t = replay_subject(cfg, structure, subject, recs, labels, names, rest,
                                     want if timeline is None else None)
         rows, events, chosen, timeline = rows + r, events + e, chosen + c, timeline or t
+    if not rows:
+        raise ValueError("nothing was replayed: every selected repetition lacks a usable "
+                         "recording of some class (see the warnings)")
     results, event_frame = pd.DataFrame(rows), pd.DataFrame(events)
     shipped = results.detector.iloc[0]
     tables = pd.concat([summary_table(results[results.detector == d],
