@@ -95,11 +95,14 @@ def to_markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_tradeoff(sweep: pd.DataFrame, path, *, shipped: str, weakest: str | None) -> Path:
-    """Missed contractions (of the ``weakest`` force, or all) vs false movements per minute.
+def plot_tradeoff(sweep: pd.DataFrame, path, *, shipped: str, weakest: str | None,
+                  targets: tuple[float, float] | None = (0.05, 0.5)) -> Path:
+    """Missed contractions of the ``weakest`` force against false movements per minute.
 
     ``sweep`` has one summary row (:func:`summary_table`) per force and ``detector``
-    setting; ``shipped`` names the shipped setting (marked).
+    setting (labels ``on=<ratio>`` are joined in the order of their ratio); ``shipped``
+    names the shipped setting (a star). False movements count all rest; ``targets``
+    (missed fraction, false movements per minute) are drawn as dashed lines.
     """
     import matplotlib
 
@@ -107,22 +110,32 @@ def plot_tradeoff(sweep: pd.DataFrame, path, *, shipped: str, weakest: str | Non
     import matplotlib.pyplot as plt
 
     level = weakest if weakest in set(sweep.force) else "all"
-    part = sweep[sweep.force == level]
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    fixed = part[part.detector != shipped]
-    ax.plot(fixed.false_per_min, 100 * fixed.missed, "o-", color="tab:blue",
-            label="fixed onset ratio")
-    for r in fixed.itertuples():
-        ax.annotate(r.detector, (r.false_per_min, 100 * r.missed), textcoords="offset points",
-                    xytext=(4, 4), fontsize=8)
-    mine = part[part.detector == shipped]
-    ax.plot(mine.false_per_min, 100 * mine.missed, "*", color="tab:red", markersize=14,
-            label=f"shipped ({shipped})")
-    ax.set_xlabel("false movements per minute of rest")
+    missed = sweep[sweep.force == level].set_index("detector").missed
+    false = sweep[sweep.force == "all"].set_index("detector").false_per_min
+    points = pd.DataFrame({"missed": 100 * missed, "false": false}).dropna()
+
+    def ratio(label: str) -> float:
+        return float(label.split("=")[1]) if label.startswith("on=") else np.inf
+
+    fixed = points.loc[sorted((d for d in points.index if d.startswith("on=")), key=ratio)]
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.plot(fixed.false, fixed.missed, "o-", color="tab:blue", label="fixed onset ratio")
+    for label, r in fixed.iterrows():
+        ax.annotate(label, (r.false, r.missed), textcoords="offset points", xytext=(4, 4),
+                    fontsize=8)
+    if shipped in points.index:
+        ax.plot(points.false[shipped], points.missed[shipped], "*", color="tab:red",
+                markersize=15, label=f"shipped ({shipped})", zorder=3)
+    if targets is not None:
+        ax.axhline(100 * targets[0], color="0.4", ls="--", lw=0.8)
+        ax.axvline(targets[1], color="0.4", ls="--", lw=0.8, label="targets")
+    ax.set_xlabel("false movements per minute of rest (all forces)")
     ax.set_ylabel(f"missed contractions, {level} (%)")
     ax.set_title("Detector sensitivity: misses against movements at rest")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(loc="best")
+    ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
