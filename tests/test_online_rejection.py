@@ -217,3 +217,19 @@ def test_adaptive_level_refuses_a_calibration_made_without_it():
     with pytest.raises(ValueError, match="calibrate the controller again"):
         Controller(recognizer("nb"), synthetic()[3], fs=FS, detector={"adapt_s": 2.0},
                    calibration=fixed.calibration)
+
+
+def test_an_early_onset_is_no_false_movement_but_a_rest_only_segment_is():
+    from ctxnet.online.events import Event
+    from ctxnet.online.simulate import Outcome, score_outcome
+
+    def decision(start, stop):
+        return Event(DECISION, stop, stop / FS, (0, 1), start=start, stop=stop, box=0,
+                     predicted_class=1, movement="m")
+
+    outcome = Outcome(events=[decision(1400, 2900), decision(5000, 6000)],
+                      contractions=[(1500, 4500, 0, 0)], rests=[(0, 1500), (4500, 7000)],
+                      final_state=[0, 1])
+    scores = score_outcome(outcome, [(0, "m")], FS)
+    assert scores["false_movements"] == 1  # the second, at rest only
+    assert scores["not_acted"] == 0  # the first began 100 ms early: it acted on step 0

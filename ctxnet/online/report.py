@@ -7,7 +7,7 @@
 - missed contractions: attempts the prosthesis did not act on (no onset, vetoed or
   rejected), with the one-sided 95 % Clopper-Pearson upper bound; the detector's own
   misses (no onset) beside them;
-- false movements per minute of rest: state changes whose segment started during rest,
+- false movements per minute of rest: state changes whose segment overlaps no contraction,
   with the one-sided 95 % Poisson upper bound (0 events in 6 minutes of rest still allows
   about 0.5 per minute); vetoed onsets at rest per minute (the veto's work);
 - decision latency (median and 99th percentile) and detection delay.

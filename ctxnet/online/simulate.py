@@ -96,6 +96,14 @@ def perform_sequence(controller, n_steps: int, contraction: Callable[[int, int],
     return out
 
 
+def _overlapping(start: int, stop: int, intervals) -> int | None:
+    """The first interval that the segment ``[start, stop)`` overlaps, or None."""
+    for k, (begin, end, *_) in enumerate(intervals):
+        if start < end and begin < stop:
+            return k
+    return None
+
+
 def _inside(sample: int, intervals) -> int | None:
     for k, (begin, end, *_) in enumerate(intervals):
         if begin <= sample < end:
@@ -119,10 +127,11 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
     only the initial box open (possibly by luck); ``n_correct_prefix``: steps performed
     right before the first wrong or missing one; ``n_contractions``: attempts made;
     ``false_activations``: onsets detected during rest; ``false_movements``: accepted
-    decisions (state changes) whose segment started during rest; ``vetoed_rest`` /
-    ``vetoed_contractions``: segments the rest veto stopped, started at rest / in a
-    contraction; ``missed``: contractions without an onset; ``not_acted``: contractions
-    the prosthesis did not act on (no decision of a segment started in it). Latencies in
+    decisions (state changes) whose segment overlaps no contraction (rest only);
+    ``vetoed_rest`` / ``vetoed_contractions``: segments the rest veto stopped, of rest
+    only / overlapping a contraction; ``missed``: contractions without an onset;
+    ``not_acted``: contractions the prosthesis did not act on (no decision of a segment
+    overlapping it). Latencies in
     ms: ``latency`` is the processing time of a decision (from the offset/timeout
     detection to the movement), ``detection_delay`` the onset detection after the true
     onset, ``response`` the decision after the true onset.
@@ -144,7 +153,12 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
                 if (k := _inside(e.start, outcome.contractions)) is not None]
     latency = [e.latency_ms for e in events
                if e.kind in (DECISION, REJECTED, VETOED) and e.latency_ms is not None]
-    acted = {k for e in decisions if (k := _inside(e.start, outcome.contractions)) is not None}
+    # A segment that overlaps a contraction acts on it (an onset a little early, at the end
+    # of the rest before, still performs that contraction); one that overlaps none is rest.
+    def contraction_of(e: Event) -> int | None:
+        return _overlapping(e.start, e.stop, outcome.contractions)
+
+    acted = {k for e in decisions if (k := contraction_of(e)) is not None}
     vetoed = [e for e in events if e.kind == VETOED]
     rest_s = sum(end - begin for begin, end in outcome.rests) / fs
 
@@ -161,10 +175,9 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
         "n_rejected": sum(e.kind == REJECTED for e in events),
         "missed": len(outcome.contractions) - len(in_contraction),
         "false_activations": sum(_inside(e.sample, outcome.rests) is not None for e in onsets),
-        "false_movements": sum(_inside(e.start, outcome.rests) is not None for e in decisions),
-        "vetoed_rest": sum(_inside(e.start, outcome.rests) is not None for e in vetoed),
-        "vetoed_contractions": sum(_inside(e.start, outcome.contractions) is not None
-                                   for e in vetoed),
+        "false_movements": sum(contraction_of(e) is None for e in decisions),
+        "vetoed_rest": sum(contraction_of(e) is None for e in vetoed),
+        "vetoed_contractions": sum(contraction_of(e) is not None for e in vetoed),
         "not_acted": len(outcome.contractions) - len(acted),
         "rest_seconds": rest_s,
         "median_latency_ms": median(latency),
