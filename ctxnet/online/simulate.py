@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ctxnet.online.events import DECISION, ONSET, REJECTED, VETOED, Event
+from ctxnet.online.events import DECISION, OFFSET, ONSET, REJECTED, TIMEOUT, VETOED, Event
 
 
 @dataclass
@@ -104,13 +104,6 @@ def _overlapping(start: int, stop: int, intervals) -> int | None:
     return None
 
 
-def _inside(sample: int, intervals) -> int | None:
-    for k, (begin, end, *_) in enumerate(intervals):
-        if begin <= sample < end:
-            return k
-    return None
-
-
 def _common_prefix(a, b) -> int:
     n = 0
     while n < min(len(a), len(b)) and tuple(a[n]) == tuple(b[n]):
@@ -126,38 +119,41 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
     state and the sequence ends in the intended state); ``final_state_ok``: it ends with
     only the initial box open (possibly by luck); ``n_correct_prefix``: steps performed
     right before the first wrong or missing one; ``n_contractions``: attempts made;
-    ``false_activations``: onsets detected during rest; ``false_movements``: accepted
+    A segment (onset to offset or timeout) that overlaps a contraction belongs to it,
+    even when its onset came a little early, in the rest before; one that overlaps none
+    is rest. ``false_activations``: segments of rest only; ``false_movements``: accepted
     decisions (state changes) whose segment overlaps no contraction (rest only);
     ``vetoed_rest`` / ``vetoed_contractions``: segments the rest veto stopped, of rest
-    only / overlapping a contraction; ``missed``: contractions without an onset;
+    only / overlapping a contraction; ``missed``: contractions no segment overlaps;
     ``not_acted``: contractions the prosthesis did not act on (no decision of a segment
-    overlapping it). Latencies in
-    ms: ``latency`` is the processing time of a decision (from the offset/timeout
-    detection to the movement), ``detection_delay`` the onset detection after the true
-    onset, ``response`` the decision after the true onset.
+    overlapping it). Latencies in ms: ``latency`` is the processing time of a decision
+    (from the offset/timeout detection to the movement), ``detection_delay`` the onset
+    detection after the true onset (negative for an early one), ``response`` the
+    decision after the true onset.
     """
     events = outcome.events
     decisions = [e for e in events if e.kind == DECISION]
     performed = [(e.box, e.movement) for e in decisions]
-    onsets = [e for e in events if e.kind == ONSET]
-    in_contraction = {}
-    for e in onsets:
-        k = _inside(e.sample, outcome.contractions)
-        if k is not None:
-            in_contraction.setdefault(k, e)
+    def contraction_of(e: Event) -> int | None:  # the contraction a segment belongs to
+        return _overlapping(e.start, e.stop, outcome.contractions)
+
+    onset_of = {e.start: e for e in events if e.kind == ONSET}
+    segments = [e for e in events if e.kind in (OFFSET, TIMEOUT) and e.start in onset_of]
+    in_contraction, at_rest = {}, 0  # the first onset of each contraction; rest-only ones
+    for seg in segments:
+        k = contraction_of(seg)
+        if k is None:
+            at_rest += 1
+        else:
+            in_contraction.setdefault(k, onset_of[seg.start])
+
     def after_onset(k: int, e: Event) -> float:
         return (e.sample - outcome.contractions[k][0]) * 1000.0 / fs
 
     delays = [after_onset(k, e) for k, e in in_contraction.items()]
-    response = [after_onset(k, e) for e in decisions
-                if (k := _inside(e.start, outcome.contractions)) is not None]
+    response = [after_onset(k, e) for e in decisions if (k := contraction_of(e)) is not None]
     latency = [e.latency_ms for e in events
                if e.kind in (DECISION, REJECTED, VETOED) and e.latency_ms is not None]
-    # A segment that overlaps a contraction acts on it (an onset a little early, at the end
-    # of the rest before, still performs that contraction); one that overlaps none is rest.
-    def contraction_of(e: Event) -> int | None:
-        return _overlapping(e.start, e.stop, outcome.contractions)
-
     acted = {k for e in decisions if (k := contraction_of(e)) is not None}
     vetoed = [e for e in events if e.kind == VETOED]
     rest_s = sum(end - begin for begin, end in outcome.rests) / fs
@@ -174,7 +170,7 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
         "n_decisions": len(decisions),
         "n_rejected": sum(e.kind == REJECTED for e in events),
         "missed": len(outcome.contractions) - len(in_contraction),
-        "false_activations": sum(_inside(e.sample, outcome.rests) is not None for e in onsets),
+        "false_activations": at_rest,
         "false_movements": sum(contraction_of(e) is None for e in decisions),
         "vetoed_rest": sum(contraction_of(e) is None for e in vetoed),
         "vetoed_contractions": sum(contraction_of(e) is not None for e in vetoed),
