@@ -164,3 +164,26 @@ def test_train_py_reads_signalset3_files(tmp_path):
     frame = pd.read_csv(out / "metrics.csv")
     assert frame.subject.tolist() == ["A1"] and frame.sqcov.between(0, 1).all()
     assert CtxNetClassifier.load(out / "A1" / "model.ckpt").binding_ is not None
+
+
+@pytest.mark.parametrize("model", ["svl", "ctxnet"])
+@pytest.mark.parametrize("method", ["foo", "RCtx"])
+def test_an_unknown_method_is_refused_before_any_data_is_read(model, method, tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=[f"model={model}", f"method={method}", "data=contraction_intensity",
+                              f"data.root={tmp_path / 'absent'}"])
+    with pytest.raises(ValueError, match=rf"unknown method '{method}'; choose from plain, "
+                                         r"rctx, octx \(lower case\)"):
+        run_training(cfg, tmp_path / "out", model)
+    assert not (tmp_path / "out").exists()
+
+
+def test_recognizer_factories_check_the_method():
+    from ctxnet.jobs.factory import ctxnet_recognizer, sklearn_recognizer
+
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    for build in (lambda m: sklearn_recognizer("svl", m, structure, ProtocolConfig(), None),
+                  lambda m: ctxnet_recognizer(m, structure, ProtocolConfig(), None)):
+        with pytest.raises(ValueError, match="unknown method 'RCtx'"):
+            build("RCtx")

@@ -15,7 +15,7 @@ knows, checked before any work starts. torch is imported only when a network is 
 
 from __future__ import annotations
 
-from ctxnet.protocol import ProtocolConfig
+from ctxnet.protocol import ProtocolConfig, check_method
 from ctxnet.recognizers import CLASSIFIERS, ContextRecognizer, PlainRecognizer
 
 #: CtxNetClassifier parameters that may be given as Hydra ``_target_`` nodes.
@@ -24,6 +24,7 @@ _INSTANTIATED = ("encoder", "optimizer", "scheduler", "callbacks", "features", "
 
 def sklearn_recognizer(classifier, method: str, structure, cfg: ProtocolConfig, rctx_binding):
     """The recognizer of a cell: Plain, RCtx or OCtx over a scikit-learn base classifier."""
+    check_method(method)
     common = {"base_estimator": classifier, "selection_ratio": cfg.selection_ratio,
               "standardize": cfg.standardize, "random_state": cfg.seed}
     if method == "plain":
@@ -39,6 +40,7 @@ def ctxnet_recognizer(method: str, structure, cfg: ProtocolConfig, rctx_binding,
     """The CtxNet recognizer of one protocol cell (``params``: CtxNetClassifier's)."""
     from ctxnet.models import CtxNetClassifier
 
+    check_method(method)
     if method == "rctx":
         binding = tuple(int(c) for c in rctx_binding)
     else:

@@ -27,7 +27,13 @@ from ctxnet.jobs.factory import (
     protocol_config,
     sklearn_recognizer,
 )
-from ctxnet.protocol import check_classes, fit_params, score_recognizer, subject_inputs
+from ctxnet.protocol import (
+    check_classes,
+    check_method,
+    fit_params,
+    score_recognizer,
+    subject_inputs,
+)
 from ctxnet.protocol.cells import subject_rctx_binding
 from ctxnet.recognizers import PlainRecognizer
 
@@ -193,6 +199,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
     """The job of ``train.py``: every selected subject of ``cfg``; returns the metrics."""
     from hydra.utils import instantiate
 
+    check_method(cfg.method)  # before any data is read
     spec = model_spec(cfg, model_choice)
     source = instantiate(cfg.data)
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.

@@ -15,7 +15,7 @@ from ctxnet.protocol.cells import (
     score_recognizer,
     subject_inputs,
 )
-from ctxnet.protocol.config import METHODS, ProtocolConfig, check_methods
+from ctxnet.protocol.config import METHODS, ProtocolConfig, check_method, check_methods
 from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_marks, wilcoxon_p
 
 __all__ = [
@@ -23,6 +23,7 @@ __all__ = [
     "ProtocolConfig",
     "block_ranks",
     "check_classes",
+    "check_method",
     "check_methods",
     "evaluate_subject",
     "fit_params",

@@ -66,6 +66,25 @@ class ProtocolConfig:
         return int(self.n_folds)
 
 
+def check_method(method) -> str:
+    """``method`` if it is one of :data:`METHODS` (exactly: lower case), else a ValueError.
+
+    The one check every recognizer factory and job runs, so that no model is ever built
+    under another method's name.
+
+    >>> check_method("rctx")
+    'rctx'
+    >>> check_method("RCtx")
+    Traceback (most recent call last):
+    ...
+    ValueError: unknown method 'RCtx'; choose from plain, rctx, octx (lower case)
+    """
+    if not isinstance(method, str) or method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose from {', '.join(METHODS)} "
+                         "(lower case)")
+    return method
+
+
 def check_methods(methods: Iterable[str], classifiers: Iterable[str],
                   known_classifiers: Iterable[str]) -> None:
     """Clear errors for unknown method or classifier names.
@@ -80,8 +99,7 @@ def check_methods(methods: Iterable[str], classifiers: Iterable[str],
     """
     known_classifiers = tuple(known_classifiers)
     for m in methods:
-        if m not in METHODS:
-            raise ValueError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
+        check_method(m)
     for c in classifiers:
         if c not in known_classifiers:
             raise ValueError(f"unknown classifier {c!r}; choose from "
