@@ -187,3 +187,16 @@ def test_recognizer_factories_check_the_method():
                   lambda m: ctxnet_recognizer(m, structure, ProtocolConfig(), None)):
         with pytest.raises(ValueError, match="unknown method 'RCtx'"):
             build("RCtx")
+
+
+@pytest.mark.parametrize("override, key", [("trainer.max_epochs=0", "trainer.max_epochs=0"),
+                                           ("model.lr=0", "model.lr=0.0"),
+                                           ("model.batch_size=0", "model.batch_size=0")])
+def test_a_training_that_cannot_train_is_refused_before_any_work(override, key, tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=["model=ctxnet", override, "data=contraction_intensity",
+                              f"data.root={tmp_path / 'absent'}"])
+    with pytest.raises(ValueError, match=rf"^{key}: must be"):
+        run_training(cfg, tmp_path / "out", "ctxnet")
+    assert not (tmp_path / "out").exists()

@@ -201,6 +201,11 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
 
     check_method(cfg.method)  # before any data is read
     spec = model_spec(cfg, model_choice)
+    if spec.network is not None:
+        from ctxnet.models import CtxNetClassifier
+
+        CtxNetClassifier(structure=BoxStructure.from_dict(cfg.structure),
+                         **spec.network).check_settings()
     source = instantiate(cfg.data)
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None

@@ -221,6 +221,10 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                              f"was fitted on windows of shape {self.window_shape_}")
         return X
 
+    def check_settings(self) -> TrainSettings:
+        """The training settings, validated (raises ValueError naming the bad one)."""
+        return self._settings(self.random_state if isinstance(self.random_state, int) else 0)
+
     def _settings(self, stage_seed: int) -> TrainSettings:
         if self.monitor not in MONITORS:
             raise ValueError(f"monitor must be one of {sorted(MONITORS)}, not {self.monitor!r}")
