@@ -66,6 +66,30 @@ def test_loading_bad_folders_names_the_file(tmp_path):
         Controller.load(folder)
 
 
+@pytest.mark.parametrize("path, value, message", [
+    (("calibration", "scale"), [-1.0] * 8, r"calibration.scale=\(-1.0, .*must be finite"),
+    (("calibration", "scale"), ["nan"] * 8, r"calibration.scale=\(nan, .*must be finite"),
+    (("calibration", "mean"), 0.0, r"calibration.mean=0.0: must be finite and > 0"),
+    (("calibration", "n_samples"), "many", r"calibration: a value is not a number"),
+    (("detector", "on_ratio"), 1.0, r"detector thresholds need 0 < off_ratio < on_ratio"),
+    (("settings", "temperature"), -1.0, r"temperature must be > 0"),
+])
+def test_tampered_controller_values_are_refused_naming_file_and_key(tmp_path, path, value,
+                                                                   message):
+    folder = make_controller("nb").save(tmp_path / "ctl")
+    original = (folder / "controller.json").read_text()
+    doc = json.loads(original)
+    doc[path[0]][path[1]] = value
+    (folder / "controller.json").write_text(json.dumps(doc))
+    with pytest.raises(ControllerFileError, match=rf"{folder / 'controller.json'}: {message}"):
+        Controller.load(folder)
+    doc = json.loads(original)
+    del doc["calibration"]["mean"]
+    (folder / "controller.json").write_text(json.dumps(doc))
+    with pytest.raises(ControllerFileError, match="calibration has no key 'mean'"):
+        Controller.load(folder)
+
+
 def test_files_of_different_controllers_are_not_mixed(tmp_path):
     _, _, windows, features, X = synthetic()
     other = ContextRecognizer(structure(), "nb", binding="random", random_state=7).fit(X, windows.y)

@@ -204,8 +204,11 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
     if spec.network is not None:
         from ctxnet.models import CtxNetClassifier
 
-        CtxNetClassifier(structure=BoxStructure.from_dict(cfg.structure),
-                         **spec.network).check_settings()
+        settings = CtxNetClassifier(structure=BoxStructure.from_dict(cfg.structure),
+                                    **spec.network).check_settings()
+        if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
+            raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
+                             "train.py would save an untrained network")
     source = instantiate(cfg.data)
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None

@@ -186,11 +186,11 @@ class TrainSettings:
 
     def __post_init__(self):
         # Name the config key (trainer.max_epochs, model.<others>): what the user changes.
-        checks = {"max_epochs": self.max_epochs >= 1, "batch_size": self.batch_size >= 1,
+        checks = {"max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
                   "val_fraction": 0 <= self.val_fraction < 1,
                   "patience": self.patience is None or self.patience >= 1}
-        wanted = {"max_epochs": ">= 1 (0 would save an untrained network)", "batch_size": ">= 1",
+        wanted = {"max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
                   "patience": "null or >= 1"}
         for name, ok in checks.items():

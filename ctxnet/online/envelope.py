@@ -54,15 +54,42 @@ class RestCalibration:
     n_samples: int
     floor: float | None = None
 
+    def __post_init__(self):
+        # A stored calibration is read back from JSON: a wrong value must fail here, naming
+        # the key, not silently silence the detector (scale -1 or NaN, mean 0).
+        scale = np.asarray(self.scale, dtype=float)
+        problems = {
+            "scale": scale.ndim != 1 or not scale.size or not (np.isfinite(scale)
+                                                              & (scale > 0)).all(),
+            "mean": not (np.isfinite(self.mean) and self.mean > 0),
+            "std": not (np.isfinite(self.std) and self.std >= 0),
+            "n_samples": not self.n_samples >= 1,
+            "floor": self.floor is not None and not (np.isfinite(self.floor)
+                                                    and self.floor > 0)}
+        wanted = {"scale": "finite values > 0, one per channel", "mean": "finite and > 0",
+                  "std": "finite and >= 0", "n_samples": ">= 1", "floor": "null or > 0"}
+        for key, bad in problems.items():
+            if bad:
+                raise ValueError(f"calibration.{key}={getattr(self, key)!r}: must be "
+                                 f"{wanted[key]}")
+
     def to_dict(self) -> dict:
         return {**asdict(self), "scale": list(self.scale)}
 
     @classmethod
     def from_dict(cls, data: dict) -> RestCalibration:
-        floor = data.get("floor")
-        return cls(tuple(float(s) for s in data["scale"]), float(data["mean"]),
-                   float(data["std"]), int(data["n_samples"]),
-                   None if floor is None else float(floor))
+        """The calibration of a mapping; a missing or non-numeric key is named."""
+        try:
+            floor = data.get("floor")
+            values = {"scale": tuple(float(s) for s in data["scale"]),
+                      "mean": float(data["mean"]), "std": float(data["std"]),
+                      "n_samples": int(data["n_samples"]),
+                      "floor": None if floor is None else float(floor)}
+        except KeyError as exc:
+            raise ValueError(f"calibration has no key {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"calibration: a value is not a number ({exc})") from None
+        return cls(**values)
 
 
 class Envelope:

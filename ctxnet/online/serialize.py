@@ -126,8 +126,15 @@ def load_controller(path, controller_class):
         except Exception as exc:
             raise ControllerFileError(f"{onnx_path}: cannot be loaded ({type(exc).__name__}: "
                                       f"{exc})") from exc
-    cal = doc["calibration"]
-    return controller_class(recognizer, features, **doc["settings"],
-                            detector=DetectorConfig(**doc["detector"]),
-                            calibration=None if cal is None else RestCalibration.from_dict(cal),
-                            scorer=scorer, veto=veto)
+    json_path = folder / JSON_FILE
+    try:  # every stored value is checked by the class it builds; name the file and key
+        cal = doc["calibration"]
+        return controller_class(
+            recognizer, features, **doc["settings"], detector=DetectorConfig(**doc["detector"]),
+            calibration=None if cal is None else RestCalibration.from_dict(cal),
+            scorer=scorer, veto=veto)
+    except KeyError as exc:
+        raise ControllerFileError(f"{json_path}: no key {exc.args[0]!r}; save the controller "
+                                  "again") from None
+    except (TypeError, ValueError) as exc:
+        raise ControllerFileError(f"{json_path}: {exc}") from None
