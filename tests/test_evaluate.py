@@ -176,3 +176,22 @@ def test_a_sharded_multirun_and_the_report_give_the_single_run_tables(first_run,
 def test_report_only_needs_a_run(tmp_path):
     proc = evaluate(*SMALL, "report_only=true", f"out_dir={tmp_path / 'none'}", check=False)
     assert proc.returncode != 0 and "no run.json" in proc.stderr
+
+
+@pytest.mark.parametrize("stats, message", [
+    ({"alpha": 2}, r"alpha=2: the significance level must be in \(0, 1\)"),
+    ({"alpha": 0}, r"alpha=0: the significance level"),
+    ({"correction": "foo"}, r"correction='foo': not a multiple-testing correction; choose from "
+                            r"holm, hommel"),
+])
+def test_statistics_settings_are_checked_before_any_cell(tmp_path, stats, message):
+    class Unread(SyntheticEMG):
+        def windows(self):  # the check must come first
+            raise AssertionError("the data was read before the settings were checked")
+
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    with pytest.raises(ValueError, match=message):
+        run_experiment(Unread(n_subjects=1), structure, DWTFeatures(), classifiers=["nb"],
+                       methods=["octx"], out_dir=tmp_path / "out", protocol=ProtocolConfig(),
+                       make_recognizer=FACTORY, known_classifiers=FACTORY.names, **stats)
+    assert not (tmp_path / "out").exists()

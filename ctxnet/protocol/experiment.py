@@ -24,6 +24,7 @@ from tqdm.auto import tqdm
 from ctxnet.protocol.cells import check_classes, evaluate_subject, subject_inputs
 from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables
+from ctxnet.protocol.stats import check_statistics
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
            "binding", "fit_seconds", "n_evaluations"]
@@ -90,6 +91,7 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     atomically); :func:`report` then builds the outputs from every cell there.
     """
     check_methods(methods, classifiers, known_classifiers)
+    check_statistics(correction, alpha)
     windows = source.windows()
     check_classes(windows, structure)
     out = Path(out_dir)
@@ -130,6 +132,7 @@ def report(source, structure, *, classifiers, methods, out_dir, protocol: Protoc
     settings; the cells the selection plans but ``out_dir`` lacks are returned (and
     printed), the outputs are written from the cells that exist.
     """
+    check_statistics(correction, alpha)
     out = Path(out_dir)
     if not (out / "run.json").exists():
         raise ValueError(f"{out}: no run.json, so no comparison was run into this out_dir")

@@ -14,6 +14,27 @@ import pandas as pd
 from scipy.stats import rankdata, wilcoxon
 from statsmodels.stats.multitest import multipletests
 
+CORRECTIONS = ("holm", "hommel", "bonferroni", "sidak", "holm-sidak", "simes-hochberg",
+               "fdr_bh", "fdr_by", "fdr_tsbh", "fdr_tsbky", "fdr_gbs")
+
+
+def check_statistics(correction, alpha) -> None:
+    """Refuse a correction statsmodels does not know and an alpha outside (0, 1).
+
+    Run before any cell is computed, so that a typo never costs a whole comparison.
+
+    >>> check_statistics("holm", 0.05)
+    >>> check_statistics("holm", 2)
+    Traceback (most recent call last):
+    ...
+    ValueError: alpha=2: the significance level must be in (0, 1), e.g. 0.05
+    """
+    if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not 0 < alpha < 1:
+        raise ValueError(f"alpha={alpha!r}: the significance level must be in (0, 1), e.g. 0.05")
+    if correction not in CORRECTIONS:
+        raise ValueError(f"correction={correction!r}: not a multiple-testing correction; "
+                         f"choose from {', '.join(CORRECTIONS)}")
+
 
 def wilcoxon_p(a: np.ndarray, b: np.ndarray) -> float:
     """Two-sided Wilcoxon signed-rank p-value; 1.0 when the paired values are identical."""
