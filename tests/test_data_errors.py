@@ -120,3 +120,10 @@ def test_manifest_wrong_type_and_unlisted_class(tmp_path):
     (tmp_path / "dataset.yaml").write_text("name: s\nsampling_rate: 1000\nclasses: [rest]\n")
     with pytest.raises(DataError, match="class directory 'fist' is not listed"):
         FolderDataset(root=tmp_path).windows()
+
+
+@pytest.mark.parametrize("key, value", [("step_ms", 0), ("step_ms", -50), ("window_ms", 0)])
+def test_zero_or_negative_window_lengths_are_refused(key, value):
+    with pytest.raises(DataError, match=rf"data.{key}={value}: must be > 0 milliseconds"):
+        SyntheticEMG(**{key: value})
+    assert SyntheticEMG(step_ms=None).step_ms is None  # null keeps its meaning

@@ -93,6 +93,11 @@ class Source:
                             f"not {nonfinite!r}")
         if n_channels is not None and int(n_channels) < 1:
             raise DataError(f"data.n_channels must be a positive int or null, not {n_channels!r}")
+        for key, value in (("window_ms", window_ms), ("step_ms", step_ms)):
+            # 0 or a negative length would silently mean "the default" further down.
+            if value is not None and (isinstance(value, bool) or not float(value) > 0):
+                raise DataError(f"data.{key}={value!r}: must be > 0 milliseconds"
+                                + (" (null: non-overlapping windows)" if key == "step_ms" else ""))
         self.subjects = None if subjects is None else [str(s) for s in subjects]
         self.classes = None if classes is None else list(classes)
         self.forces = None if forces is None else [str(f) for f in forces]
