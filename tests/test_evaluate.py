@@ -124,11 +124,14 @@ def test_n_jobs_does_not_change_results(tmp_path):
     (["classifiers=[svm]"], "unknown classifier 'svm'"),
     (["methods=[best]"], "unknown method 'best'"),
     (["protocol.n_folds=30"], "fewer windows than the 30 folds"),
+    (["classifiers=nb"], "classifiers='nb' must be a list of names, e.g. classifiers=[nb]"),
+    (["methods=[]"], "methods=[] selects nothing: name at least one"),
 ])
 def test_clear_errors(tmp_path, overrides, message):
-    proc = evaluate(*SMALL, *overrides, f"out_dir={tmp_path}", check=False)
+    proc = evaluate(*SMALL, *overrides, f"out_dir={tmp_path / 'out'}", check=False)
     assert proc.returncode != 0
     assert message in proc.stderr
+    assert not (tmp_path / "out" / "results.csv").exists()
 
 
 def test_other_settings_refuse_to_resume(first_run):

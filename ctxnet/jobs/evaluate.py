@@ -11,6 +11,17 @@ from ctxnet.jobs.factory import RecognizerFactory, network_params, protocol_conf
 from ctxnet.protocol.experiment import describe_missing, report, run_experiment
 
 
+def name_list(cfg, key: str) -> list[str]:
+    """``cfg[key]`` as a non-empty list of names, or a ValueError saying how to write it."""
+    value = cfg.get(key)
+    if isinstance(value, str) or not OmegaConf.is_list(value):
+        raise ValueError(f"{key}={value!r} must be a list of names, e.g. {key}=[{value}]"
+                         if isinstance(value, str) else f"{key}={value!r} must be a list")
+    if not len(value):
+        raise ValueError(f"{key}=[] selects nothing: name at least one")
+    return [str(v) for v in value]
+
+
 def run_evaluation(cfg) -> pd.DataFrame:
     """Every selected subject x classifier x method x fold of ``cfg`` (``conf/evaluate.yaml``).
 
@@ -20,6 +31,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
     the tables and plots are built from the cells in ``out_dir`` (e.g. after a sweep over
     subjects) and the cells still missing are listed.
     """
+    classifiers, methods = name_list(cfg, "classifiers"), name_list(cfg, "methods")
     source = instantiate(cfg.data)
     structure = BoxStructure.from_dict(cfg.structure)
     extractor = instantiate(cfg.features)
@@ -30,7 +42,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
                 for key in ("data", "structure", "features")}
     settings["data"].pop("subjects", None)
     networks = {name: node for name, node in (cfg.get("networks") or {}).items()
-                if name in cfg.classifiers}
+                if name in classifiers}
     factory = RecognizerFactory({name: network_params(node, cfg.encoder, cfg.trainer)
                                  for name, node in networks.items()})
     if networks:
@@ -39,8 +51,8 @@ def run_evaluation(cfg) -> pd.DataFrame:
                 {"model": node, "encoder": cfg.encoder, "trainer": cfg.trainer}), resolve=True)
             for name, node in networks.items()}
     if cfg.get("report_only", False):
-        results, missing = report(source, structure, classifiers=list(cfg.classifiers),
-                                  methods=list(cfg.methods), out_dir=cfg.out_dir,
+        results, missing = report(source, structure, classifiers=classifiers,
+                                  methods=methods, out_dir=cfg.out_dir,
                                   protocol=protocol, correction=cfg.correction, alpha=cfg.alpha,
                                   settings=settings)
         if missing:
@@ -48,8 +60,8 @@ def run_evaluation(cfg) -> pd.DataFrame:
                   f"cover the {len(results)} that exist):\n{describe_missing(missing)}")
         return results
     return run_experiment(
-        source, structure, extractor, classifiers=list(cfg.classifiers),
-        methods=list(cfg.methods), out_dir=cfg.out_dir, protocol=protocol,
+        source, structure, extractor, classifiers=classifiers,
+        methods=methods, out_dir=cfg.out_dir, protocol=protocol,
         make_recognizer=factory, known_classifiers=factory.names, correction=cfg.correction,
         alpha=cfg.alpha, n_jobs=cfg.n_jobs, settings=settings,
     )
