@@ -198,3 +198,15 @@ def test_statistics_settings_are_checked_before_any_cell(tmp_path, stats, messag
                        methods=["octx"], out_dir=tmp_path / "out", protocol=ProtocolConfig(),
                        make_recognizer=FACTORY, known_classifiers=FACTORY.names, **stats)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"n_repeats": 0}, r"protocol.n_repeats=0: must be an integer, at least 1 draw"),
+    ({"n_folds": 1}, r"protocol.n_folds=1: must be an integer, at least 2"),
+    ({"inner_folds": 1}, r"protocol.inner_folds=1: must be an integer, at least 2"),
+    ({"n_folds": 2.5}, r"protocol.n_folds=2.5: must be an integer"),
+    ({"selection_ratio": 0.0}, r"protocol.selection_ratio=0.0: must be in \(0, 1\]"),
+])
+def test_protocol_settings_that_cannot_work_are_refused(settings, message):
+    with pytest.raises(ValueError, match=message):
+        ProtocolConfig(**settings)

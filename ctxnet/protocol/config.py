@@ -55,6 +55,15 @@ class ProtocolConfig:
     def __post_init__(self):
         if self.cv not in CV_MODES:
             raise ValueError(f"protocol.cv must be one of {CV_MODES}, not {self.cv!r}")
+        limits = {"n_folds": (2, "at least 2"), "n_repeats": (1, "at least 1 draw"),
+                  "inner_folds": (2, "at least 2"), "max_exhaustive": (0, ">= 0")}
+        for key, (low, words) in limits.items():
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"protocol.{key}={value!r}: must be an integer, {words}")
+        if not 0 < self.selection_ratio <= 1:
+            raise ValueError(f"protocol.selection_ratio={self.selection_ratio!r}: must be in "
+                             "(0, 1] (the share of features kept)")
 
     def n_outer_folds(self, groups=None, y=None) -> int:
         """Number of outer folds: ``n_folds``, or the repetitions in ``groups`` that hold
