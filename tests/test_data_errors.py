@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,10 @@ def test_zero_or_negative_window_lengths_are_refused(key, value):
     with pytest.raises(DataError, match=rf"data.{key}={value}: must be > 0 milliseconds"):
         SyntheticEMG(**{key: value})
     assert SyntheticEMG(step_ms=None).step_ms is None  # null keeps its meaning
+
+
+@pytest.mark.parametrize("subjects", [[], "A1"])
+def test_an_empty_or_bare_subject_selection_is_named(subjects):
+    with pytest.raises(DataError, match=re.escape(f"subjects={subjects!r}: name the subjects "
+                                                  "as a non-empty list")):
+        SyntheticEMG(subjects=subjects)

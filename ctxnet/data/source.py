@@ -98,6 +98,9 @@ class Source:
             if value is not None and (isinstance(value, bool) or not float(value) > 0):
                 raise DataError(f"data.{key}={value!r}: must be > 0 milliseconds"
                                 + (" (null: non-overlapping windows)" if key == "step_ms" else ""))
+        if subjects is not None and (isinstance(subjects, str) or not len(subjects)):
+            raise DataError(f"subjects={subjects!r}: name the subjects as a non-empty list, "
+                            "e.g. subjects=[S1,S2], or null for all of them")
         self.subjects = None if subjects is None else [str(s) for s in subjects]
         self.classes = None if classes is None else list(classes)
         self.forces = None if forces is None else [str(f) for f in forces]
