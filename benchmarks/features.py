@@ -28,7 +28,7 @@ machine's first run), is done before timing and reported in the header.
 
 Usage::
 
-    python benchmarks/features.py [--windows 4000] [--loop-windows 200] [--repeats 3]
+    python -m benchmarks.features [--windows 4000] [--loop-windows 200] [--repeats 3]
 
 Prints a Markdown table. The target is >= 20,000 windows/s and >= 50x the loop
 (the faster batched figure) for the DWT features at 8 x 500 and 8 x 1000; it

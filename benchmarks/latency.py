@@ -15,7 +15,7 @@ onnxruntime (if installed). Decisions run on one thread (the controller's defaul
 
 Usage::
 
-    python benchmarks/latency.py [--decisions 500] [--warmup 50] [--segment-ms 500]
+    python -m benchmarks.latency [--decisions 500] [--warmup 50] [--segment-ms 500]
 
 Prints a Markdown table: median and 99th percentile per decision (wall clock, and the
 thread's CPU time, which other processes on the machine do not inflate), the feature

@@ -11,7 +11,7 @@ synthetic 12-class structure an EA run completes within 10 minutes.  A robustnes
 repeats the EA over further weight matrices, and a random-search row (uniform feasible
 bindings, same number of evaluations as the EA) shows what the EA adds.
 
-Run: ``.venv/bin/python benchmarks/optimisers.py`` (about a minute on two cores).
+Run: ``.venv/bin/python -m benchmarks.optimisers`` (about a minute on two cores).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Time ``mutual_info_classif_fast`` against scikit-learn's ``mutual_info_classif``.
 
-Usage: ``python benchmarks/selection.py [--repeats 20] [--sklearn-repeats 3]``.
+Usage: ``python -m benchmarks.selection [--repeats 20] [--sklearn-repeats 3]``.
 Both run in the same process on the same data; each time is the best of its repeats
 (wall clock), and the last column checks that the two agree.
 """
