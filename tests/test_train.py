@@ -200,3 +200,21 @@ def test_a_training_that_cannot_train_is_refused_before_any_work(override, key, 
     with pytest.raises(ValueError, match=rf"^{key}: must be"):
         run_training(cfg, tmp_path / "out", "ctxnet")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("fraction", [0, 1.5, -0.2])
+def test_test_fraction_outside_zero_one_is_refused_before_any_work(fraction, tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=["model=svl", f"test_fraction={fraction}",
+                              "data=contraction_intensity", f"data.root={tmp_path / 'absent'}"])
+    with pytest.raises(ValueError, match=rf"test_fraction={fraction}: must be in \(0, 1\)"):
+        run_training(cfg, tmp_path / "out", "svl")
+
+
+def test_a_tiny_test_part_is_said(tiny, tmp_path):
+    source, structure = tiny
+    with pytest.warns(UserWarning, match=r"subject A1: test_fraction=0.01 leaves 1 held-out "
+                                         r"window\(s\) of class"):
+        train_subjects(source, structure, DWTFeatures(), ModelSpec("nb"), "rctx",
+                       ProtocolConfig(n_repeats=2), tmp_path, test_fraction=0.01)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +37,8 @@ from ctxnet.protocol import (
 )
 from ctxnet.protocol.cells import subject_rctx_binding
 from ctxnet.recognizers import PlainRecognizer
+
+MIN_TEST_WINDOWS = 5  # fewer held-out windows of a class: a warning (scores rest on few)
 
 
 @dataclass
@@ -97,6 +100,14 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
     # split inside the fit keeps repetitions together too.
     groups = None if protocol.cv == "windows" or groups is None else np.asarray(groups)
     train, test = stratified_split(y, test_fraction, protocol.seed, groups)
+    if not len(test):
+        raise ValueError(f"subject {subject}: test_fraction={test_fraction} holds nothing out "
+                         "(too few windows or repetitions); raise it or select more data")
+    classes, counts = np.unique(y[test], return_counts=True)
+    if counts.min() < MIN_TEST_WINDOWS:
+        warnings.warn(f"subject {subject}: test_fraction={test_fraction} leaves "
+                      f"{counts.min()} held-out window(s) of class {classes[counts.argmin()]}; "
+                      "its SqCov and ZO rest on very few sequences", stacklevel=2)
     rctx_binding = subject_rctx_binding(structure, protocol.seed, subject)
     start = time.perf_counter()
     if spec.network is None:
@@ -200,6 +211,9 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
     from hydra.utils import instantiate
 
     check_method(cfg.method)  # before any data is read
+    if isinstance(cfg.test_fraction, bool) or not 0 < cfg.test_fraction < 1:
+        raise ValueError(f"test_fraction={cfg.test_fraction!r}: must be in (0, 1), the share "
+                         "of every class held out")
     spec = model_spec(cfg, model_choice)
     if spec.network is not None:
         from ctxnet.models import CtxNetClassifier
