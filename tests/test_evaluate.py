@@ -210,3 +210,20 @@ def test_statistics_settings_are_checked_before_any_cell(tmp_path, stats, messag
 def test_protocol_settings_that_cannot_work_are_refused(settings, message):
     with pytest.raises(ValueError, match=message):
         ProtocolConfig(**settings)
+
+
+def test_result_files_get_the_users_umask(first_run, tmp_path):
+    import os
+    import stat
+
+    from ctxnet.protocol.experiment import atomic_write, current_umask
+
+    mask = current_umask()
+    for name in ("results.csv", "tables.md", "tables.tex", "run.json"):
+        assert stat.S_IMODE((first_run / name).stat().st_mode) == 0o666 & ~mask
+    before = os.umask(0o027)
+    try:
+        atomic_write(tmp_path / "x.csv", "a,b\n")
+    finally:
+        os.umask(before)
+    assert stat.S_IMODE((tmp_path / "x.csv").stat().st_mode) == 0o640
