@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -227,3 +228,20 @@ def test_result_files_get_the_users_umask(first_run, tmp_path):
     finally:
         os.umask(before)
     assert stat.S_IMODE((tmp_path / "x.csv").stat().st_mode) == 0o640
+
+
+@pytest.mark.parametrize("damage", ["", "{}", '{"subject": "A1"', '{"subject": "A1"}', "[1]"])
+def test_a_damaged_cell_is_named_and_computed_again(tmp_path, damage):
+    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    kwargs = dict(classifiers=["nb"], methods=["rctx"], progress=False,
+                  protocol=ProtocolConfig(n_folds=3, n_repeats=5), make_recognizer=FACTORY,
+                  known_classifiers=FACTORY.names)
+    clean = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "run", **kwargs)
+    cell = sorted((tmp_path / "run" / "cells").rglob("*.json"))[1]
+    cell.write_text(damage)
+    with pytest.warns(UserWarning, match=rf"{cell}: damaged cell"):
+        again = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "run",
+                               **kwargs)
+    pd.testing.assert_frame_equal(numbers(again), numbers(clean))
+    assert np.isfinite(again.sqcov).all() and json.loads(cell.read_text())["fold"] == 1

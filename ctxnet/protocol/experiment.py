@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import warnings
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
@@ -76,15 +77,38 @@ class CellStore:
         return self.root / str(subject) / f"{classifier}__{method}__{fold:02d}.json"
 
     def done(self, subject, classifier, method, fold) -> bool:
-        return self.path(subject, classifier, method, fold).exists()
+        """Whether the cell is finished: a damaged cell file is said, removed, not done."""
+        path = self.path(subject, classifier, method, fold)
+        if not path.exists():
+            return False
+        if self.read(path) is None:
+            path.unlink(missing_ok=True)
+            return False
+        return True
+
+    @staticmethod
+    def read(path: Path) -> dict | None:
+        """The row of a cell file, or None (with a warning naming it) if it is damaged."""
+        try:
+            row = json.loads(path.read_text())
+            problem = (None if isinstance(row, dict) and not set(COLUMNS) - set(row) else
+                       f"keys {sorted(set(COLUMNS) - set(row))} missing" if isinstance(row, dict)
+                       else "not a JSON object")
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            problem = f"unreadable ({exc})"
+        if problem is None:
+            return row
+        warnings.warn(f"{path}: damaged cell, {problem}; it is not used (a run computes it "
+                      "again)", stacklevel=3)
+        return None
 
     def write(self, row: dict) -> None:
         atomic_write(self.path(row["subject"], row["classifier"], row["method"], row["fold"]),
                      json.dumps(row, sort_keys=True))
 
     def collect(self) -> pd.DataFrame:
-        rows = [json.loads(p.read_text()) for p in sorted(self.root.glob("*/*.json"))]
-        return pd.DataFrame(rows, columns=COLUMNS)
+        rows = [self.read(p) for p in sorted(self.root.glob("*/*.json"))]
+        return pd.DataFrame([r for r in rows if r is not None], columns=COLUMNS)
 
 
 def planned_folds(protocol: ProtocolConfig, part) -> list[int]:
