@@ -13,10 +13,12 @@ from __future__ import annotations
 import hydra
 from omegaconf import DictConfig
 
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.jobs.evaluate import run_evaluation
 
 
 @hydra.main(version_base="1.3", config_path="pkg://ctxnet.conf", config_name="evaluate")
+@report_user_errors
 def main(cfg: DictConfig) -> None:
     run_evaluation(cfg)
     print(f"results: {cfg.out_dir}/results.csv\ntables:  {cfg.out_dir}/tables.md "

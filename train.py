@@ -17,6 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.jobs.train import run_training
 
 
@@ -31,6 +32,7 @@ def output_dir(cfg: DictConfig) -> Path:
 
 
 @hydra.main(version_base="1.3", config_path="pkg://ctxnet.conf", config_name="train")
+@report_user_errors
 def main(cfg: DictConfig) -> float:
     out = output_dir(cfg)
     choice = HydraConfig.get().runtime.choices.get("model", "ctxnet")

@@ -130,8 +130,9 @@ def test_n_jobs_does_not_change_results(tmp_path):
 ])
 def test_clear_errors(tmp_path, overrides, message):
     proc = evaluate(*SMALL, *overrides, f"out_dir={tmp_path / 'out'}", check=False)
-    assert proc.returncode != 0
-    assert message in proc.stderr
+    assert proc.returncode == 2  # a user's mistake: one line, no traceback
+    assert "error: " in proc.stderr and message in proc.stderr
+    assert "Traceback" not in proc.stderr
     assert not (tmp_path / "out" / "results.csv").exists()
 
 
@@ -245,3 +246,13 @@ def test_a_damaged_cell_is_named_and_computed_again(tmp_path, damage):
                                **kwargs)
     pd.testing.assert_frame_equal(numbers(again), numbers(clean))
     assert np.isfinite(again.sqcov).all() and json.loads(cell.read_text())["fold"] == 1
+
+
+def test_full_traceback_on_request(tmp_path):
+    import os
+
+    proc = subprocess.run([sys.executable, "evaluate.py", *SMALL, "methods=[best]",
+                           f"out_dir={tmp_path}"], cwd=REPO, capture_output=True, text=True,
+                          timeout=300, env={**os.environ, "HYDRA_FULL_ERROR": "1"})
+    assert proc.returncode == 1 and "Traceback" in proc.stderr
+    assert "unknown method 'best'" in proc.stderr

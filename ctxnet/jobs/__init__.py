@@ -8,7 +8,8 @@
   and persistence;
 - :mod:`~ctxnet.jobs.replay`: ``python -m ctxnet.jobs.replay`` (online replay);
 - :mod:`~ctxnet.jobs.summary`: ``python -m ctxnet.jobs.summary`` (data + feature summary);
-- :mod:`~ctxnet.jobs.schemas`: the structured configs (registered on import).
+- :mod:`~ctxnet.jobs.schemas`: the structured configs (registered on import);
+- :mod:`~ctxnet.jobs.errors`: one clear line, exit status 2, for a user's mistake.
 """
 
 from ctxnet.jobs import schemas

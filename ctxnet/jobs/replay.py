@@ -42,6 +42,7 @@ from tqdm.auto import tqdm
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import format_sequence, movement_sequences, step_classes
 from ctxnet.data import ms_to_samples, window_recordings
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.online import Controller, DetectorConfig
 from ctxnet.online.envelope import calibrate_rest
 from ctxnet.online.report import plot_tradeoff, summary_table, to_markdown
@@ -302,6 +303,7 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
 
 
 @hydra.main(version_base="1.3", config_path="pkg://ctxnet.conf", config_name="replay")
+@report_user_errors
 def main(cfg: DictConfig) -> None:
     results = run_replay(cfg)
     print((Path(cfg.out_dir) / "summary.md").read_text())

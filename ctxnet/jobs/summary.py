@@ -12,6 +12,8 @@ import hydra
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from ctxnet.jobs.errors import report_user_errors
+
 
 def summarise(source, extractor) -> list[dict]:
     """One row per subject: counts per class, feature shape, windows per second."""
@@ -47,6 +49,7 @@ def format_summary(name: str, fs: float, class_names: list[str], rows: list[dict
 
 
 @hydra.main(version_base="1.3", config_path="pkg://ctxnet.conf", config_name="summary")
+@report_user_errors
 def main(cfg: DictConfig) -> None:
     source = instantiate(cfg.data)
     extractor = instantiate(cfg.features)
