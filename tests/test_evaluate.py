@@ -139,6 +139,7 @@ def test_clear_errors(tmp_path, overrides, message):
 def test_other_settings_refuse_to_resume(first_run):
     proc = evaluate(*SMALL, "protocol.n_repeats=6", f"out_dir={first_run}", check=False)
     assert proc.returncode != 0 and "holds results of other settings" in proc.stderr
+    assert "protocol.n_repeats: 5 -> 6" in proc.stderr  # names what differs
 
 
 def test_ctxnet_joins_the_baselines_in_one_results_file(tmp_path):

@@ -58,6 +58,29 @@ def atomic_write(path: Path, text: str) -> None:
         raise
 
 
+def flatten(tree, prefix: str = "") -> dict:
+    """Nested mappings as ``{"a.b": value}``."""
+    if not isinstance(tree, dict):
+        return {prefix: tree}
+    out = {}
+    for key, value in tree.items():
+        out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def settings_diff(run_file: Path, new: dict, limit: int = 3) -> str:
+    """What differs between the settings in ``run_file`` and ``new``: key, old -> new."""
+    try:
+        old = flatten(json.loads(run_file.read_text()))
+    except (OSError, json.JSONDecodeError):
+        return "its run.json is unreadable"
+    new = flatten(new)
+    unset = "<unset>"
+    keys = sorted(k for k in old.keys() | new.keys() if old.get(k, unset) != new.get(k, unset))
+    shown = [f"{k}: {old.get(k, unset)!r} -> {new.get(k, unset)!r}" for k in keys[:limit]]
+    return "; ".join(shown) + (f"; and {len(keys) - limit} more" if len(keys) > limit else "")
+
+
 class CellStore:
     """Finished cells of one output folder."""
 
@@ -67,8 +90,9 @@ class CellStore:
         text = json.dumps(settings, indent=2, sort_keys=True, default=str)
         if run_file.exists() and run_file.read_text() != text:
             raise ValueError(
-                f"{run_file}: this out_dir holds results of other settings; choose another "
-                "out_dir or delete it to start again"
+                f"{run_file}: this out_dir holds results of other settings "
+                f"({settings_diff(run_file, json.loads(text))}); choose another out_dir or "
+                "delete it to start again"
             )
         if write:  # concurrent jobs of one sweep write the same text: atomic, either wins
             atomic_write(run_file, text)
