@@ -26,3 +26,14 @@ def test_folder_dataset_class_selection_by_directory(tmp_path):
     make_folder(tmp_path)
     windows = FolderDataset(root=tmp_path, classes=["fist"], subjects=["P2"]).windows()
     assert windows.class_names == ["Fist"] and len(windows) == 2
+
+
+def test_hidden_folders_and_files_are_not_data(tmp_path):
+    make_folder(tmp_path)
+    for hidden in (tmp_path / ".ipynb_checkpoints", tmp_path / "P1" / ".ipynb_checkpoints",
+                   tmp_path / "P1" / "rest" / ".cache"):
+        hidden.mkdir()
+        np.save(hidden / "1.npy", np.zeros((1200, 8)))
+    np.save(tmp_path / "P1" / "rest" / ".1-checkpoint.npy", np.zeros((1200, 8)))
+    windows = FolderDataset(root=tmp_path).windows()
+    assert windows.subjects == ["P1", "P2"] and windows.counts() == {"Rest": 4, "Fist": 4}

@@ -90,10 +90,12 @@ class FolderDataset(Source):
         classes = self.manifest["classes"]
         root = Path(self.root)
         entries = []
-        subjects = sorted((p for p in root.iterdir() if p.is_dir()),
-                          key=lambda p: natural_key(p.name))
+        def folders(parent: Path):  # hidden ones (.ipynb_checkpoints, .git) are not data
+            return [p for p in parent.iterdir() if p.is_dir() and not p.name.startswith(".")]
+
+        subjects = sorted(folders(root), key=lambda p: natural_key(p.name))
         for subject in subjects:
-            for class_dir in sorted(p for p in subject.iterdir() if p.is_dir()):
+            for class_dir in sorted(folders(subject)):
                 if class_dir.name not in classes:
                     raise DataError(
                         f"{class_dir}: class directory {class_dir.name!r} is not listed in "
@@ -101,7 +103,7 @@ class FolderDataset(Source):
                     )
                 for f in sorted(class_dir.iterdir(), key=lambda p: natural_key(p.name)):
                     reader = {".npy": read_npy_matrix, ".csv": read_csv_matrix}.get(f.suffix)
-                    if reader is None:
+                    if reader is None or f.name.startswith("."):
                         continue
                     entries.append(
                         Entry(subject.name, class_dir.name, classes[class_dir.name], None,
