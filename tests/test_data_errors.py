@@ -136,3 +136,11 @@ def test_an_empty_or_bare_subject_selection_is_named(subjects):
     with pytest.raises(DataError, match=re.escape(f"subjects={subjects!r}: name the subjects "
                                                   "as a non-empty list")):
         SyntheticEMG(subjects=subjects)
+
+
+def test_a_transposed_recording_is_said_to_look_transposed(tmp_path):
+    make_folder(tmp_path)
+    np.save(tmp_path / "P1" / "rest" / "2.npy", np.zeros((8, 3000)))
+    with pytest.raises(DataError, match=r"P1/rest/2\.npy: 8 rows x 3000 columns; recordings "
+                                        r"are samples x channels, is this one transposed\?"):
+        FolderDataset(root=tmp_path).windows()

@@ -20,6 +20,8 @@ from ctxnet.data.recording import Recording, Windows, ms_to_samples, window_reco
 
 NONFINITE_POLICIES = ("error", "drop", "zero")
 
+MAX_CHANNELS = 512  # more rows than this is a recording; fewer, with more columns: transposed
+
 
 @dataclass(frozen=True)
 class Entry:
@@ -197,6 +199,11 @@ class Source:
             raise DataError(
                 f"{entry.origin}: expected a 2-D array samples x channels, got shape "
                 f"{signal.shape}"
+            )
+        if signal.shape[1] > signal.shape[0] and signal.shape[0] <= MAX_CHANNELS:
+            raise DataError(
+                f"{entry.origin}: {signal.shape[0]} rows x {signal.shape[1]} columns; "
+                "recordings are samples x channels, is this one transposed?"
             )
         if self.n_channels is not None:
             if signal.shape[1] < self.n_channels:
