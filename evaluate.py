@@ -22,7 +22,7 @@ from ctxnet.jobs.evaluate import run_evaluation
 def main(cfg: DictConfig) -> None:
     run_evaluation(cfg)
     print(f"results: {cfg.out_dir}/results.csv\ntables:  {cfg.out_dir}/tables.md "
-          f"(LaTeX: tables.tex), plots: ranks.png, structure.png")
+          f"(LaTeX: tables.tex), plots: scores.png, ranks.png, structure.png")
 
 
 if __name__ == "__main__":

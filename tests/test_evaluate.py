@@ -44,7 +44,8 @@ def first_run(tmp_path_factory):
 
 
 def test_outputs_written(first_run):
-    for name in ("results.csv", "tables.md", "tables.tex", "ranks.png", "structure.png"):
+    for name in ("results.csv", "tables.md", "tables.tex", "ranks.png", "scores.png",
+                 "structure.png"):
         assert (first_run / name).stat().st_size > 0
     results = pd.read_csv(first_run / "results.csv")
     assert list(results.columns) == COLUMNS
@@ -257,3 +258,14 @@ def test_full_traceback_on_request(tmp_path):
                           timeout=300, env={**os.environ, "HYDRA_FULL_ERROR": "1"})
     assert proc.returncode == 1 and "Traceback" in proc.stderr
     assert "unknown method 'best'" in proc.stderr
+
+
+def test_one_method_draws_scores_but_no_ranks(tmp_path, capsys):
+    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    run_experiment(source, structure, DWTFeatures(), classifiers=["nb"], methods=["rctx"],
+                   out_dir=tmp_path, protocol=ProtocolConfig(n_folds=3, n_repeats=5),
+                   make_recognizer=FACTORY, known_classifiers=FACTORY.names, progress=False)
+    assert (tmp_path / "scores.png").stat().st_size > 10_000
+    assert not (tmp_path / "ranks.png").exists()
+    assert "ranks.png not drawn: one method (rctx)" in capsys.readouterr().out

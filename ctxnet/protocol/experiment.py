@@ -24,7 +24,7 @@ from tqdm.auto import tqdm
 
 from ctxnet.protocol.cells import check_classes, evaluate_subject, subject_inputs
 from ctxnet.protocol.config import ProtocolConfig, check_methods
-from ctxnet.protocol.report import rank_plot, render_tables
+from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
@@ -240,11 +240,20 @@ def ordered(results: pd.DataFrame, subjects, classifiers, methods) -> pd.DataFra
 
 def write_outputs(results: pd.DataFrame, structure, methods, out: Path, correction, alpha,
                   dataset: str) -> None:
-    """results.csv, tables.md, tables.tex, ranks.png and structure.png."""
+    """results.csv, tables.md, tables.tex, scores.png, ranks.png and structure.png.
+
+    With one method there is nothing to rank: ranks.png is not drawn (a stale one is
+    removed) and a note says so.
+    """
     atomic_write(out / "results.csv", results.to_csv(index=False))
     present = [m for m in methods if m in set(results.method)]
     md, tex, ranks = render_tables(results, present, correction, alpha, dataset)
     atomic_write(out / "tables.md", md)
     atomic_write(out / "tables.tex", tex)
-    rank_plot(ranks, present, out / "ranks.png")
+    score_plot(results, present, out / "scores.png")
+    if len(present) > 1:
+        rank_plot(ranks, present, out / "ranks.png")
+    else:
+        (out / "ranks.png").unlink(missing_ok=True)
+        print(f"ranks.png not drawn: one method ({', '.join(present)}), nothing to rank")
     structure.plot(out / "structure.png")

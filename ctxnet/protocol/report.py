@@ -158,3 +158,32 @@ def rank_plot(ranks: pd.DataFrame, methods, path: str | Path) -> Path:
     path = Path(path)
     fig.savefig(path, dpi=120)
     return path
+
+
+def score_plot(results: pd.DataFrame, methods, path: str | Path) -> Path:
+    """Mean SqCov and ZO per classifier and method, bars with the spread over folds (PNG).
+
+    The picture to look at first: ranks say little with few subjects (with two, every
+    rank is 1, 1.5 or 2), the scores themselves do. Error bars: one standard deviation of
+    the fold values (every subject's folds together).
+    """
+    fig = Figure(figsize=(10, 3.8))
+    axes = fig.subplots(1, len(CRITERIA), sharey=True)
+    classifiers = list(dict.fromkeys(results.classifier))
+    x = np.arange(len(classifiers))
+    width = 0.8 / len(methods)
+    for ax, crit in zip(np.atleast_1d(axes), CRITERIA, strict=True):
+        for i, m in enumerate(methods):
+            part = [results[(results.classifier == c) & (results.method == m)][crit]
+                    for c in classifiers]
+            ax.bar(x + (i - (len(methods) - 1) / 2) * width, [v.mean() for v in part], width,
+                   yerr=[v.std(ddof=0) for v in part], capsize=2, label=_label(m))
+        ax.set_xticks(x, [_label(c) for c in classifiers])
+        ax.set_title(f"mean {_label(crit)} (bars: SD over folds)")
+        ax.set_ylim(0, 1.05)
+    np.atleast_1d(axes)[0].set_ylabel("score")
+    np.atleast_1d(axes)[-1].legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    return path
