@@ -269,3 +269,13 @@ def test_one_method_draws_scores_but_no_ranks(tmp_path, capsys):
     assert (tmp_path / "scores.png").stat().st_size > 10_000
     assert not (tmp_path / "ranks.png").exists()
     assert "ranks.png not drawn: one method (rctx)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("data", ["folder", "signalset3", "authors_csv"])
+def test_a_dataset_without_a_root_says_where_the_data_comes_from(tmp_path, data, monkeypatch):
+    monkeypatch.delenv("CTXNET_SIGNALSET3", raising=False)
+    monkeypatch.delenv("CTXNET_AUTHORS_CSV", raising=False)
+    proc = evaluate(f"data={data}", f"out_dir={tmp_path}", check=False)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert f"error: dataset '{data}' needs data.root" in proc.stderr
+    assert "MissingMandatoryValue" not in proc.stderr

@@ -5,7 +5,7 @@ defaults:
   - _self_
 
 _target_: ctxnet.data.AuthorsCSV
-root: ${oc.env:CTXNET_AUTHORS_CSV,???}
+root: ${oc.env:CTXNET_AUTHORS_CSV,null}
 subject: null              # default: the folder name
 forces: null
 window_ms: null            # one window per file

@@ -4,6 +4,6 @@ defaults:
   - _self_
 
 _target_: ctxnet.data.FolderDataset
-root: ???
+root: null            # required: the folder holding dataset.yaml
 forces: null
 window_ms: 500

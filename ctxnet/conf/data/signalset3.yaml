@@ -5,6 +5,6 @@ defaults:
   - _self_
 
 _target_: ctxnet.data.Signalset3
-root: ${oc.env:CTXNET_SIGNALSET3,???}
+root: ${oc.env:CTXNET_SIGNALSET3,null}
 forces: [low]              # low | med | high
 window_ms: 500
