@@ -10,10 +10,12 @@ the same cells.
 
 from __future__ import annotations
 
+import sys
+
 import hydra
 from omegaconf import DictConfig
 
-from ctxnet.jobs.errors import report_user_errors
+from ctxnet.jobs.errors import check_launcher, report_user_errors
 from ctxnet.jobs.evaluate import run_evaluation
 
 
@@ -26,4 +28,5 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
+    check_launcher(sys.argv[1:])
     main()

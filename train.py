@@ -10,6 +10,7 @@ Optuna) can optimise it.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import hydra
@@ -17,7 +18,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ctxnet.jobs.errors import report_user_errors
+from ctxnet.jobs.errors import check_launcher, report_user_errors
 from ctxnet.jobs.train import run_training
 
 
@@ -44,4 +45,5 @@ def main(cfg: DictConfig) -> float:
 
 
 if __name__ == "__main__":
+    check_launcher(sys.argv[1:])
     main()

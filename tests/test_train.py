@@ -218,3 +218,14 @@ def test_a_tiny_test_part_is_said(tiny, tmp_path):
                                          r"window\(s\) of class"):
         train_subjects(source, structure, DWTFeatures(), ModelSpec("nb"), "rctx",
                        ProtocolConfig(n_repeats=2), tmp_path, test_fraction=0.01)
+
+
+def test_a_missing_launcher_plugin_names_the_extra_to_install():
+    import importlib.util
+
+    if importlib.util.find_spec("hydra_plugins.hydra_submitit_launcher") is not None:
+        pytest.skip("hydra-submitit-launcher is installed here")
+    proc = subprocess.run([sys.executable, "train.py", "-m", "hydra/launcher=submitit_slurm"],
+                          cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "pip install 'ctxnet[slurm]'" in proc.stderr

@@ -31,3 +31,30 @@ def report_user_errors(task):
             print("(set HYDRA_FULL_ERROR=1 for the traceback)", file=sys.stderr)
             raise SystemExit(EXIT_USER_ERROR) from None
     return wrapper
+
+
+# Launcher plugins the shipped configs name, and the extra that installs each.
+LAUNCHER_EXTRAS = {"submitit_slurm": ("hydra_plugins.hydra_submitit_launcher", "slurm"),
+                   "submitit_local": ("hydra_plugins.hydra_submitit_launcher", "slurm")}
+
+
+def check_launcher(argv) -> None:
+    """Exit with one line when ``hydra/launcher=<name>`` needs a plugin that is missing.
+
+    Hydra itself would fail deep inside with "Unknown plugin class"; call this before
+    ``@hydra.main`` runs (the entry points do).
+    """
+    import importlib.util
+
+    for arg in argv:
+        key, _, value = arg.partition("=")
+        if key.lstrip("+~") == "hydra/launcher" and value in LAUNCHER_EXTRAS:
+            module, extra = LAUNCHER_EXTRAS[value]
+            try:
+                found = importlib.util.find_spec(module) is not None
+            except ModuleNotFoundError:
+                found = False
+            if not found:
+                print(f"error: hydra/launcher={value} needs its Hydra plugin: "
+                      f"pip install 'ctxnet[{extra}]'", file=sys.stderr)
+                raise SystemExit(EXIT_USER_ERROR)
