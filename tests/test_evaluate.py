@@ -47,6 +47,7 @@ def test_outputs_written(first_run):
     for name in ("results.csv", "tables.md", "tables.tex", "ranks.png", "scores.png",
                  "structure.png"):
         assert (first_run / name).stat().st_size > 0
+    assert not list(first_run.glob("*.log"))  # Hydra's job log would stay empty: not made
     results = pd.read_csv(first_run / "results.csv")
     assert list(results.columns) == COLUMNS
     assert len(results) == 2 * 2 * 3 * 3
@@ -279,3 +280,22 @@ def test_a_dataset_without_a_root_says_where_the_data_comes_from(tmp_path, data,
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert f"error: dataset '{data}' needs data.root" in proc.stderr
     assert "MissingMandatoryValue" not in proc.stderr
+
+
+def test_user_errors_become_one_line_and_status_2(capsys, monkeypatch):
+    from ctxnet.jobs.errors import report_user_errors
+
+    @report_user_errors
+    def job(error):
+        raise error
+
+    monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
+    with pytest.raises(SystemExit) as exit_info:
+        job(PermissionError(13, "Permission denied", "/ro/out/run.json"))
+    assert exit_info.value.code == 2
+    assert "error: [Errno 13] Permission denied: '/ro/out/run.json'" in capsys.readouterr().err
+    with pytest.raises(KeyError):  # a bug keeps its traceback
+        job(KeyError("classifier"))
+    monkeypatch.setenv("HYDRA_FULL_ERROR", "1")
+    with pytest.raises(ValueError, match="bad"):
+        job(ValueError("bad"))

@@ -2,7 +2,8 @@
 
 The project's own errors (:class:`ctxnet.data.DataError`,
 :class:`ctxnet.boxes.StructureError`, a setting refused with a ``ValueError`` that names
-the key, file, subject or box) are printed as ``error: <message>`` on stderr, with a hint
+the key, file, subject or box; a ``PermissionError`` such as a read-only ``out_dir``) are
+printed as ``error: <message>`` on stderr, with a hint
 how to see the traceback, and the command exits with status 2. With ``HYDRA_FULL_ERROR=1``
 in the environment (Hydra's own switch) the exception propagates with its full traceback.
 Anything else (a bug) keeps its traceback.
@@ -15,7 +16,9 @@ import os
 import sys
 
 EXIT_USER_ERROR = 2
-USER_ERRORS = (ValueError,)  # DataError, StructureError, ControllerFileError derive from it
+# DataError, StructureError and ControllerFileError derive from ValueError; a PermissionError
+# (a read-only out_dir) names its file.
+USER_ERRORS = (ValueError, PermissionError)
 
 
 def report_user_errors(task):
