@@ -299,3 +299,32 @@ def test_user_errors_become_one_line_and_status_2(capsys, monkeypatch):
     monkeypatch.setenv("HYDRA_FULL_ERROR", "1")
     with pytest.raises(ValueError, match="bad"):
         job(ValueError("bad"))
+
+
+def test_resumed_cells_start_the_bar_and_stay_out_of_its_rate(tmp_path, monkeypatch):
+    import ctxnet.protocol.experiment as experiment
+
+    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    kwargs = dict(classifiers=["nb"], methods=["rctx"], out_dir=tmp_path, progress=False,
+                  protocol=ProtocolConfig(n_folds=3, n_repeats=5), make_recognizer=FACTORY,
+                  known_classifiers=FACTORY.names)
+    run_experiment(source, structure, DWTFeatures(), **kwargs)
+    seen = {}
+
+    class Bar:
+        def __init__(self, **options):
+            seen.update(options)
+
+        def update(self, k=1):
+            raise AssertionError("nothing is left to compute")
+
+        def set_postfix(self, **options):
+            pass
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(experiment, "tqdm", Bar)
+    run_experiment(source, structure, DWTFeatures(), **kwargs)
+    assert seen["initial"] == seen["total"] == 3  # resumed: counted, not timed

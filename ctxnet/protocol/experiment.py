@@ -162,8 +162,9 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]
                 if not store.done(s, c, m, f)] for s in windows.subjects}
     total = len(classifiers) * len(methods) * sum(len(f) for f in folds.values())
-    bar = tqdm(total=total, desc="cells", unit="cell", disable=not progress)
-    bar.update(total - sum(len(todo) for todo in plan.values()))
+    # Resumed cells count as done from the start (initial=), not into the rate.
+    bar = tqdm(total=total, initial=total - sum(len(todo) for todo in plan.values()),
+               desc="cells", unit="cell", disable=not progress)
     for subject, todo in plan.items():
         if not todo:
             continue
