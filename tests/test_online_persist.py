@@ -169,3 +169,16 @@ def test_rest_veto_works_for_ctxnet_as_for_scikit_learn(ctxnet):
         assert len(starts) == 2 and 1500 <= starts[0] < 2700 and 7200 <= starts[1] < 8400
         vetoed = [e for e in events if e.kind == "vetoed"]
         assert vetoed and all(4200 <= e.start < 5700 for e in vetoed)  # the loud rest
+
+
+def test_a_sampling_rate_the_model_was_not_fitted_at_is_refused(tmp_path):
+    with pytest.raises(ValueError, match=r"fitted on windows of 500 samples, but window_ms=500 "
+                                         r"at fs=2000 Hz gives 1000: is fs"):
+        Controller(make_controller("nb").recognizer, synthetic()[3], fs=2000.0)
+    folder = make_controller("nb").save(tmp_path / "ctl")
+    doc = json.loads((folder / "controller.json").read_text())
+    doc["settings"]["fs"] = 2000.0
+    (folder / "controller.json").write_text(json.dumps(doc))
+    with pytest.raises(ControllerFileError, match=r"controller.json: the model was fitted on "
+                                                  r"windows of 500 samples"):
+        Controller.load(folder)

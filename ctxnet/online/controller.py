@@ -27,9 +27,7 @@ never reach the envelope, the detector or a window, and the clock still counts t
 
 from __future__ import annotations
 
-import sys
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -49,26 +47,11 @@ from ctxnet.online.events import (
     VETOED,
     Event,
 )
-from ctxnet.online.scorers import make_scorer
+from ctxnet.online.scorers import fitted_window, make_scorer, torch_threads
 from ctxnet.online.scoring import COMBINE, combine
 from ctxnet.online.serialize import load_controller, save_controller
 
 LOW_CONFIDENCE, TOO_SHORT = "low_confidence", "too_short"
-
-
-@contextmanager
-def torch_threads(n: int | None):
-    """torch's intra-op threads set to ``n`` for the block (no-op without torch or n)."""
-    torch = sys.modules.get("torch")  # a recognizer with a torch network has imported it
-    if n is None or torch is None:
-        yield
-        return
-    before = torch.get_num_threads()
-    torch.set_num_threads(n)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
 
 
 @dataclass(frozen=True)
@@ -159,6 +142,11 @@ class Controller:
         self.window_ms, self.step_ms = float(window_ms), None if step_ms is None else float(step_ms)
         self.window = self._samples(self.window_ms)
         self.step = self._samples(self.step_ms or self.window_ms)
+        fitted = fitted_window(recognizer, features, self.input_kind)
+        if fitted is not None and fitted != self.window:
+            raise ValueError(f"the model was fitted on windows of {fitted} samples, but "
+                             f"window_ms={self.window_ms:g} at fs={self.fs:g} Hz gives "
+                             f"{self.window}: is fs (or window_ms) right?")
         self.combine, self.score = combine, score
         self.temperature, self.reject_below = float(temperature), float(reject_below)
         self.detector_config = (detector if isinstance(detector, DetectorConfig)

@@ -14,7 +14,9 @@ or raw windows) with the classifier of ``box``, restricted to that box's classes
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -150,3 +152,31 @@ class FoldedLinearScorer:
         dec = dec[:, 0] if W.shape[0] == 1 else dec  # binary models: one column
         return decision_scores(dec, np.asarray(clf.classes_), self.ovo[box]).restrict(
             self.recognizer.bound_.box_classes[box])
+
+
+@contextmanager
+def torch_threads(n: int | None):
+    """torch's intra-op threads set to ``n`` for the block (no-op without torch or n)."""
+    torch = sys.modules.get("torch")  # a recognizer with a torch network has imported it
+    if n is None or torch is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+def fitted_window(recognizer, features, input_kind: str) -> int | None:
+    """Window length (samples) the model was fitted on, where it says (else None)."""
+    if input_kind == "windows":
+        shape = getattr(recognizer, "window_shape_", None)
+        return None if shape is None else int(shape[0])
+    parts = [features, *(t for _, t in getattr(features, "transformer_list", []))]
+    for part in parts:  # a feature extractor, or the first of a FeatureUnion that knows it
+        n = getattr(part, "n_samples_in_", None)
+        if n is not None:
+            return int(n)
+    return None
