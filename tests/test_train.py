@@ -229,3 +229,20 @@ def test_a_missing_launcher_plugin_names_the_extra_to_install():
                           cwd=REPO, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "pip install 'ctxnet[slurm]'" in proc.stderr
+
+
+def test_a_class_missing_from_the_held_out_part_is_named(tmp_path):
+    from ctxnet.jobs.train import train_subject
+    from ctxnet.protocol import subject_inputs
+
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    part = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=2).windows()
+    protocol = ProtocolConfig(cv="repetitions", n_repeats=2)
+    _, held = stratified_split(part.y, 0.2, protocol.seed, part.repetition)
+    keep = ~(np.isin(part.repetition, np.unique(part.repetition[held])) & (part.y == 5))
+    part = part.subset(keep)
+    with pytest.raises(ValueError, match=rf"subject A1: the held-out part has no window of "
+                                         rf"class '{part.class_names[5]}'"):
+        train_subject(structure, subject_inputs(DWTFeatures(), part.X), part.y, "A1",
+                      ModelSpec("nb"), "rctx", protocol, tmp_path, groups=part.repetition,
+                      class_names=part.class_names)

@@ -80,7 +80,7 @@ def held_out_scores(structure, recognizer, method, rctx_binding, X_test, y_test,
 
 def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, method: str,
                   protocol, out_dir, test_fraction: float = 0.2, pool=None,
-                  groups=None) -> dict:
+                  groups=None, class_names=None) -> dict:
     """Train and score one subject; write its artefacts to ``<out_dir>/<subject>/``.
 
     Parameters
@@ -92,6 +92,8 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
         ``(inputs, y, subjects)`` of all subjects of the dataset, for LOSO pretraining.
     groups : array-like or None
         Each window's repetition; used with ``protocol.cv=repetitions``.
+    class_names : list of str or None
+        For messages (a class missing from the held-out part is named).
     """
     folder = Path(out_dir) / str(subject)
     folder.mkdir(parents=True, exist_ok=True)
@@ -103,6 +105,13 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
     if not len(test):
         raise ValueError(f"subject {subject}: test_fraction={test_fraction} holds nothing out "
                          "(too few windows or repetitions); raise it or select more data")
+    absent = sorted(set(range(structure.n_classes)) - set(np.asarray(y[test]).tolist()))
+    if absent:  # the sequences need every class: the scores would fail or lie
+        names = [class_names[c] if class_names else str(c) for c in absent]
+        raise ValueError(f"subject {subject}: the held-out part has no window of class "
+                         f"{', '.join(repr(n) for n in names)} (repetition-wise splits hold "
+                         "out whole repetitions); give the subject that class in every "
+                         "repetition, or raise test_fraction")
     classes, counts = np.unique(y[test], return_counts=True)
     if counts.min() < MIN_TEST_WINDOWS:
         warnings.warn(f"subject {subject}: test_fraction={test_fraction} leaves "
@@ -178,7 +187,8 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
         part = windows.for_subject(subject)
         inputs = subject_inputs(extractor, part.X, part.positions())
         row = train_subject(structure, inputs, part.y, subject, spec, method, protocol,
-                            out_dir, test_fraction, pool, groups=part.repetition)
+                            out_dir, test_fraction, pool, groups=part.repetition,
+                            class_names=part.class_names)
         print(f"{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "
               f"({row['fit_seconds']:.1f} s)", flush=True)
         rows.append(row)
