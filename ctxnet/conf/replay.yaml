@@ -26,6 +26,7 @@ replay:
   forces: null         # force levels streamed (null: data.forces)
   sequences: null      # indices of the movement sequences (null: all)
   calibration: training  # training: on the rest recordings of the training repetitions;
+                       # training_force: the same, of the streamed force only;
                        # session: on the first calibration_s of the held-out repetition's
                        # rest at that force (the streamed rest is then the remainder)
   calibration_s: 1.0   # length of the session calibration
