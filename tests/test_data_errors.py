@@ -144,3 +144,15 @@ def test_a_transposed_recording_is_said_to_look_transposed(tmp_path):
     with pytest.raises(DataError, match=r"P1/rest/2\.npy: 8 rows x 3000 columns; recordings "
                                         r"are samples x channels, is this one transposed\?"):
         FolderDataset(root=tmp_path).windows()
+
+
+def test_channel_names_must_name_every_column(tmp_path):
+    make_folder(tmp_path, MANIFEST + "channels: [a, b, c, d]\n")
+    with pytest.raises(DataError, match=r"1\.npy: 8 columns, but the dataset names 4 channels "
+                                        r"\['a', 'b', 'c', 'd'\]: give one name per column"):
+        FolderDataset(root=tmp_path).windows()
+    eight = tmp_path / "eight"
+    eight.mkdir()
+    names = ", ".join(f"ch{k}" for k in range(8))
+    make_folder(eight, MANIFEST + f"channels: [{names}]\n")
+    assert FolderDataset(root=eight).windows().channel_names == [f"ch{k}" for k in range(8)]

@@ -200,6 +200,13 @@ class Source:
                 f"{entry.origin}: expected a 2-D array samples x channels, got shape "
                 f"{signal.shape}"
             )
+        names = self.channel_names
+        if names and len(names) != signal.shape[1]:
+            raise DataError(
+                f"{entry.origin}: {signal.shape[1]} columns, but the dataset names "
+                f"{len(names)} channels {list(names)}: give one name per column "
+                "(dataset.yaml `channels`)"
+            )
         if signal.shape[1] > signal.shape[0] and signal.shape[0] <= MAX_CHANNELS:
             raise DataError(
                 f"{entry.origin}: {signal.shape[0]} rows x {signal.shape[1]} columns; "
