@@ -41,7 +41,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ctxnet.data import ms_to_samples
-from ctxnet.online.envelope import RestCalibration, running_min
+from ctxnet.online.envelope import RestCalibration, carry_history, running_min
 from ctxnet.online.events import OFFSET, ONSET, TIMEOUT
 
 LISTEN, ACTIVE, WAIT_REST = "listen", "active", "wait_rest"
@@ -169,10 +169,11 @@ class OnsetDetector:
         self.reset()
 
     def tracked_levels(self, env: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        """The rest level at each sample if the detector listens through all of them.
+        """The rest level at each sample if the detector tracks through all of them.
 
-        Only samples heard while listening (after the stream's first ``settle_ms``) enter
-        the running minimum; the level is frozen while a contraction is active or ending.
+        Samples heard while listening or waiting for a timed-out contraction to end (after
+        the stream's first ``settle_ms``) enter the running minimum; while a contraction
+        is recorded the level is frozen (the caller does not track then).
         """
         if not self.n_track:
             return np.full(env.shape, self.level)
@@ -190,8 +191,8 @@ class OnsetDetector:
     def _tracked(self, env, positions, level, k: int) -> None:
         """The first ``k`` samples were tracked: advance the running minimum."""
         if self.n_track and k:
-            tracked = positions[:k] >= self.n_settle
-            _, self._history = running_min(env[:k][tracked], self._history, self.n_track)
+            tracked = positions[:k] >= self.n_settle  # the minima are known: only carry
+            self._history = carry_history(self._history, env[:k][tracked], self.n_track)
             self.level = float(level[k - 1])
 
     @property

@@ -181,9 +181,15 @@ def calibrate_rest(rest, config: DetectorConfig, fs: float) -> RestCalibration:
 def running_min(values: np.ndarray, history: np.ndarray, n: int):
     """Minimum of the last ``n`` values at each element (``history``: the values before).
 
-    Returns the minima and the history to carry (the last ``n - 1`` values); exact, so
-    it does not depend on how the values are split into calls.
+    Returns the minima and the history to carry (:func:`carry_history`); exact, so it does
+    not depend on how the values are split into calls.
     """
     x = np.concatenate([history, values])
     m = minimum_filter1d(x, n, origin=(n - 1) // 2, mode="constant", cval=np.inf)
-    return m[history.size:], x[max(x.size - (n - 1), 0):]
+    return m[history.size:], carry_history(history, values, n)
+
+
+def carry_history(history: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """The last ``n - 1`` of ``history`` followed by ``values``: what the next minima need."""
+    x = np.concatenate([history, values])
+    return x[max(x.size - (n - 1), 0):]
