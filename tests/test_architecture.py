@@ -141,7 +141,8 @@ def test_no_private_name_crosses_a_package_border(path):
         if top(module) == own:
             continue
         private = [p for p in module.split(".")[1:] if p.startswith("_") and p != "__init__"]
-        private += [n for n in names if n.startswith("_")]
+        private += [n for n in names if n.startswith("_")
+                    and not (n.startswith("__") and n.endswith("__"))]  # __version__ is public
         if private:
             wrong.append(f"line {line}: {module} {private}")
     assert not wrong, f"{path.relative_to(REPO)}: " + "; ".join(wrong)

@@ -15,7 +15,8 @@ from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures
 from ctxnet.jobs import RecognizerFactory, sklearn_recognizer
 from ctxnet.protocol import ProtocolConfig
-from ctxnet.protocol.experiment import COLUMNS, run_experiment
+from ctxnet.protocol.experiment import run_experiment
+from ctxnet.protocol.store import COLUMNS
 from tests.conftest import CONF, REPO
 
 SMALL = ["data.n_subjects=2", "data.n_trials=3", "data.trial_seconds=4", "classifiers=[nb,svl]",
@@ -76,7 +77,7 @@ def test_fresh_run_and_resume_give_identical_results(first_run, tmp_path):
     out = tmp_path / "again"
     evaluate(*SMALL, f"out_dir={out}")
     pd.testing.assert_frame_equal(numbers(pd.read_csv(out / "results.csv")), expected)
-    for cell in sorted((out / "cells").rglob("*.json"))[::3]:
+    for cell in sorted((out / "cells").rglob("*__*.json"))[::3]:
         cell.unlink()
     evaluate(*SMALL, f"out_dir={out}")
     pd.testing.assert_frame_equal(numbers(pd.read_csv(out / "results.csv")), expected)
@@ -99,7 +100,7 @@ def test_interrupted_run_keeps_finished_cells(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut",
                        make_recognizer=failing, **kwargs)
-    cells = sorted((tmp_path / "cut" / "cells").rglob("*.json"))
+    cells = sorted((tmp_path / "cut" / "cells").rglob("*__*.json"))
     assert len(cells) == 4 and not list((tmp_path / "cut" / "cells").rglob("*.tmp"))
     resumed = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "cut",
                              make_recognizer=FACTORY, **kwargs)
@@ -159,6 +160,13 @@ def test_ctxnet_joins_the_baselines_in_one_results_file(tmp_path):
                 == by.loc[("ctxnet", "rctx", fold), "binding"])
     assert (results[results.method == "octx"].n_evaluations == 160).all()
     assert "| CtxNet |" in (out / "tables.md").read_text()
+    # Dropping ctxnet from the classifiers (and changing thread counts) resumes: no cell is
+    # recomputed, and the results still cover every cell found in out_dir.
+    stamp = {p: p.stat().st_mtime_ns for p in (out / "cells").rglob("*.json")}
+    evaluate(*small, "data.n_subjects=1", "classifiers=[nb]", "features.n_jobs=2",
+             "protocol.reuse=false", f"out_dir={out}")
+    assert {p: p.stat().st_mtime_ns for p in (out / "cells").rglob("*.json")} == stamp
+    assert set(pd.read_csv(out / "results.csv").classifier) == {"nb", "ctxnet"}
 
 
 def test_a_sharded_multirun_and_the_report_give_the_single_run_tables(first_run, tmp_path):
@@ -221,7 +229,7 @@ def test_result_files_get_the_users_umask(first_run, tmp_path):
     import os
     import stat
 
-    from ctxnet.protocol.experiment import atomic_write, current_umask
+    from ctxnet.protocol.store import atomic_write, current_umask
 
     mask = current_umask()
     for name in ("results.csv", "tables.md", "tables.tex", "run.json"):
@@ -242,7 +250,7 @@ def test_a_damaged_cell_is_named_and_computed_again(tmp_path, damage):
                   protocol=ProtocolConfig(n_folds=3, n_repeats=5), make_recognizer=FACTORY,
                   known_classifiers=FACTORY.names)
     clean = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "run", **kwargs)
-    cell = sorted((tmp_path / "run" / "cells").rglob("*.json"))[1]
+    cell = sorted((tmp_path / "run" / "cells").rglob("*__*.json"))[1]
     cell.write_text(damage)
     with pytest.warns(UserWarning, match=rf"{cell}: damaged cell"):
         again = run_experiment(source, structure, DWTFeatures(), out_dir=tmp_path / "run",

@@ -246,3 +246,23 @@ def test_a_class_missing_from_the_held_out_part_is_named(tmp_path):
         train_subject(structure, subject_inputs(DWTFeatures(), part.X), part.y, "A1",
                       ModelSpec("nb"), "rctx", protocol, tmp_path, groups=part.repetition,
                       class_names=part.class_names)
+
+
+def test_an_out_dir_of_another_training_is_refused_before_any_work(tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    out = tmp_path / "out"
+    small = ["model=nb", *TINY, "protocol.n_repeats=2"]
+    run_training(composed(overrides=[*small, "subjects=[A1]"]), out, "nb")
+    record = json.loads((out / "run.json").read_text())
+    assert record["method"] == "octx" and "subjects" not in record["data"]
+    run_training(composed(overrides=[*small, "subjects=[A2]"]), out, "nb")  # same settings
+    assert (out / "A2" / "model.joblib").exists()
+    before = (out / "A1" / "metrics.json").read_bytes()
+    with pytest.raises(ValueError, match=r"run\.json: this out_dir holds results of other "
+                                         r"settings \(method: 'octx' -> 'rctx'\)"):
+        run_training(composed(overrides=[*small, "method=rctx"]), out, "nb")
+    assert (out / "A1" / "metrics.json").read_bytes() == before
+    (out / "run.json").unlink()
+    with pytest.raises(ValueError, match=r"holds a metrics\.csv but no run\.json"):
+        run_training(composed(overrides=small), out, "nb")

@@ -36,6 +36,7 @@ from ctxnet.protocol import (
     subject_inputs,
 )
 from ctxnet.protocol.cells import subject_rctx_binding
+from ctxnet.protocol.store import guard_run_record
 from ctxnet.recognizers import PlainRecognizer
 
 MIN_TEST_WINDOWS = 5  # fewer held-out windows of a class: a warning (scores rest on few)
@@ -216,6 +217,31 @@ def model_spec(cfg, choice: str = "ctxnet") -> ModelSpec:
                      pretrain if kind == "loso" else None)
 
 
+RECORDED = ("data", "structure", "features", "model", "encoder", "trainer", "pretrain",
+            "protocol", "method", "seed", "test_fraction")
+
+
+def guard_out_dir(cfg, out_dir) -> None:
+    """Refuse an ``out_dir`` that holds a training of other settings; record these.
+
+    ``<out_dir>/run.json`` holds the ctxnet version and every setting in :data:`RECORDED`
+    (the subjects apart: each has its own folder), as ``evaluate.py``'s does, so a second
+    training with other settings cannot overwrite part of the first one's subjects.
+    """
+    from omegaconf import OmegaConf
+
+    out = Path(out_dir)
+    run_file = out / "run.json"
+    if (out / "metrics.csv").exists() and not run_file.exists():
+        raise ValueError(f"{out}: holds a metrics.csv but no run.json (a training of "
+                         "unknown settings); choose another out_dir or delete it")
+    settings = {key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(
+        cfg[key]) else cfg[key] for key in RECORDED if key in cfg}
+    if isinstance(settings.get("data"), dict):
+        settings["data"].pop("subjects", None)
+    guard_run_record(run_file, {"job": "train", **settings})
+
+
 def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
     """The job of ``train.py``: every selected subject of ``cfg``; returns the metrics."""
     from hydra.utils import instantiate
@@ -233,6 +259,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")
+    guard_out_dir(cfg, out_dir)
     source = instantiate(cfg.data)
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None

@@ -2,18 +2,16 @@
 
 Results are kept per *cell* (subject, classifier, method, fold), one small JSON file each,
 written atomically (temporary file + rename), so an interrupted run loses no finished cell
-and a rerun with the same ``out_dir`` skips them. ``run.json`` records the settings that
-determine the numbers; resuming with other settings is refused rather than mixing results.
+and a rerun with the same ``out_dir`` skips them. ``run.json`` records the ctxnet version
+and the settings that determine the numbers, ``cells/<subject>/inputs.json`` a digest of the
+subject's windows; resuming with other settings, code or data is refused rather than mixing
+results (:mod:`ctxnet.protocol.store`).
 At the end ``results.csv`` (tidy), ``tables.md``, ``tables.tex``, ``ranks.png`` and
 ``structure.png`` are (re)written from all cells.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
-import warnings
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
@@ -26,113 +24,13 @@ from ctxnet.protocol.cells import check_classes, evaluate_subject, subject_input
 from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
+from ctxnet.protocol.store import CellStore, atomic_write, windows_digest
 
-COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
-           "binding", "fit_seconds", "n_evaluations"]
-
-
-def current_umask() -> int:
-    """The process's umask: from /proc on Linux (no race), else by setting it back."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    except OSError:
-        pass
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see either nothing or the whole file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600: give the user's umask
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def flatten(tree, prefix: str = "") -> dict:
-    """Nested mappings as ``{"a.b": value}``."""
-    if not isinstance(tree, dict):
-        return {prefix: tree}
-    out = {}
-    for key, value in tree.items():
-        out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
-    return out
-
-
-def settings_diff(run_file: Path, new: dict, limit: int = 3) -> str:
-    """What differs between the settings in ``run_file`` and ``new``: key, old -> new."""
-    try:
-        old = flatten(json.loads(run_file.read_text()))
-    except (OSError, json.JSONDecodeError):
-        return "its run.json is unreadable"
-    new = flatten(new)
-    unset = "<unset>"
-    keys = sorted(k for k in old.keys() | new.keys() if old.get(k, unset) != new.get(k, unset))
-    shown = [f"{k}: {old.get(k, unset)!r} -> {new.get(k, unset)!r}" for k in keys[:limit]]
-    return "; ".join(shown) + (f"; and {len(keys) - limit} more" if len(keys) > limit else "")
-
-
-class CellStore:
-    """Finished cells of one output folder."""
-
-    def __init__(self, out_dir: Path, settings: dict, write: bool = True):
-        self.root = Path(out_dir) / "cells"
-        run_file = Path(out_dir) / "run.json"
-        text = json.dumps(settings, indent=2, sort_keys=True, default=str)
-        if run_file.exists() and run_file.read_text() != text:
-            raise ValueError(
-                f"{run_file}: this out_dir holds results of other settings "
-                f"({settings_diff(run_file, json.loads(text))}); choose another out_dir or "
-                "delete it to start again"
-            )
-        if write:  # concurrent jobs of one sweep write the same text: atomic, either wins
-            atomic_write(run_file, text)
-
-    def path(self, subject: str, classifier: str, method: str, fold: int) -> Path:
-        return self.root / str(subject) / f"{classifier}__{method}__{fold:02d}.json"
-
-    def done(self, subject, classifier, method, fold) -> bool:
-        """Whether the cell is finished: a damaged cell file is said, removed, not done."""
-        path = self.path(subject, classifier, method, fold)
-        if not path.exists():
-            return False
-        if self.read(path) is None:
-            path.unlink(missing_ok=True)
-            return False
-        return True
-
-    @staticmethod
-    def read(path: Path) -> dict | None:
-        """The row of a cell file, or None (with a warning naming it) if it is damaged."""
-        try:
-            row = json.loads(path.read_text())
-            problem = (None if isinstance(row, dict) and not set(COLUMNS) - set(row) else
-                       f"keys {sorted(set(COLUMNS) - set(row))} missing" if isinstance(row, dict)
-                       else "not a JSON object")
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            problem = f"unreadable ({exc})"
-        if problem is None:
-            return row
-        warnings.warn(f"{path}: damaged cell, {problem}; it is not used (a run computes it "
-                      "again)", stacklevel=3)
-        return None
-
-    def write(self, row: dict) -> None:
-        atomic_write(self.path(row["subject"], row["classifier"], row["method"], row["fold"]),
-                     json.dumps(row, sort_keys=True))
-
-    def collect(self) -> pd.DataFrame:
-        rows = [self.read(p) for p in sorted(self.root.glob("*/*.json"))]
-        return pd.DataFrame([r for r in rows if r is not None], columns=COLUMNS)
+def check_inputs(store: CellStore, windows, write: bool = True) -> None:
+    """Every subject's windows against the digest its cells were computed from."""
+    for subject in windows.subjects:
+        part = windows.for_subject(subject)
+        store.check_inputs(subject, windows_digest(part.X, part.y, part.repetition), write)
 
 
 def planned_folds(protocol: ProtocolConfig, part) -> list[int]:
@@ -158,6 +56,7 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     check_classes(windows, structure)
     out = Path(out_dir)
     store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)})
+    check_inputs(store, windows)
     folds = {s: planned_folds(protocol, windows.for_subject(s)) for s in windows.subjects}
     plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]
                 if not store.done(s, c, m, f)] for s in windows.subjects}
@@ -201,6 +100,7 @@ def report(source, structure, *, classifiers, methods, out_dir, protocol: Protoc
         raise ValueError(f"{out}: no run.json, so no comparison was run into this out_dir")
     store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)}, write=False)
     windows = source.windows()  # the fold plan needs the windows (no features are computed)
+    check_inputs(store, windows, write=False)
     subjects = windows.subjects
     missing = [(s, c, m, f) for s in subjects
                for f in planned_folds(protocol, windows.for_subject(s))

@@ -1,0 +1,236 @@
+"""What an output folder holds and may be resumed with: the run record and the cells.
+
+``run.json`` (the *run record*) holds the ctxnet version and the settings that determine the
+numbers. A later run into the same folder must agree with it, or it is refused with a
+message naming what differs (key, old value, new value), so results of other settings or
+other code are never mixed. Settings that cannot change a number (thread counts, progress
+bars, logging intervals, ``protocol.reuse``) are left out of the record, so changing them
+never blocks a resume. Some parts of the record are *merged* rather than compared whole:
+``networks`` (one entry per network that was run; a resume may drop a network or add one,
+but a network it shares must have the same settings).
+
+The cells are one small JSON file each, ``cells/<subject>/<classifier>__<method>__<fold>``,
+beside ``cells/<subject>/inputs.json``: a SHA-256 digest of the subject's windows (signals,
+labels, repetitions), so a resume after the recordings changed is refused for that subject.
+Every file is written atomically (temporary file + rename) with the user's umask.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ctxnet import __version__
+
+COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
+           "binding", "fit_seconds", "n_evaluations"]
+VERSION_KEY = "ctxnet_version"
+# Settings that change speed or output noise, never a number: kept out of the record.
+NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps")
+NEUTRAL_KEYS = ("protocol.reuse",)
+
+
+def current_umask() -> int:
+    """The process's umask: from /proc on Linux (no race), else by setting it back."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see either nothing or the whole file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as handle:
+            handle.write(text)
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600: give the user's umask
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def flatten(tree, prefix: str = "") -> dict:
+    """Nested mappings as ``{"a.b": value}``."""
+    if not isinstance(tree, dict):
+        return {prefix: tree}
+    out = {}
+    for key, value in tree.items():
+        out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def is_neutral(key: str) -> bool:
+    """Whether the flattened settings key cannot change a number (see module doc)."""
+    return key in NEUTRAL_KEYS or key.rsplit(".", 1)[-1] in NEUTRAL_LEAVES
+
+
+def differences(old: dict, new: dict, limit: int = 3) -> str:
+    """What differs between two settings trees: ``key: old -> new``; '' if nothing."""
+    old, new = flatten(old), flatten(new)
+    unset = "<unset>"
+    keys = sorted(k for k in old.keys() | new.keys() if old.get(k, unset) != new.get(k, unset))
+    shown = [f"{k}: {old.get(k, unset)!r} -> {new.get(k, unset)!r}" for k in keys[:limit]]
+    return "; ".join(shown) + (f"; and {len(keys) - limit} more" if len(keys) > limit else "")
+
+
+def without_neutral(tree, prefix: str = ""):
+    """``tree`` without the keys :func:`is_neutral` names."""
+    if not isinstance(tree, dict):
+        return tree
+    out = {}
+    for key, value in tree.items():
+        path = f"{prefix}.{key}" if prefix else str(key)
+        if not is_neutral(path):
+            out[key] = without_neutral(value, path)
+    return out
+
+
+def guard_run_record(run_file: Path, settings: dict, merged: tuple[str, ...] = (),
+                     write: bool = True) -> dict:
+    """Check ``settings`` against the record in ``run_file`` (if any); write the union.
+
+    Parameters
+    ----------
+    run_file : Path
+        The record (``run.json``).
+    settings : dict
+        What determines the numbers; neutral keys are dropped first.
+    merged : tuple of str
+        Top-level keys holding one entry per name (e.g. ``networks``): only the names
+        present in both the record and ``settings`` must agree; the record keeps the union.
+    write : bool
+        Write the (merged) record.
+
+    Returns
+    -------
+    dict
+        The record as written (or as it would be).
+
+    Raises
+    ------
+    ValueError
+        The record was written by another ctxnet version, holds other settings, or is
+        unreadable: the message names the file and what differs.
+    """
+    run_file = Path(run_file)
+    record = {VERSION_KEY: __version__, **without_neutral(json.loads(json.dumps(
+        settings, default=str)))}
+    advice = "choose another out_dir or delete it to start again"
+    if run_file.exists():
+        try:
+            old = json.loads(run_file.read_text())
+            if not isinstance(old, dict):
+                raise ValueError("not a JSON object")
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise ValueError(f"{run_file}: unreadable run record ({exc}); {advice}") from None
+        if old.get(VERSION_KEY) != __version__:
+            who = (f"ctxnet {old[VERSION_KEY]}" if old.get(VERSION_KEY)
+                   else "an earlier ctxnet (no version recorded)")
+            raise ValueError(f"{run_file}: this out_dir holds results of {who}, this is ctxnet "
+                             f"{__version__} (other code may give other numbers); {advice}")
+        fixed = {k: v for k, v in record.items() if k not in merged}
+        was = {k: v for k, v in without_neutral(old).items() if k not in merged}
+        diff = differences(was, fixed)
+        for key in merged:
+            mine, theirs = record.get(key) or {}, old.get(key) or {}
+            shared = {name: mine[name] for name in mine if name in theirs}
+            diff = "; ".join(filter(None, [diff, differences(
+                {key: {n: theirs[n] for n in shared}}, {key: shared})]))
+            record[key] = {**theirs, **mine}
+        if diff:
+            raise ValueError(f"{run_file}: this out_dir holds results of other settings "
+                             f"({diff}); {advice}")
+    if write:  # concurrent jobs of one sweep write the same text: atomic, either wins
+        atomic_write(run_file, json.dumps(record, indent=2, sort_keys=True))
+    return record
+
+
+def windows_digest(*arrays) -> str:
+    """SHA-256 of the arrays' dtypes, shapes and bytes (a subject's windows, labels...)."""
+    digest = hashlib.sha256()
+    for array in arrays:
+        array = np.ascontiguousarray(array)
+        if array.dtype == object:
+            array = array.astype(str)
+        digest.update(f"{array.dtype.str}{array.shape}".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
+class CellStore:
+    """Finished cells of one output folder (see module doc)."""
+
+    def __init__(self, out_dir: Path, settings: dict, write: bool = True):
+        self.root = Path(out_dir) / "cells"
+        self.record = guard_run_record(Path(out_dir) / "run.json", settings,
+                                       merged=("networks",), write=write)
+
+    def path(self, subject: str, classifier: str, method: str, fold: int) -> Path:
+        return self.root / str(subject) / f"{classifier}__{method}__{fold:02d}.json"
+
+    def check_inputs(self, subject, digest: str, write: bool = True) -> None:
+        """Refuse a subject whose cells were computed from other windows; record new ones."""
+        path = self.root / str(subject) / "inputs.json"
+        if path.exists():
+            try:
+                old = json.loads(path.read_text()).get("sha256")
+            except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+                old = None
+            if old != digest:
+                raise ValueError(
+                    f"{path}: the cells of subject {subject} were computed from other "
+                    f"input windows (SHA-256 {str(old)[:12]}... now {digest[:12]}...): the "
+                    f"recordings or their windowing changed; delete {path.parent} to "
+                    "recompute this subject, or choose another out_dir")
+        elif write:
+            atomic_write(path, json.dumps({"sha256": digest}))
+
+    def done(self, subject, classifier, method, fold) -> bool:
+        """Whether the cell is finished: a damaged cell file is said, removed, not done."""
+        path = self.path(subject, classifier, method, fold)
+        if not path.exists():
+            return False
+        if self.read(path) is None:
+            path.unlink(missing_ok=True)
+            return False
+        return True
+
+    @staticmethod
+    def read(path: Path) -> dict | None:
+        """The row of a cell file, or None (with a warning naming it) if it is damaged."""
+        try:
+            row = json.loads(path.read_text())
+            problem = (None if isinstance(row, dict) and not set(COLUMNS) - set(row) else
+                       f"keys {sorted(set(COLUMNS) - set(row))} missing" if isinstance(row, dict)
+                       else "not a JSON object")
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            problem = f"unreadable ({exc})"
+        if problem is None:
+            return row
+        warnings.warn(f"{path}: damaged cell, {problem}; it is not used (a run computes it "
+                      "again)", stacklevel=3)
+        return None
+
+    def write(self, row: dict) -> None:
+        atomic_write(self.path(row["subject"], row["classifier"], row["method"], row["fold"]),
+                     json.dumps(row, sort_keys=True))
+
+    def collect(self) -> pd.DataFrame:
+        paths = [p for p in sorted(self.root.glob("*/*.json")) if p.name != "inputs.json"]
+        rows = [self.read(p) for p in paths]
+        return pd.DataFrame([r for r in rows if r is not None], columns=COLUMNS)

@@ -1,0 +1,128 @@
+"""The run record and the cells' input digests: what a resume accepts and refuses."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+
+import numpy as np
+import pytest
+
+import ctxnet
+from ctxnet.boxes import BoxStructure
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import DWTFeatures
+from ctxnet.jobs import RecognizerFactory
+from ctxnet.protocol import ProtocolConfig
+from ctxnet.protocol.experiment import run_experiment
+from ctxnet.protocol.store import CellStore, guard_run_record, windows_digest
+from tests.conftest import CONF
+
+SETTINGS = {"data": {"n_subjects": 2}, "features": {"wavelet": "db6", "n_jobs": None},
+            "protocol": {"n_repeats": 5, "reuse": True},
+            "networks": {"ctxnet": {"model": {"lr": 0.002},
+                                    "trainer": {"max_epochs": 3, "enable_progress_bar": False}}}}
+
+
+def with_(tree: dict, key: str, value) -> dict:
+    """A deep copy of ``tree`` with the dotted ``key`` set (or removed for None)."""
+    tree = json.loads(json.dumps(tree))
+    *parents, leaf = key.split(".")
+    node = tree
+    for part in parents:
+        node = node[part]
+    if value is None:
+        node.pop(leaf)
+    else:
+        node[leaf] = value
+    return tree
+
+
+def test_the_record_holds_the_version_and_drops_settings_that_change_no_number(tmp_path):
+    record = guard_run_record(tmp_path / "run.json", SETTINGS, merged=("networks",))
+    assert json.loads((tmp_path / "run.json").read_text()) == record
+    assert record["ctxnet_version"] == ctxnet.__version__
+    assert "n_jobs" not in record["features"] and "reuse" not in record["protocol"]
+    assert "enable_progress_bar" not in record["networks"]["ctxnet"]["trainer"]
+
+
+@pytest.mark.parametrize("key, value", [
+    ("features.n_jobs", 2), ("protocol.reuse", False),
+    ("networks.ctxnet.trainer.enable_progress_bar", True),
+])
+def test_thread_counts_and_reuse_do_not_block_a_resume(tmp_path, key, value):
+    guard_run_record(tmp_path / "run.json", SETTINGS, merged=("networks",))
+    guard_run_record(tmp_path / "run.json", with_(SETTINGS, key, value), merged=("networks",))
+
+
+def test_a_network_may_be_dropped_and_comes_back_with_its_settings_checked(tmp_path):
+    run = tmp_path / "run.json"
+    guard_run_record(run, SETTINGS, merged=("networks",))
+    guard_run_record(run, with_(SETTINGS, "networks", None), merged=("networks",))
+    kept = json.loads(run.read_text())["networks"]
+    assert kept["ctxnet"]["model"]["lr"] == 0.002  # dropping it kept its record
+    with pytest.raises(ValueError, match=r"networks\.ctxnet\.model\.lr: 0\.002 -> 0\.1"):
+        guard_run_record(run, with_(SETTINGS, "networks.ctxnet.model.lr", 0.1),
+                         merged=("networks",))
+    other = with_(SETTINGS, "networks", {"other": {"model": {"lr": 1}}})
+    assert set(guard_run_record(run, other, merged=("networks",))["networks"]) == {
+        "ctxnet", "other"}
+
+
+def test_other_settings_name_key_old_and_new_value(tmp_path):
+    run = tmp_path / "run.json"
+    guard_run_record(run, SETTINGS)
+    before = run.read_bytes()
+    with pytest.raises(ValueError, match=r"run\.json: this out_dir holds results of other "
+                                         r"settings \(protocol\.n_repeats: 5 -> 6\)"):
+        guard_run_record(run, with_(SETTINGS, "protocol.n_repeats", 6))
+    assert run.read_bytes() == before
+
+
+@pytest.mark.parametrize("old_version, shown", [("0.0.9", "ctxnet 0.0.9"),
+                                                (None, r"an earlier ctxnet \(no version recorded\)")])
+def test_a_record_of_other_code_is_refused(tmp_path, old_version, shown):
+    run = tmp_path / "run.json"
+    record = guard_run_record(run, SETTINGS)
+    run.write_text(json.dumps(with_(record, "ctxnet_version", old_version)))
+    with pytest.raises(ValueError, match=rf"results of {shown}.*this is ctxnet "
+                                         rf"{ctxnet.__version__}"):
+        guard_run_record(run, SETTINGS)
+
+
+@pytest.mark.parametrize("text", ["", "{", "[]"])
+def test_an_unreadable_record_is_named(tmp_path, text):
+    (tmp_path / "run.json").write_text(text)
+    with pytest.raises(ValueError, match=r"run\.json: unreadable run record"):
+        guard_run_record(tmp_path / "run.json", SETTINGS)
+
+
+def test_the_digest_sees_every_byte_shape_and_dtype():
+    x = np.arange(12.0).reshape(3, 4)
+    y = np.array([0, 1, 2])
+    base = windows_digest(x, y)
+    assert base == windows_digest(x.copy(), y.copy())
+    changed = x.copy()
+    changed[1, 2] += 1e-9
+    assert len({base, windows_digest(changed, y), windows_digest(x.reshape(4, 3), y),
+                windows_digest(x.astype(np.float32), y), windows_digest(x, y[::-1])}) == 5
+
+
+def test_a_resume_after_the_recordings_changed_is_refused_for_that_subject(tmp_path):
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    protocol = ProtocolConfig(n_folds=2, n_repeats=2, inner_folds=2, seed=0)
+    factory = RecognizerFactory()
+    common = dict(classifiers=["nb"], methods=["plain"], out_dir=tmp_path, protocol=protocol,
+                  make_recognizer=factory, known_classifiers=factory.names, progress=False)
+    small = dict(n_subjects=1, n_trials=3, trial_seconds=2)
+    run_experiment(SyntheticEMG(**small, seed=0), structure, DWTFeatures(), **common)
+    digest = json.loads((tmp_path / "cells" / "A1" / "inputs.json").read_text())["sha256"]
+    assert len(digest) == 64
+    other_recordings = SyntheticEMG(**small, seed=1)  # same settings, other signals
+    with pytest.raises(ValueError, match=r"A1.inputs\.json: the cells of subject A1 were "
+                                         r"computed from other input windows"):
+        run_experiment(other_recordings, structure, DWTFeatures(), **common)
+    # The report (no fitting) checks the digests too.
+    store = CellStore(tmp_path, {"protocol": asdict(protocol)}, write=False)
+    with pytest.raises(ValueError, match="other input windows"):
+        store.check_inputs("A1", "0" * 64, write=False)
