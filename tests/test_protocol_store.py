@@ -79,8 +79,8 @@ def test_other_settings_name_key_old_and_new_value(tmp_path):
     assert run.read_bytes() == before
 
 
-@pytest.mark.parametrize("old_version, shown", [("0.0.9", "ctxnet 0.0.9"),
-                                                (None, r"an earlier ctxnet \(no version recorded\)")])
+@pytest.mark.parametrize("old_version, shown", [
+    ("0.0.9", "ctxnet 0.0.9"), (None, r"an earlier ctxnet \(no version recorded\)")])
 def test_a_record_of_other_code_is_refused(tmp_path, old_version, shown):
     run = tmp_path / "run.json"
     record = guard_run_record(run, SETTINGS)

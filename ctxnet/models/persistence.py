@@ -2,11 +2,16 @@
 
 The file is read with ``torch.load(weights_only=True)``: it holds tensors and plain
 Python data only (the encoder as a name or class path, the feature extractor as a spec of
-:func:`ctxnet.features.features_to_spec`), never a pickled object.
+:func:`ctxnet.features.features_to_spec`), never a pickled object. A file that cannot be
+read so (missing, empty, truncated, another format, a pickle of objects) raises
+:class:`CheckpointError` naming the file and what it should be; torch's own message is
+not passed on, since one of them advises the unsafe ``weights_only=False``.
 """
 
 from __future__ import annotations
 
+import pickle
+import zipfile
 from dataclasses import asdict
 from pathlib import Path
 
@@ -26,6 +31,41 @@ from ctxnet.recognizers import as_structure
 FORMAT = "ctxnet-classifier/3"
 #: Formats :func:`load_classifier` reads (/2: no feature extractor, window shape = input shape).
 READS = ("ctxnet-classifier/2", FORMAT)
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot be used: the message names the file and the fix."""
+
+
+WHAT = ("a CtxNetClassifier file (CtxNetClassifier.save, train.py's "
+        "<out_dir>/<subject>/model.ckpt)")
+
+
+def brief(exc: BaseException, limit: int = 200) -> str:
+    """An exception's type and message on one line, at most ``limit`` characters."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text[:limit]}{'...' if len(text) > limit else ''}"
+
+
+def read_checkpoint(path, what: str = WHAT):
+    """``torch.load(path, weights_only=True)``, or a :class:`CheckpointError` naming ``path``.
+
+    ``what`` says what the file should be, for the message.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such file; expected {what}")
+    if path.stat().st_size == 0:
+        raise CheckpointError(f"{path}: empty file (0 bytes); expected {what}")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:  # torch's message advises weights_only=False: never that
+        raise CheckpointError(f"{path}: holds Python objects that a safe load refuses (a "
+                              f"pickle, e.g. model.joblib, or a foreign checkpoint); expected "
+                              f"{what}") from None
+    except (EOFError, RuntimeError, zipfile.BadZipFile, OSError, ValueError) as exc:
+        raise CheckpointError(f"{path}: unreadable ({type(exc).__name__}; truncated or not "
+                              f"a torch file); expected {what}") from None
 
 
 def save_classifier(clf, path) -> Path:
@@ -62,9 +102,46 @@ def save_classifier(clf, path) -> Path:
 
 def load_classifier(cls, path):
     """Rebuild a fitted ``cls`` written by :func:`save_classifier` (identical predictions)."""
-    blob = torch.load(path, map_location="cpu", weights_only=True)
-    if blob.get("format") not in READS:
-        raise ValueError(f"{path}: not a CtxNetClassifier file")
+    blob = read_checkpoint(path)
+    found = blob.get("format") if isinstance(blob, dict) else type(blob).__name__
+    if found not in READS:
+        raise CheckpointError(f"{path}: format {found!r}, not {WHAT} (this ctxnet reads "
+                              f"{', '.join(READS)})")
+    try:
+        return rebuild(cls, blob)
+    except KeyError as exc:
+        raise CheckpointError(f"{path}: damaged {FORMAT} file, key {exc.args[0]!r} missing; "
+                              "save the classifier again") from None
+    except (RuntimeError, TypeError, ValueError) as exc:  # weights that do not fit
+        raise CheckpointError(f"{path}: damaged {FORMAT} file ({brief(exc)}); save the "
+                              "classifier again") from None
+
+
+def encoder_state(path) -> dict:
+    """Encoder weights from ``path``: an encoder ``state_dict`` or a CtxNetClassifier file."""
+    what = "an encoder state_dict (torch.save) or " + WHAT
+    blob = read_checkpoint(path, what)
+    if isinstance(blob, dict) and blob.get("format") in READS:
+        prefix = "encoder."
+        return {k[len(prefix):]: v for k, v in blob["state_dict"].items()
+                if k.startswith(prefix)}
+    if not isinstance(blob, dict) or not all(isinstance(v, torch.Tensor) for v in blob.values()):
+        raise CheckpointError(f"{path}: not a state_dict of tensors; expected {what}")
+    return blob
+
+
+def load_encoder_weights(encoder, state, name: str) -> None:
+    """Load ``state`` (a ``state_dict`` or a path, see :func:`encoder_state`) into ``encoder``."""
+    source = state if isinstance(state, (str, Path)) else None
+    try:
+        encoder.load_state_dict(encoder_state(source) if source is not None else state)
+    except RuntimeError as exc:  # another encoder or shape: name the file and the encoder
+        raise CheckpointError(f"pretrained_encoder={source or '<state_dict>'}: does not fit "
+                              f"encoder {name!r} ({brief(exc)})") from None
+
+
+def rebuild(cls, blob):
+    """The classifier of a loaded :data:`FORMAT` ``blob``."""
     params = dict(blob["params"])
     params["features"] = features_from_spec(params.get("features"))
     params["encoder"], params["encoder_params"] = encoder_from_dict(params["encoder"])

@@ -32,7 +32,11 @@ from ctxnet.models.expansion import TrainingSet, check_expansion, network_object
 from ctxnet.models.heads import box_masks
 from ctxnet.models.network import Ensemble, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
-from ctxnet.models.persistence import load_classifier, save_classifier
+from ctxnet.models.persistence import (
+    load_classifier,
+    load_encoder_weights,
+    save_classifier,
+)
 from ctxnet.models.training import MONITORS, TrainSettings, reproducible, train_network
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
@@ -245,10 +249,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         network = build_network(self.encoder, self.encoder_params, objects.shape[1:],
                                 head or self.head, masks)
         if self.pretrained_encoder is not None:
-            state = self.pretrained_encoder
-            if isinstance(state, (str, Path)):
-                state = torch.load(state, map_location="cpu", weights_only=True)
-            network.encoder.load_state_dict(state)
+            load_encoder_weights(network.encoder, self.pretrained_encoder, self.encoder_name)
         result = train_network(
             network, objects, data.y[index], weights, per_box_mean,
             settings or self._settings(seed), stage,

@@ -26,6 +26,7 @@ from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
 from ctxnet.protocol.store import CellStore, atomic_write, windows_digest
 
+
 def check_inputs(store: CellStore, windows, write: bool = True) -> None:
     """Every subject's windows against the digest its cells were computed from."""
     for subject in windows.subjects:
