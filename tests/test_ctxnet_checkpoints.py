@@ -3,6 +3,8 @@ message advises the unsafe ``weights_only=False``."""
 
 from __future__ import annotations
 
+import warnings
+
 import joblib
 import numpy as np
 import pytest
@@ -53,7 +55,9 @@ def test_a_truncated_checkpoint_is_named(fitted, tmp_path, keep):
 
 def test_a_pickle_is_refused_without_advising_an_unsafe_load(fitted, tmp_path):
     joblib.dump(fitted[0], tmp_path / "model.joblib")
-    refused(tmp_path / "model.joblib", r"holds Python objects that a safe load refuses")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # and without torch's warning about the protocol
+        refused(tmp_path / "model.joblib", r"holds Python objects that a safe load refuses")
 
 
 @pytest.mark.parametrize("blob, match", [

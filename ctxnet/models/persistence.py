@@ -11,6 +11,7 @@ not passed on, since one of them advises the unsafe ``weights_only=False``.
 from __future__ import annotations
 
 import pickle
+import warnings
 import zipfile
 from dataclasses import asdict
 from pathlib import Path
@@ -58,7 +59,9 @@ def read_checkpoint(path, what: str = WHAT):
     if path.stat().st_size == 0:
         raise CheckpointError(f"{path}: empty file (0 bytes); expected {what}")
     try:
-        return torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch's note on a pickle protocol: ours says more
+            warnings.filterwarnings("ignore", message="Detected pickle protocol")
+            return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:  # torch's message advises weights_only=False: never that
         raise CheckpointError(f"{path}: holds Python objects that a safe load refuses (a "
                               f"pickle, e.g. model.joblib, or a foreign checkpoint); expected "
