@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from ctxnet.data import FolderDataset
+from ctxnet.boxes import BoxStructure
+from ctxnet.data import FolderDataset, SyntheticEMG
+from ctxnet.protocol import check_classes
+from tests.conftest import CONF
 from tests.test_data_errors import make_folder
 
 
@@ -37,3 +41,26 @@ def test_hidden_folders_and_files_are_not_data(tmp_path):
     np.save(tmp_path / "P1" / "rest" / ".1-checkpoint.npy", np.zeros((1200, 8)))
     windows = FolderDataset(root=tmp_path).windows()
     assert windows.subjects == ["P1", "P2"] and windows.counts() == {"Rest": 4, "Fist": 4}
+
+
+def test_an_empty_class_folder_and_a_missing_class_are_said(tmp_path):
+    make_folder(tmp_path)
+    (tmp_path / "P2" / "fist" / "1.npy").unlink()  # an empty class folder
+    with pytest.warns(UserWarning) as caught:
+        windows = FolderDataset(root=tmp_path).windows()
+    said = [str(w.message) for w in caught]
+    assert any(f"{tmp_path / 'P2' / 'fist'}: no .npy or .csv file; subject P2 has no "
+               "recording of class 'fist'" in m for m in said), said
+    assert any("dataset 'study': subject P2 has no window of class 'Fist'" in m for m in said)
+    assert windows.missing_classes() == {"P2": ["Fist"]}
+
+
+def test_the_protocol_refuses_a_subject_lacking_a_class_naming_both():
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    windows = SyntheticEMG(n_subjects=2, n_trials=2, trial_seconds=2).windows()
+    check_classes(windows, structure)  # complete: accepted
+    lacking = windows.subset(~((windows.subject == "A2") & (windows.y == 3)))
+    with pytest.raises(ValueError, match=rf"subject A2 has no window of class "
+                                         rf"'{windows.class_names[3]}'; the protocol needs "
+                                         r"every class of every subject"):
+        check_classes(lacking, structure)

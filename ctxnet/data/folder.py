@@ -15,6 +15,7 @@ header), rows = samples, columns = channels. Classes keep the order of ``dataset
 
 from __future__ import annotations
 
+import warnings
 from functools import partial
 from pathlib import Path
 
@@ -101,6 +102,7 @@ class FolderDataset(Source):
                         f"{class_dir}: class directory {class_dir.name!r} is not listed in "
                         f"{root / 'dataset.yaml'} (classes: {list(classes)})"
                     )
+                found = len(entries)
                 for f in sorted(class_dir.iterdir(), key=lambda p: natural_key(p.name)):
                     reader = {".npy": read_npy_matrix, ".csv": read_csv_matrix}.get(f.suffix)
                     if reader is None or f.name.startswith("."):
@@ -109,6 +111,9 @@ class FolderDataset(Source):
                         Entry(subject.name, class_dir.name, classes[class_dir.name], None,
                               f.stem, str(f), partial(reader, f))
                     )
+                if len(entries) == found:
+                    warnings.warn(f"{class_dir}: no .npy or .csv file; subject {subject.name} "
+                                  f"has no recording of class {class_dir.name!r}", stacklevel=2)
         if not entries:
             raise DataError(
                 f"dataset {self.name!r}: no files matched <subject>/<class>/<trial>.npy|.csv "

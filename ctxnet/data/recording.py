@@ -111,6 +111,16 @@ class Windows:
             start=None if self.start is None else self.start[mask],
         )
 
+    def missing_classes(self) -> dict[str, list[str]]:
+        """``{subject: [class names]}`` of the subjects lacking a window of some class."""
+        missing = {}
+        for subject in self.subjects:
+            present = set(self.y[self.subject == subject].tolist())
+            lacking = [n for c, n in enumerate(self.class_names) if c not in present]
+            if lacking:
+                missing[subject] = lacking
+        return missing
+
     def positions(self) -> np.ndarray | None:
         """``(n_windows, 2)`` int64: recording number (by ``trial``) and first sample.
 

@@ -9,6 +9,7 @@ for every Hydra config in ``conf/data/``.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -273,6 +274,9 @@ class Source:
         )
         if self.nonfinite == "drop":
             out = out.subset(np.isfinite(out.X).all(axis=(1, 2)))
+        for subject, lacking in out.missing_classes().items():
+            warnings.warn(f"dataset {self.name!r}: subject {subject} has no window of class "
+                          f"{', '.join(repr(n) for n in lacking)}", stacklevel=2)
         return out
 
 

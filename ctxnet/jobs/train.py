@@ -115,8 +115,10 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
                          "repetition, or raise test_fraction")
     classes, counts = np.unique(y[test], return_counts=True)
     if counts.min() < MIN_TEST_WINDOWS:
+        few = classes[counts.argmin()]
         warnings.warn(f"subject {subject}: test_fraction={test_fraction} leaves "
-                      f"{counts.min()} held-out window(s) of class {classes[counts.argmin()]}; "
+                      f"{counts.min()} held-out window(s) of class "
+                      f"{class_names[few] if class_names else few!r}; "
                       "its SqCov and ZO rest on very few sequences", stacklevel=2)
     rctx_binding = subject_rctx_binding(structure, protocol.seed, subject)
     start = time.perf_counter()

@@ -30,13 +30,21 @@ from ctxnet.recognizers import ClassifierBank, PlainRecognizer, PrefixCache
 
 
 def check_classes(windows, structure) -> None:
-    """Clear error when the dataset's classes do not match the structure's."""
+    """Clear error when the dataset's classes do not match the structure's, or a subject
+    lacks a class (the movement sequences need every class of every subject)."""
     if len(windows.class_names) != structure.n_classes:
         raise ValueError(
             f"data and structure disagree: dataset {windows.dataset!r} has "
             f"{len(windows.class_names)} classes {windows.class_names}, structure "
             f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]"
         )
+    missing = windows.missing_classes()
+    if missing:  # every movement sequence needs every class: the scores would fail or lie
+        shown = "; ".join(f"subject {s} has no window of class "
+                          f"{', '.join(repr(n) for n in names)}" for s, names in missing.items())
+        raise ValueError(f"dataset {windows.dataset!r}: {shown}; the protocol needs every "
+                         "class of every subject: leave such subjects out (subjects=[...]) or "
+                         "select the classes they have (data.classes=[...])")
 
 
 def subject_inputs(extractor, X: np.ndarray, positions=None) -> dict[str, np.ndarray]:
