@@ -72,13 +72,17 @@ def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> p
             marks = significance_marks(list(means.columns), tests)
             for m in means.columns:
                 rows.append({"classifier": clf, "criterion": crit, "method": m,
-                             "rank": float(ranks[m]), "marks": marks[m], "n_blocks": len(means)})
+                             "rank": float(ranks[m]), "marks": marks[m], "n_blocks": len(means),
+                             "n_subjects": part.subject.nunique()})
     return pd.DataFrame(rows)
 
 
-def _grid(frame: pd.DataFrame, methods, cell) -> tuple[list[str], list[list[str]]]:
+def _grid(frame: pd.DataFrame, methods, cell, extra=None) -> tuple[list[str], list[list[str]]]:
+    """Header and rows: one row per classifier, one column per criterion and method, and
+    ``extra`` = ``(name, row -> text)`` a last column (e.g. how many subjects a row covers)."""
     header = ["classifier"] + [f"{i + 1} {_label(m)}" for _ in CRITERIA
                                for i, m in enumerate(methods)]
+    header += [extra[0]] if extra else []
     body = []
     for clf, part in frame.groupby("classifier", sort=False):
         row = [_label(clf)]
@@ -86,13 +90,21 @@ def _grid(frame: pd.DataFrame, methods, cell) -> tuple[list[str], list[list[str]
             for m in methods:
                 hit = part[(part.criterion == crit) & (part.method == m)]
                 row.append(cell(hit.iloc[0]) if len(hit) else "")
-        body.append(row)
+        body.append(row + ([extra[1](part.iloc[0])] if extra else []))
     return header, body
+
+
+def covered(row) -> str:
+    """How many subjects a rank row covers (and blocks, where a row pools classifiers)."""
+    n, blocks = int(row["n_subjects"]), int(row["n_blocks"])
+    return str(n) if blocks == n else f"{n} ({blocks} blocks)"
 
 
 def _markdown(title: str, header, body, methods) -> str:
     n = len(methods)
-    top = "| | " + " | ".join([f"**{_label(c)}**" + " |" * (n - 1) for c in CRITERIA]) + " |"
+    extra = len(header) - 1 - n * len(CRITERIA)
+    top = ("| | " + " | ".join([f"**{_label(c)}**" + " |" * (n - 1) for c in CRITERIA]) + " |"
+           + " |" * extra)
     lines = [f"**{title}**", "", top, "|" + "---|" * len(header),
              "| " + " | ".join(header) + " |"]
     lines += ["| " + " | ".join(r) + " |" for r in body]
@@ -101,8 +113,10 @@ def _markdown(title: str, header, body, methods) -> str:
 
 def _latex(title: str, header, body, methods) -> str:
     n = len(methods)
-    cols = "l" + "l" * (n * len(CRITERIA))
-    multi = " & ".join(rf"\multicolumn{{{n}}}{{c}}{{{_label(c)}}}" for c in CRITERIA)
+    extra = len(header) - 1 - n * len(CRITERIA)
+    cols = "l" + "l" * (n * len(CRITERIA)) + "r" * extra
+    multi = " & ".join([rf"\multicolumn{{{n}}}{{c}}{{{_label(c)}}}" for c in CRITERIA]
+                       + [""] * extra)
     lines = [r"\begin{table}[htb]", r"\centering", r"\footnotesize",
              rf"\caption{{{title}}}", rf"\begin{{tabular}}{{{cols}}}",
              rf" & {multi} \\", " & ".join(header) + r" \\", r"\hline"]
@@ -128,9 +142,12 @@ def render_tables(results: pd.DataFrame, methods, correction="holm", alpha=0.05,
         tex.append(_latex(title, header, body_tex, methods))
     title = (f"Average ranks over {cells.subject.nunique()} subject(s) of {dataset} "
              f"({len(methods)} = best; {correction} correction, alpha {alpha})")
-    header, body = _grid(ranks, methods, lambda r: f"{r['rank']:.2f}<sub>{r['marks']}</sub>")
+    subjects = ("subjects", covered)  # per row: classifiers may cover different subjects
+    header, body = _grid(ranks, methods, lambda r: f"{r['rank']:.2f}<sub>{r['marks']}</sub>",
+                         subjects)
     md.append(_markdown(title, header, body, methods))
-    _, body_tex = _grid(ranks, methods, lambda r: f"${r['rank']:.2f}_{{{r['marks']}}}$")
+    _, body_tex = _grid(ranks, methods, lambda r: f"${r['rank']:.2f}_{{{r['marks']}}}$",
+                        subjects)
     tex.append(_latex(title, header, body_tex, methods))
     return "\n\n".join(md) + "\n", "\n\n".join(tex) + "\n", ranks
 
