@@ -36,8 +36,11 @@ def output_dir(cfg: DictConfig) -> Path:
 @report_user_errors
 def main(cfg: DictConfig) -> float:
     out = output_dir(cfg)
-    choice = HydraConfig.get().runtime.choices.get("model", "ctxnet")
-    frame = run_training(cfg, out, choice)
+    hydra_cfg = HydraConfig.get()
+    choice = hydra_cfg.runtime.choices.get("model", "ctxnet")
+    # Jobs of a local sweep print side by side: each line says its job.
+    tag = f"[job {hydra_cfg.job.num}] " if hydra_cfg.mode == RunMode.MULTIRUN else ""
+    frame = run_training(cfg, out, choice, tag)
     print(f"mean SqCov {frame.sqcov.mean():.3f}  ZO {frame.zo.mean():.3f} over "
           f"{len(frame)} subject(s)\nmetrics: {out}/metrics.csv, per subject: "
           f"{out}/<subject>/(model.ckpt|model.joblib, metrics.json, curve.png)")

@@ -95,7 +95,7 @@ def test_trainer_config_equals_the_training_defaults():
     from ctxnet.models.training import TRAINER_DEFAULTS
 
     trainer = dict(composed("train", ["trainer=default"]).trainer)
-    trainer.pop("enable_progress_bar")  # train.py turns the bar on
+    trainer.pop("enable_progress_bar")  # a Trainer argument, not a training default
     expected = {k: v for k, v in TRAINER_DEFAULTS.items() if k != "enable_progress_bar"}
     assert trainer == {"max_epochs": TrainSettings.max_epochs, **expected}
     with initialize_config_dir(config_dir=str(CONF / "trainer"), version_base="1.3"):

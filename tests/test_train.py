@@ -85,6 +85,14 @@ def test_train_py_end_to_end_and_reloaded_checkpoint_reproduces_its_metrics(tmp_
          "encoder.hidden=[16]", "model.inner_folds=1", f"out_dir={out}"],
         cwd=REPO, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
+    # One line per subject and training stage; no Lightning banner, bar or source line.
+    lines = proc.stdout.splitlines()
+    assert lines[0] == "A1: training ctxnet (octx) on 38 windows"
+    assert lines[1].startswith("A1 selection 1/1: 1 epoch(s) (best val_loss ")
+    assert lines[2].startswith("A1 final: 1 epoch(s)") and lines[3].startswith("A1: SqCov ")
+    for noise in ("GPU available", "TPU available", "Tip:", "Trainer.fit", "Epoch 0"):
+        assert noise not in proc.stdout + proc.stderr, noise
+    assert all(line.startswith("warning: ") for line in proc.stderr.splitlines()), proc.stderr
     folder = out / "A1"
     for name in ("model.ckpt", "metrics.json", "metrics.csv", "curve.png",
                  "logs/final/metrics.csv", "logs/final/best.ckpt"):
@@ -148,6 +156,9 @@ def test_local_sweep_runs_with_joblib(tmp_path):
     for job, encoder in enumerate(("mlp", "tcn")):
         metrics = json.loads((tmp_path / str(job) / "A1" / "metrics.json").read_text())
         assert metrics["encoder"] == encoder
+        # Lines of parallel jobs say which job they come from.
+        assert f"[job {job}] A1: training ctxnet (rctx)" in proc.stdout
+        assert f"[job {job}] A1 final: 1 epoch(s)" in proc.stdout
 
 
 def test_train_py_reads_signalset3_files(tmp_path):

@@ -26,9 +26,6 @@ seed: 0
 test_fraction: 0.2      # stratified held-out share of every subject's windows
 out_dir: outputs/train/${hydra:runtime.choices.data}-${hydra:runtime.choices.model}
 
-trainer:
-  enable_progress_bar: true
-
 # The sequence protocol (conf/protocol/) chooses OCtx's binding and scores the held-out
 # split (its n_folds and reuse are not used here).
 

@@ -6,7 +6,9 @@ the key, file, subject or box; a ``PermissionError`` such as a read-only ``out_d
 printed as ``error: <message>`` on stderr, with a hint
 how to see the traceback, and the command exits with status 2. With ``HYDRA_FULL_ERROR=1``
 in the environment (Hydra's own switch) the exception propagates with its full traceback.
-Anything else (a bug) keeps its traceback.
+Anything else (a bug) keeps its traceback. Warnings (a tiny test part, a subject lacking
+a class...) are printed as one line each, ``warning: <message>``, without the source line
+Python would show.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import functools
 import os
 import sys
+import warnings
 
 EXIT_USER_ERROR = 2
 # DataError, StructureError and ControllerFileError derive from ValueError; a PermissionError
@@ -25,6 +28,8 @@ def report_user_errors(task):
     """Decorate a Hydra task function (below ``@hydra.main``) as the module doc says."""
     @functools.wraps(task)
     def wrapper(*args, **kwargs):
+        shown = warnings.formatwarning
+        warnings.formatwarning = one_line_warning
         try:
             return task(*args, **kwargs)
         except USER_ERRORS as exc:
@@ -33,7 +38,15 @@ def report_user_errors(task):
             print(f"error: {exc}", file=sys.stderr)
             print("(set HYDRA_FULL_ERROR=1 for the traceback)", file=sys.stderr)
             raise SystemExit(EXIT_USER_ERROR) from None
+        finally:
+            warnings.formatwarning = shown
     return wrapper
+
+
+def one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """``warning: <message>`` (``warnings.formatwarning`` for the entry points)."""
+    kind = "" if category is UserWarning else f" ({category.__name__})"
+    return f"warning{kind}: {message}\n"
 
 
 # Launcher plugins the shipped configs name, and the extra that installs each.

@@ -81,7 +81,7 @@ def held_out_scores(structure, recognizer, method, rctx_binding, X_test, y_test,
 
 def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, method: str,
                   protocol, out_dir, test_fraction: float = 0.2, pool=None,
-                  groups=None, class_names=None) -> dict:
+                  groups=None, class_names=None, tag: str = "") -> dict:
     """Train and score one subject; write its artefacts to ``<out_dir>/<subject>/``.
 
     Parameters
@@ -95,6 +95,9 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
         Each window's repetition; used with ``protocol.cv=repetitions``.
     class_names : list of str or None
         For messages (a class missing from the held-out part is named).
+    tag : str
+        Put before every printed line (a sweep's job number, so parallel jobs' lines are
+        told apart).
     """
     folder = Path(out_dir) / str(subject)
     folder.mkdir(parents=True, exist_ok=True)
@@ -129,14 +132,20 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
         from ctxnet.models import loso_pretrain
 
         recognizer = ctxnet_recognizer(method, structure, protocol, rctx_binding, **spec.network)
-        recognizer.set_params(log_dir=str(folder / "logs"))
+        # One line per training stage, each naming the subject (no Lightning bars).
+        recognizer.set_params(log_dir=str(folder / "logs"), verbose=f"{tag}{subject}")
         kind = recognizer.input_kind
         if spec.pretrain is not None:
             pool_inputs, pool_y, pool_subjects = pool
+            others = len(set(pool_subjects.tolist()) - {str(subject)})
+            print(f"{tag}{subject}: LOSO pretraining on {others} other subject(s)", flush=True)
             pre = loso_pretrain(pool_inputs[kind], pool_y, pool_subjects, subject,
                                 **{**spec.network, **spec.pretrain,
-                                   "log_dir": str(folder / "logs" / "pretrain")})
+                                   "log_dir": str(folder / "logs" / "pretrain"),
+                                   "verbose": f"{tag}{subject} pretraining"})
             recognizer.set_params(pretrained_encoder=pre.encoder_state)
+    print(f"{tag}{subject}: training {spec.name} ({method}) on {len(train)} windows",
+          flush=True)
     X = inputs[kind]
     recognizer.fit(X[train], y[train], **fit_params(recognizer, inputs, train, groups))
     fit_seconds = time.perf_counter() - start
@@ -170,10 +179,12 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
 
 
 def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, protocol,
-                   out_dir, test_fraction: float = 0.2, pool_source=None) -> pd.DataFrame:
+                   out_dir, test_fraction: float = 0.2, pool_source=None,
+                   tag: str = "") -> pd.DataFrame:
     """:func:`train_subject` for every selected subject; writes ``<out_dir>/metrics.csv``.
 
-    ``pool_source`` (all subjects of the dataset) is read only for LOSO pretraining.
+    ``pool_source`` (all subjects of the dataset) is read only for LOSO pretraining;
+    ``tag`` starts every printed line.
     """
     windows = source.windows()
     check_classes(windows, structure)
@@ -191,8 +202,8 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
         inputs = subject_inputs(extractor, part.X, part.positions())
         row = train_subject(structure, inputs, part.y, subject, spec, method, protocol,
                             out_dir, test_fraction, pool, groups=part.repetition,
-                            class_names=part.class_names)
-        print(f"{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "
+                            class_names=part.class_names, tag=tag)
+        print(f"{tag}{subject}: SqCov {row['sqcov']:.3f}  ZO {row['zo']:.3f}  "
               f"({row['fit_seconds']:.1f} s)", flush=True)
         rows.append(row)
     frame = pd.DataFrame(rows)
@@ -244,8 +255,11 @@ def guard_out_dir(cfg, out_dir) -> None:
     guard_run_record(run_file, {"job": "train", **settings})
 
 
-def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
-    """The job of ``train.py``: every selected subject of ``cfg``; returns the metrics."""
+def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> pd.DataFrame:
+    """The job of ``train.py``: every selected subject of ``cfg``; returns the metrics.
+
+    ``tag`` starts every printed line (``train.py`` gives a sweep's job number).
+    """
     from hydra.utils import instantiate
 
     check_method(cfg.method)  # before any data is read
@@ -269,4 +283,4 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet") -> pd.DataFrame:
     extractor = instantiate(cfg.features)
     return train_subjects(source, structure, extractor, spec, cfg.method,
                           protocol_config(cfg.protocol), out_dir, cfg.test_fraction,
-                          pool_source)
+                          pool_source, tag)

@@ -269,6 +269,28 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
 
 
+def stage_line(stage: str, result: TrainResult, n_select: int, n_members: int,
+               monitor: str = "val_loss") -> str:
+    """One line on a finished training: `` selection 2/3: 41 epoch(s) (best val_loss ...)``.
+
+    ``stage`` as the wrapper names it: ``select<i>`` (OCtx's selection trainings, of
+    ``n_select``), ``epochs`` (the run that finds the epoch count), ``final`` or
+    ``final<m>`` (of ``n_members``).
+    """
+    if stage.startswith("select"):
+        label = f"selection {int(stage[6:]) + 1}/{n_select}"
+    elif stage.startswith("final") and stage != "final":
+        label = f"final {int(stage[5:]) + 1}/{n_members}"
+    else:
+        label = {"epochs": "epoch count"}.get(stage, stage)
+    best = ""
+    if (result.best_epoch is not None and result.best_epoch < len(result.history)
+            and monitor in result.history[result.best_epoch]):
+        value = result.history[result.best_epoch][monitor]
+        best = f" (best {monitor} {value:.3f} at epoch {result.best_epoch + 1})"
+    return f" {label}: {len(result.history)} epoch(s){best}, {result.seconds:.1f} s"
+
+
 def plot_curve(history, path, title: str = "", best_epoch: int | None = None) -> Path:
     """Training curves (loss and accuracy per epoch, train and validation) as a PNG.
 

@@ -37,7 +37,13 @@ from ctxnet.models.persistence import (
     load_encoder_weights,
     save_classifier,
 )
-from ctxnet.models.training import MONITORS, TrainSettings, reproducible, train_network
+from ctxnet.models.training import (
+    MONITORS,
+    TrainSettings,
+    reproducible,
+    stage_line,
+    train_network,
+)
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
@@ -118,6 +124,9 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     log_dir : str or None
         Write CSV logs and Lightning checkpoints of every training stage there (default:
         silent, nothing written).
+    verbose : bool or str
+        Print one line per training stage (selection k/n, final...: epochs, best, seconds);
+        a string is put before every line (e.g. the subject).
     random_state : int
         Seeds splits, initialisation, shuffling and the RCtx draw.
 
@@ -153,7 +162,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                  final_epochs=None, pretrained_encoder=None, inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
-                 random_state=0):
+                 verbose=False, random_state=0):
         self.structure = structure
         self.encoder = encoder
         self.encoder_params = encoder_params
@@ -187,6 +196,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.reuse_selection = reuse_selection
         self.trainer_params = trainer_params
         self.log_dir = log_dir
+        self.verbose = verbose
         self.random_state = random_state
 
     @property
@@ -255,6 +265,11 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             settings or self._settings(seed), stage,
             None if data.groups is None else data.groups[index], data.expander(index, seed))
         self.stage_histories_[stage] = result.history
+        if self.verbose:
+            n_select = 3 if self.inner_folds is None else max(1, int(self.inner_folds))
+            prefix = self.verbose if isinstance(self.verbose, str) else ""
+            print(prefix + stage_line(stage, result, n_select, int(self.n_members),
+                                      self.monitor), flush=True)
         return result
 
     def fit(self, X, y, groups=None, positions=None):
@@ -294,7 +309,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
         self._selection_networks, self._selection_epochs = [], []
-        with reproducible(seed, quiet=self.log_dir is None):
+        with reproducible(seed):  # Lightning's banners quiet: verbose prints our lines
             self._bind(structure, self._resolve_binding(structure, X, y, groups=groups))
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))

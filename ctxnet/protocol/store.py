@@ -33,7 +33,7 @@ COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", 
            "binding", "fit_seconds", "n_evaluations"]
 VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
-NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps")
+NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps", "verbose")
 NEUTRAL_KEYS = ("protocol.reuse",)
 
 

@@ -6,4 +6,4 @@ devices: 1
 precision: 32-true
 gradient_clip_val: null
 log_every_n_steps: 5
-enable_progress_bar: false   # train.py turns it on; evaluate.py has its own progress bar
+enable_progress_bar: false   # train.py prints a line per training stage, evaluate.py a bar
