@@ -37,6 +37,7 @@ import pandas as pd
 from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
+from tqdm.auto import tqdm
 
 # Run as a script, this file (benchmarks/ctxnet.py) would shadow the package `ctxnet`.
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
@@ -79,14 +80,22 @@ def tag_of(obj) -> str:
     return hashlib.blake2b(text.encode(), digest_size=6).hexdigest()
 
 
-def cached_cells(path: Path, label: str, *args, **kwargs) -> pd.DataFrame:
-    """``evaluate_subject(*args, **kwargs)`` as a frame, read from ``path`` once written."""
+def cached_cells(path: Path, label: str, bar, *args, **kwargs) -> pd.DataFrame:
+    """``evaluate_subject(*args, **kwargs)`` as a frame, read from ``path`` once written.
+
+    ``bar`` (tqdm) advances by every fold as it is done, or by all of them for a cache hit.
+    """
+    model = args[3][0][0]  # the cells' classifier
+    bar.set_postfix_str(model if model == label else f"{model} on {label}")
     if not path.exists():
-        frame = pd.DataFrame(evaluate_subject(*args, **kwargs)).assign(features=label)
+        rows = evaluate_subject(*args, **kwargs, on_rows=lambda done: bar.update(len(done)))
+        frame = pd.DataFrame(rows).assign(features=label)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
         frame.to_csv(tmp, index=False)
         os.replace(tmp, path)
+    else:
+        bar.update(len(args[3]))
     return pd.read_csv(path).assign(subject=kwargs["subject"])
 
 
@@ -109,19 +118,23 @@ def run_setting(setting, args, cache: Path) -> tuple[pd.DataFrame, float]:
         n_folds = len(outer_folds(part.y, protocol, part.repetition))
         folds = list(range(min(n_folds, args.folds or n_folds)))
         common = {"subject": subject, "groups": part.repetition, "n_jobs": args.n_jobs}
+        bar = tqdm(total=len(folds) * (len(extractors) * len(args.classifiers) + 1),
+                   desc=f"{setting} {subject}", unit="cell", leave=False)
+        bar.set_postfix_str("computing features")
         by_features = {name: subject_inputs(instantiate(node), part.X, part.positions())
                        for name, node in extractors.items()}
         for name, inputs in by_features.items():
             for classifier in args.classifiers:  # one cache file per model: runs share them
                 file = cache / setting / f"sklearn_{name}_{classifier}_{len(folds)}_{subject}.csv"
-                frames.append(cached_cells(file, name, structure, inputs, part.y,
+                frames.append(cached_cells(file, name, bar, structure, inputs, part.y,
                                            [(classifier, "octx", f) for f in folds], protocol,
                                            RecognizerFactory(), **common))
         inputs = by_features[args.feature_sets[0]]  # CtxNet's windows (or these features)
         file = cache / setting / f"ctxnet_{ctxnet_tag}_{len(folds)}_{subject}.csv"
-        frame = cached_cells(file, "ctxnet", structure, inputs, part.y,
+        frame = cached_cells(file, "ctxnet", bar, structure, inputs, part.y,
                              [("ctxnet", "octx", f) for f in folds], protocol,
                              RecognizerFactory({"ctxnet": params}), **common)
+        bar.close()
         frames.append(frame)
         print(f"  {setting} {subject}: CtxNet SqCov {frame.sqcov.mean():.3f} "
               f"({len(folds)} folds)", flush=True)

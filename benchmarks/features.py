@@ -129,6 +129,7 @@ def main(argv=None):
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     first_call = {}
+    print("first call of each extractor (kernels from numba's cache, or compiled)...", flush=True)
     for cls in (DWTFeatures, TimeDomainFeatures):
         X = np.random.default_rng(1).standard_normal((2, 500, N_CHANNELS))
         start = time.perf_counter()

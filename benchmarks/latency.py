@@ -120,8 +120,10 @@ def main(argv=None):
     windows, features, X, signals = data()
     segs = segments(signals, args.warmup + args.decisions, int(round(args.segment_ms * FS / 1000)))
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    rows = [(model, backend, *time_decisions(controller, segs, args.warmup))
-            for model, backend, controller in controllers(windows, features, X)]
+    rows = []
+    for model, backend, controller in controllers(windows, features, X):
+        print(f"timing {model} on {backend}: {args.decisions} decisions...", flush=True)
+        rows.append((model, backend, *time_decisions(controller, segs, args.warmup)))
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"{cpu_name()}, {cores} cores, load average {load:.2f}; {args.decisions} decisions "
           f"of {args.segment_ms:.0f} ms x 8 channels at {FS:.0f} Hz, one thread\n")

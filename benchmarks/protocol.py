@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from tqdm.auto import tqdm
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.conf import CONF_DIR
@@ -33,11 +34,14 @@ CLASSIFIERS = ["svl", "svr", "nb", "nn", "rf"]
 METHODS = ["plain", "rctx", "octx"]
 
 
-def run(structure, X, y, folds, cfg, n_jobs=1):
+def run(structure, X, y, folds, cfg, n_jobs=1, label=""):
     cells = [(c, m, f) for c in CLASSIFIERS for m in METHODS for f in folds]
+    bar = tqdm(total=len(cells), desc=label, unit="cell", leave=False)
     start = time.perf_counter()
-    rows = evaluate_subject(structure, X, y, cells, cfg, RecognizerFactory(), n_jobs=n_jobs)
+    rows = evaluate_subject(structure, X, y, cells, cfg, RecognizerFactory(), n_jobs=n_jobs,
+                            on_rows=lambda done: bar.update(len(done)))
     seconds = time.perf_counter() - start
+    bar.close()
     frame = pd.DataFrame(rows).sort_values(["classifier", "method", "fold"]).reset_index(drop=True)
     return frame.drop(columns=["fit_seconds"]), seconds
 
@@ -52,17 +56,20 @@ def main() -> None:
     source = ContractionIntensity(root=args.root, subjects=[args.subject],
                                   classes=[2, 3, 4, 5, 6, 7])
     windows = source.windows()
+    print("computing DWT features (the first call compiles the kernels)", flush=True)
     X, y = DWTFeatures().fit_transform(windows.X), windows.y
     structure = BoxStructure.from_yaml(CONF_DIR / "structure" / "signalset3.yaml")
     print(f"subject {args.subject}: {len(y)} windows, {X.shape[1]} features, "
           f"{structure.n_feasible()} bindings, {len(structure.class_sets())} class sets")
 
-    fast, t_fast = run(structure, X, y, range(10), ProtocolConfig())
+    fast, t_fast = run(structure, X, y, range(10), ProtocolConfig(), label="reuse, n_jobs=1")
     print(f"reuse, n_jobs=1: {t_fast:.1f} s", flush=True)
-    fast2, t_fast2 = run(structure, X, y, range(10), ProtocolConfig(), n_jobs=2)
+    fast2, t_fast2 = run(structure, X, y, range(10), ProtocolConfig(), n_jobs=2,
+                         label="reuse, n_jobs=2")
     print(f"reuse, n_jobs=2: {t_fast2:.1f} s", flush=True)
     ref_folds = list(range(args.ref_folds))
-    slow, t_slow = run(structure, X, y, ref_folds, ProtocolConfig(reuse=False))
+    slow, t_slow = run(structure, X, y, ref_folds, ProtocolConfig(reuse=False),
+                       label="no reuse")
     print(f"no reuse, {len(ref_folds)} fold(s): {t_slow:.1f} s", flush=True)
     t_slow_full = t_slow * 10 / len(ref_folds)
 

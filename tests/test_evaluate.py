@@ -336,3 +336,38 @@ def test_resumed_cells_start_the_bar_and_stay_out_of_its_rate(tmp_path, monkeypa
     monkeypatch.setattr(experiment, "tqdm", Bar)
     run_experiment(source, structure, DWTFeatures(), **kwargs)
     assert seen["initial"] == seen["total"] == 3  # resumed: counted, not timed
+
+
+def test_no_silent_phase_the_run_and_the_feature_step_are_said(tmp_path, monkeypatch, capsys):
+    import ctxnet.protocol.experiment as experiment
+
+    events = []
+
+    class Bar:
+        def __init__(self, **options):
+            events.append(("bar", options["total"]))
+
+        def update(self, k=1):
+            events.append(("update", k))
+
+        def set_postfix(self, **options):
+            events.append(("postfix", options))
+
+        def set_postfix_str(self, text):
+            events.append(("postfix", text))
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(experiment, "tqdm", Bar)
+    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=2)
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    run_experiment(source, structure, DWTFeatures(), classifiers=["nb"], methods=["plain"],
+                   out_dir=tmp_path, protocol=ProtocolConfig(n_folds=2, n_repeats=2),
+                   make_recognizer=FACTORY, known_classifiers=FACTORY.names)
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first.startswith("synthetic: 1 subject(s), ") and "2 cells (1 classifier(s)" in first
+    assert str(tmp_path) in first
+    # Before the first cell the bar says the features are being computed.
+    assert events[:2] == [("bar", 2), ("postfix", "subject=A1, computing features")]
+    assert events.index(("postfix", {"subject": "A1"})) < events.index(("update", 1))

@@ -62,6 +62,10 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]
                 if not store.done(s, c, m, f)] for s in windows.subjects}
     total = len(classifiers) * len(methods) * sum(len(f) for f in folds.values())
+    if progress:
+        print(f"{windows.dataset}: {len(windows.subjects)} subject(s), {len(windows)} windows; "
+              f"{total} cells ({len(classifiers)} classifier(s) x {len(methods)} method(s) x "
+              f"outer folds) -> {out}", flush=True)
     # Resumed cells count as done from the start (initial=), not into the rate.
     bar = tqdm(total=total, initial=total - sum(len(todo) for todo in plan.values()),
                desc="cells", unit="cell", disable=not progress)
@@ -69,6 +73,8 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         if not todo:
             continue
         part = windows.for_subject(subject)
+        # The first call compiles the feature kernels (seconds): the bar says what it waits on.
+        bar.set_postfix_str(f"subject={subject}, computing features")
         X = subject_inputs(extractor, part.X, part.positions())
         bar.set_postfix(subject=subject)
 
