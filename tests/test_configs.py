@@ -143,3 +143,38 @@ def test_every_data_config_shares_the_selection_defaults():
         cfg = composed(overrides=[f"data={name}", "data.root=/x"] if "synthetic" not in name
                        else [f"data={name}"])
         assert shared <= set(cfg.data), name
+
+
+# -- --help: what the entry point does, its main options and only the groups it uses -------
+HELP = {"train": ["train.py"], "evaluate": ["evaluate.py"],
+        "replay": ["-m", "ctxnet.jobs.replay"], "summary": ["-m", "ctxnet.jobs.summary"]}
+
+
+@pytest.mark.parametrize("name", sorted(HELP))
+def test_help_says_what_it_does_and_lists_only_the_groups_it_uses(name):
+    import subprocess
+    import sys
+
+    import yaml
+
+    from tests.conftest import REPO
+
+    proc = subprocess.run([sys.executable, *HELP[name], "--help"], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    text = proc.stdout
+    command = HELP[name][0] if len(HELP[name]) == 1 else f"python -m {HELP[name][1]}"
+    assert text.splitlines()[0].startswith(f"{command}: "), text[:200]
+    assert "== Main options ==" in text and "powered by Hydra" not in text
+    section = text.split("== Config groups it uses (group=option) ==")[1].split("\n\n")[0]
+    listed = dict(line.split(": ", 1) for line in section.strip().splitlines())
+    defaults = yaml.safe_load((CONF / f"{name}.yaml").read_text())["defaults"]
+    used = {next(iter(d)).split("@")[0] for d in defaults if isinstance(d, dict)
+            and not next(iter(d)).startswith(("override", "hydra"))}
+    used.discard("replay_data")  # chosen by data=..., not by the user
+    assert {group.split("@")[0] for group in listed} == used
+    for group, options in listed.items():
+        files = {p.stem for p in (CONF / group.split("@")[0]).glob("*.yaml")} - {"schema"}
+        assert set(options.split(", ")) <= files, group
+        if "@" not in group and not (name == "replay" and group == "data"):
+            assert set(options.split(", ")) == files, f"{name} --help: {group} is incomplete"

@@ -9,6 +9,7 @@ defaults:
   - trainer: default                # CtxNet's Lightning Trainer (conf/trainer/)
   - protocol: default               # the paper's protocol (conf/protocol/default.yaml)
   - _self_
+  - override hydra/help: evaluate           # --help: what it does, main options, its groups
   - override hydra/job_logging: stdout   # no empty <job>.log files (nothing logs there)
 
 seed: 0                             # folds, draws, RCtx's binding and every model

@@ -12,6 +12,7 @@ defaults:
   - online: default
   - replay_data@_global_: ${data}   # the dataset's active classes and rest class
   - _self_
+  - override hydra/help: replay           # --help: what it does, main options, its groups
   - override hydra/job_logging: stdout   # no empty <job>.log files (nothing logs there)
 
 subjects: null         # null: every subject of the dataset

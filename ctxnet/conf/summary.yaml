@@ -2,6 +2,7 @@
 defaults:
   - data: synthetic
   - features: dwt
+  - override hydra/help: summary           # --help: what it does, main options, its groups
   - override hydra/job_logging: stdout
   - _self_
 

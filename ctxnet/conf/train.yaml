@@ -18,6 +18,7 @@ defaults:
   - _self_
   - hparams_search: null    # hparams_search=ctxnet_optuna: an Optuna search (conf/hparams_search/)
   - override hydra/launcher: joblib
+  - override hydra/help: train           # --help: what it does, main options, its groups
   - override hydra/job_logging: stdout   # no empty <job>.log files (nothing logs there)
 
 subjects: null          # e.g. [S1,S2] or [1,2]; null = all

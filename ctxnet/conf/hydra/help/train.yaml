@@ -1,0 +1,33 @@
+# python train.py --help (conf/train.yaml: `override hydra/help: train`).
+app_name: train.py
+template: |-
+  train.py: train one model per subject on a stratified split and score the held-out part
+  with the paper's sequence protocol (SqCov, ZO); writes <out_dir>/<subject>/{model.ckpt or
+  model.joblib, metrics.json, metrics.csv, curve.png} and <out_dir>/metrics.csv.
+
+    python train.py model=ctxnet data=signalset3 data.root=/path/to/signalset3
+    python train.py model=svl subjects=[A1] out_dir=outputs/svl
+    python train.py -m encoder=mlp,cnn1d,tcn                   # a local sweep
+    python train.py -m hparams_search=ctxnet_optuna subjects=[S1,S2]
+
+  == Main options ==
+  subjects=[S1,S2]     the subjects (null: all)
+  method=octx          plain | rctx | octx (no binding, RCtx's random one, optimised)
+  test_fraction=0.2    held-out share of every class
+  seed=0               splits, draws, bindings, every model
+  out_dir=...          where the results go (run.json guards it against other settings)
+  trainer.max_epochs=  and the other keys of the groups below, e.g. model.lr=0.001
+
+  == Config groups it uses (group=option) ==
+  data: authors_csv, contraction_intensity, folder, signalset3, synthetic, synthetic_signalset1, synthetic_signalset2, threedc
+  structure: signalset1, signalset2, signalset3, twelve_class
+  features: dwt, dwt_td, td
+  model: ctxnet, ctxnet_dense, nb, nn, rf, svl, svr
+  encoder: cnn1d, mlp, tcn
+  trainer: default, gpu
+  pretrain: loso, none
+  protocol: default
+  hparams_search: ctxnet_optuna
+
+  Errors are one line (HYDRA_FULL_ERROR=1: the traceback). The composed config: --cfg job.
+  Hydra's own flags: --hydra-help.
