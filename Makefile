@@ -17,12 +17,14 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The main job on the embedded synthetic default: data summary, then the paper's comparison
-# (Plain / RCtx / OCtx x 5 base classifiers + CtxNet x 10 folds) on two subjects (A9 the
-# hard one), then train.py's CtxNet run (checkpoint, metrics, training curve).
+# (Plain / RCtx / OCtx x 5 base classifiers + CtxNet) on two subjects (A9 the hard one) with
+# 5 outer folds instead of the paper's 10 (under 3 minutes after installation; the full
+# protocol: python evaluate.py 'classifiers=[svl,svr,nb,nn,rf,ctxnet]' n_jobs=2), then
+# train.py's CtxNet run (checkpoint, metrics, training curve).
 DEMO_OUT := outputs/demo
 demo: $(STAMP)
 	$(BIN)/python -m ctxnet.jobs.summary
-	$(BIN)/python evaluate.py subjects=[A1,A9] 'classifiers=[svl,svr,nb,nn,rf,ctxnet]' n_jobs=2 out_dir=$(DEMO_OUT)
+	$(BIN)/python evaluate.py subjects=[A1,A9] 'classifiers=[svl,svr,nb,nn,rf,ctxnet]' protocol.n_folds=5 n_jobs=2 out_dir=$(DEMO_OUT)
 	$(BIN)/python train.py model=ctxnet subjects=[A1,A9] out_dir=$(DEMO_OUT)/ctxnet
 	@echo "tables: $(DEMO_OUT)/tables.md  (LaTeX $(DEMO_OUT)/tables.tex, plots $(DEMO_OUT)/*.png)"
 	@echo "train.py CtxNet (OCtx, MLP encoder): $(DEMO_OUT)/ctxnet/{metrics.csv,*/curve.png}"
