@@ -10,12 +10,10 @@ the same cells.
 
 from __future__ import annotations
 
-import sys
-
 import hydra
 from omegaconf import DictConfig
 
-from ctxnet.jobs.errors import check_launcher, report_user_errors
+from ctxnet.jobs.errors import entry_point, report_user_errors
 from ctxnet.jobs.evaluate import run_evaluation
 
 
@@ -28,5 +26,4 @@ def main(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    check_launcher(sys.argv[1:])
-    main()
+    entry_point(main)()

@@ -10,7 +10,6 @@ Optuna) can optimise it.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import hydra
@@ -18,7 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from ctxnet.jobs.errors import check_launcher, report_user_errors
+from ctxnet.jobs.errors import entry_point, report_user_errors
 from ctxnet.jobs.train import run_training
 
 
@@ -48,5 +47,4 @@ def main(cfg: DictConfig) -> float:
 
 
 if __name__ == "__main__":
-    check_launcher(sys.argv[1:])
-    main()
+    entry_point(main)()

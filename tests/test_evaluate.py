@@ -371,3 +371,26 @@ def test_no_silent_phase_the_run_and_the_feature_step_are_said(tmp_path, monkeyp
     # Before the first cell the bar says the features are being computed.
     assert events[:2] == [("bar", 2), ("postfix", "subject=A1, computing features")]
     assert events.index(("postfix", {"subject": "A1"})) < events.index(("update", 1))
+
+
+@pytest.mark.parametrize("script", ["evaluate.py", "train.py"])
+def test_an_out_dir_that_cannot_be_made_is_one_line_before_hydra_starts(tmp_path, script):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    proc = subprocess.run([sys.executable, script, f"out_dir={blocker / 'out'}"], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"error: out_dir={blocker / 'out'}: {blocker} is a file, "
+                                   "not a folder; choose another out_dir")
+
+
+def test_a_read_only_out_dir_is_named(tmp_path, monkeypatch, capsys):
+    from ctxnet.jobs import errors
+
+    monkeypatch.setattr(errors.os, "access", lambda path, mode: False)  # root writes anyway
+    with pytest.raises(SystemExit) as exit_:
+        errors.check_out_dir([f"out_dir={tmp_path / 'new' / 'run'}", "seed=1"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.strip().endswith(f"{tmp_path} is not writable; choose "
+                                                    "another out_dir")
+    errors.check_out_dir(["out_dir=${hydra:runtime.cwd}/x"])  # interpolations: Hydra's

@@ -17,6 +17,7 @@ import functools
 import os
 import sys
 import warnings
+from pathlib import Path
 
 EXIT_USER_ERROR = 2
 # DataError, StructureError and ControllerFileError derive from ValueError; a PermissionError
@@ -74,3 +75,43 @@ def check_launcher(argv) -> None:
                 print(f"error: hydra/launcher={value} needs its Hydra plugin: "
                       f"pip install 'ctxnet[{extra}]'", file=sys.stderr)
                 raise SystemExit(EXIT_USER_ERROR)
+
+
+def check_out_dir(argv) -> None:
+    """Exit with one line when ``out_dir=...`` on the command line cannot be written.
+
+    Hydra creates the folder (and ``.hydra/`` in it) before any of our code runs and
+    would fail with a traceback; only an explicit ``out_dir`` can be checked this early
+    (the default one lies under the working directory).
+    """
+    for arg in argv:
+        key, _, value = arg.partition("=")
+        if key.lstrip("+~") != "out_dir" or not value or "${" in value:
+            continue
+        path = Path(value).expanduser().absolute()
+        existing = next(p for p in (path, *path.parents) if p.exists())
+        if not existing.is_dir():
+            problem = f"{existing} is a file, not a folder"
+        elif not os.access(existing, os.W_OK | os.X_OK):
+            problem = f"{existing} is not writable"
+        else:
+            continue
+        print(f"error: out_dir={value}: {problem}; choose another out_dir", file=sys.stderr)
+        raise SystemExit(EXIT_USER_ERROR)
+
+
+def entry_point(hydra_main):
+    """``hydra_main`` (a ``@hydra.main`` function) after the command-line checks that Hydra
+    itself would fail on before the task starts: a missing launcher plugin
+    (:func:`check_launcher`) and an ``out_dir`` that cannot be written (:func:`check_out_dir`).
+    """
+    @functools.wraps(hydra_main)
+    def run():
+        check_launcher(sys.argv[1:])
+        check_out_dir(sys.argv[1:])
+        try:
+            return hydra_main()
+        except BrokenPipeError:  # `--help | head`: the reader left, say nothing more
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            raise SystemExit(1) from None
+    return run

@@ -42,7 +42,7 @@ from tqdm.auto import tqdm
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import format_sequence, movement_sequences, step_classes
 from ctxnet.data import ms_to_samples, window_recordings
-from ctxnet.jobs.errors import report_user_errors
+from ctxnet.jobs.errors import entry_point, report_user_errors
 from ctxnet.online import Controller, DetectorConfig
 from ctxnet.online.envelope import calibrate_rest
 from ctxnet.online.report import plot_tradeoff, summary_table, to_markdown
@@ -304,12 +304,14 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
 
 @hydra.main(version_base="1.3", config_path="pkg://ctxnet.conf", config_name="replay")
 @report_user_errors
-def main(cfg: DictConfig) -> None:
+def hydra_main(cfg: DictConfig) -> None:
     results = run_replay(cfg)
     print((Path(cfg.out_dir) / "summary.md").read_text())
     print(f"{len(results)} sequences; results: {cfg.out_dir}/replay.csv, events.csv, "
           "summary.csv, summary.md, thresholds.csv, timeline.png, structure.png")
 
+
+main = entry_point(hydra_main)  # the console script (pyproject) and python -m
 
 if __name__ == "__main__":
     main()

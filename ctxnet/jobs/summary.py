@@ -12,7 +12,7 @@ import hydra
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from ctxnet.jobs.errors import report_user_errors
+from ctxnet.jobs.errors import entry_point, report_user_errors
 
 
 def summarise(source, extractor) -> list[dict]:
@@ -50,12 +50,14 @@ def format_summary(name: str, fs: float, class_names: list[str], rows: list[dict
 
 @hydra.main(version_base="1.3", config_path="pkg://ctxnet.conf", config_name="summary")
 @report_user_errors
-def main(cfg: DictConfig) -> None:
+def hydra_main(cfg: DictConfig) -> None:
     source = instantiate(cfg.data)
     extractor = instantiate(cfg.features)
     rows = summarise(source, extractor)
     print(format_summary(source.name, source.fs, list(rows[0]["counts"]), rows))
 
+
+main = entry_point(hydra_main)  # the console script (pyproject) and python -m
 
 if __name__ == "__main__":
     main()
