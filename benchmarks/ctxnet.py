@@ -45,6 +45,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 from ctxnet.boxes import BoxStructure
 from ctxnet.conf import CONF_DIR
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.protocol import evaluate_subject, fit_params, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
@@ -236,4 +237,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    report_user_errors(main)()  # a user's mistake: one line (HYDRA_FULL_ERROR=1: traceback)

@@ -46,6 +46,7 @@ import numpy as np
 import pywt
 
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.jobs.errors import report_user_errors
 
 TARGET_RATE = 20_000
 TARGET_SPEEDUP = 50
@@ -174,4 +175,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    report_user_errors(main)()  # a user's mistake: one line (HYDRA_FULL_ERROR=1: traceback)

@@ -35,6 +35,7 @@ from benchmarks.features import cpu_name
 from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.online import Controller
 from ctxnet.recognizers import ContextRecognizer
 
@@ -139,4 +140,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()
+    report_user_errors(main)()  # a user's mistake: one line (HYDRA_FULL_ERROR=1: traceback)

@@ -31,6 +31,7 @@ _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
 from ctxnet.boxes import BoxStructure, optimise  # noqa: E402
+from ctxnet.jobs.errors import report_user_errors  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "structure"
 
@@ -142,4 +143,4 @@ def main(argv=None) -> str:
 
 
 if __name__ == "__main__":
-    main()
+    report_user_errors(main)()  # a user's mistake: one line (HYDRA_FULL_ERROR=1: traceback)

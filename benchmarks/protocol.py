@@ -27,6 +27,7 @@ from ctxnet.conf import CONF_DIR
 from ctxnet.data import ContractionIntensity
 from ctxnet.features import DWTFeatures
 from ctxnet.jobs import RecognizerFactory
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.protocol import ProtocolConfig, evaluate_subject
 
 REPO = Path(__file__).resolve().parents[1]
@@ -94,4 +95,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    report_user_errors(main)()  # a user's mistake: one line (HYDRA_FULL_ERROR=1: traceback)

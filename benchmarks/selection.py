@@ -16,6 +16,7 @@ import numpy as np
 import sklearn
 from sklearn.feature_selection import mutual_info_classif
 
+from ctxnet.jobs.errors import report_user_errors
 from ctxnet.recognizers.selection import mutual_info_classif_fast
 
 CASES = [(400, 192, 6), (200, 192, 3)]  # (n_samples, n_features, n_classes)
@@ -72,4 +73,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    report_user_errors(main)()  # a user's mistake: one line (HYDRA_FULL_ERROR=1: traceback)

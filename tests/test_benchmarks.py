@@ -1,0 +1,23 @@
+"""The benchmark scripts report a user's mistake as the entry points do: one line, status 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import REPO
+
+
+@pytest.mark.parametrize("command", [
+    ["benchmarks.protocol", "--root", "/nonexistent/ci"],
+    ["benchmarks.ctxnet", "--settings", "ci-windows", "--data", "/nonexistent", "--skip-timing",
+     "--cache", "/tmp/ctxnet-no-cache"],
+])
+def test_a_missing_dataset_is_one_line_and_status_2(command):
+    proc = subprocess.run([sys.executable, "-m", *command], cwd=REPO, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.startswith("error: dataset 'contraction_intensity': data.root ")
