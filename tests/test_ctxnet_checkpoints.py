@@ -96,3 +96,25 @@ def test_pretrained_weights_of_another_encoder_are_named(fitted):
     with pytest.raises(CheckpointError, match=rf"pretrained_encoder={path}: does not fit "
                                               r"encoder 'mlp' \(RuntimeError: "):
         other.fit(X, y)
+
+
+def test_an_interrupted_save_leaves_the_old_checkpoint_and_no_temporary_file(fitted, tmp_path,
+                                                                            monkeypatch):
+    import ctxnet.models.persistence as persistence
+
+    clf, path, X, _ = fitted
+    target = clf.save(tmp_path / "model.ckpt")
+    before = target.read_bytes()
+
+    def dies_half_way(obj, file):
+        with open(file, "wb") as handle:
+            handle.write(before[: len(before) // 2])
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(persistence.torch, "save", dies_half_way)
+    with pytest.raises(KeyboardInterrupt):
+        clf.save(target)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.ckpt"]
+    monkeypatch.undo()
+    np.testing.assert_array_equal(CtxNetClassifier.load(target).predict(X), clf.predict(X))

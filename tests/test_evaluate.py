@@ -229,7 +229,7 @@ def test_result_files_get_the_users_umask(first_run, tmp_path):
     import os
     import stat
 
-    from ctxnet.protocol.store import atomic_write, current_umask
+    from ctxnet.data import atomic_write, current_umask
 
     mask = current_umask()
     for name in ("results.csv", "tables.md", "tables.tex", "run.json"):

@@ -11,6 +11,7 @@ from ctxnet.data.contraction_intensity import ContractionIntensity
 from ctxnet.data.dense import dense_windows
 from ctxnet.data.errors import DataError
 from ctxnet.data.folder import FolderDataset
+from ctxnet.data.io import atomic_path, atomic_write, current_umask
 from ctxnet.data.recording import Recording, Windows, cut_windows, ms_to_samples, window_recordings
 from ctxnet.data.signalset3 import Signalset3, write_signalset3_layout
 from ctxnet.data.source import Source
@@ -25,6 +26,9 @@ from ctxnet.data.synthetic import SyntheticEMG
 from ctxnet.data.threedc import ThreeDC
 
 __all__ = [
+    "atomic_path",
+    "atomic_write",
+    "current_umask",
     "AuthorsCSV",
     "ContractionIntensity",
     "DataError",

@@ -21,7 +21,7 @@ import pandas as pd
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import SequenceDraws, movement_sequences
-from ctxnet.data import stratified_split
+from ctxnet.data import atomic_path, atomic_write, stratified_split
 from ctxnet.jobs.factory import (
     ctxnet_recognizer,
     network_params,
@@ -172,9 +172,10 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
                    recognizer.best_epoch_)
         row["best_epoch"] = recognizer.best_epoch_
     else:
-        joblib.dump(recognizer, folder / "model.joblib")
-    (folder / "metrics.json").write_text(json.dumps(row, indent=2))
-    pd.DataFrame([row]).to_csv(folder / "metrics.csv", index=False)
+        with atomic_path(folder / "model.joblib") as tmp:
+            joblib.dump(recognizer, tmp)
+    atomic_write(folder / "metrics.json", json.dumps(row, indent=2))
+    atomic_write(folder / "metrics.csv", pd.DataFrame([row]).to_csv(index=False))
     return row
 
 
@@ -208,7 +209,7 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
         rows.append(row)
     frame = pd.DataFrame(rows)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
-    frame.to_csv(Path(out_dir) / "metrics.csv", index=False)
+    atomic_write(Path(out_dir) / "metrics.csv", frame.to_csv(index=False))
     return frame
 
 

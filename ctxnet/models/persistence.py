@@ -21,7 +21,7 @@ import torch
 from sklearn.base import clone
 
 from ctxnet.criteria import BindingChoice
-from ctxnet.data import SignalAugment
+from ctxnet.data import SignalAugment, atomic_path
 from ctxnet.features import features_from_spec, features_to_spec
 from ctxnet.models.encoders import encoder_from_dict, encoder_to_dict
 from ctxnet.models.heads import box_masks
@@ -91,15 +91,15 @@ def save_classifier(clf, path) -> Path:
         "n_evaluations": clf.choice_.n_evaluations, "method": clf.choice_.method,
         "n_fits": clf.choice_.n_fits}
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    torch.save({"format": FORMAT, "params": params, "input_shape": list(clf.input_shape_),
-                "window_shape": list(clf.window_shape_),
-                "binding": None if clf.binding_ is None else list(clf.binding_),
-                "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
-                "member_heads": list(clf.member_heads_), "choice": choice,
-                "history": clf.history_, "best_epoch": clf.best_epoch_,
-                "stage_histories": clf.stage_histories_,
-                "final_epochs": clf.final_epochs_}, path)
+    with atomic_path(path) as tmp:  # an interrupted save leaves no truncated checkpoint
+        torch.save({"format": FORMAT, "params": params, "input_shape": list(clf.input_shape_),
+                    "window_shape": list(clf.window_shape_),
+                    "binding": None if clf.binding_ is None else list(clf.binding_),
+                    "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
+                    "member_heads": list(clf.member_heads_), "choice": choice,
+                    "history": clf.history_, "best_epoch": clf.best_epoch_,
+                    "stage_histories": clf.stage_histories_,
+                    "final_epochs": clf.final_epochs_}, tmp)
     return path
 
 

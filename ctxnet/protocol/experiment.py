@@ -20,11 +20,12 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from ctxnet.data import atomic_write
 from ctxnet.protocol.cells import check_classes, evaluate_subject, subject_inputs
 from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
-from ctxnet.protocol.store import CellStore, atomic_write, windows_digest
+from ctxnet.protocol.store import CellStore, windows_digest
 
 
 def check_inputs(store: CellStore, windows, write: bool = True) -> None:

@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -28,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from ctxnet import __version__
+from ctxnet.data import atomic_write
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
            "binding", "fit_seconds", "n_evaluations"]
@@ -35,33 +34,6 @@ VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
 NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps", "verbose")
 NEUTRAL_KEYS = ("protocol.reuse",)
-
-
-def current_umask() -> int:
-    """The process's umask: from /proc on Linux (no race), else by setting it back."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    except OSError:
-        pass
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see either nothing or the whole file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp makes 0600: give the user's umask
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def flatten(tree, prefix: str = "") -> dict:
