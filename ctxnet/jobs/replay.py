@@ -41,7 +41,7 @@ from tqdm.auto import tqdm
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import format_sequence, movement_sequences, step_classes
-from ctxnet.data import ms_to_samples, window_recordings
+from ctxnet.data import atomic_write, ms_to_samples, window_recordings
 from ctxnet.jobs.errors import entry_point, report_user_errors
 from ctxnet.online import Controller, DetectorConfig
 from ctxnet.online.envelope import calibrate_rest
@@ -283,11 +283,10 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
                         for d in dict.fromkeys(results.detector)], ignore_index=True)
     out = Path(cfg.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    results.to_csv(out / "replay.csv", index=False)
-    event_frame.to_csv(out / "events.csv", index=False)
-    tables.to_csv(out / "summary.csv", index=False)
-    pd.DataFrame(chosen).to_csv(out / "thresholds.csv", index=False)
-    (out / "summary.md").write_text(to_markdown(tables[tables.detector == shipped]))
+    for name, frame in [("replay.csv", results), ("events.csv", event_frame),
+                        ("summary.csv", tables), ("thresholds.csv", pd.DataFrame(chosen))]:
+        atomic_write(out / name, frame.to_csv(index=False))
+    atomic_write(out / "summary.md", to_markdown(tables[tables.detector == shipped]))
     if cfg.replay.sweep:
         forces = [f for f in dict.fromkeys(results.force) if f != NO_FORCE]
         plot_tradeoff(tables, out / "tradeoff.png", shipped=shipped,

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import joblib
 
+from ctxnet.data import atomic_path, atomic_write
 from ctxnet.online.detector import DetectorConfig
 from ctxnet.online.envelope import RestCalibration
 
@@ -65,11 +66,14 @@ def save_controller(controller, path) -> Path:
     folder = Path(path)
     folder.mkdir(parents=True, exist_ok=True)
     doc = describe(controller)
-    joblib.dump({"recognizer": controller.recognizer, "features": controller.features,
-                 "veto": controller.veto}, folder / MODEL_FILE)
+    # Each file atomically, controller.json (which the loader reads first) last.
+    with atomic_path(folder / MODEL_FILE) as tmp:
+        joblib.dump({"recognizer": controller.recognizer, "features": controller.features,
+                     "veto": controller.veto}, tmp)
     if doc["scorer"] == "onnx":
-        (folder / ONNX_FILE).write_bytes(controller.scorer.onnx_model)
-    (folder / JSON_FILE).write_text(json.dumps(doc, indent=2, sort_keys=True))
+        with atomic_path(folder / ONNX_FILE) as tmp:
+            tmp.write_bytes(controller.scorer.onnx_model)
+    atomic_write(folder / JSON_FILE, json.dumps(doc, indent=2, sort_keys=True))
     return folder
 
 
