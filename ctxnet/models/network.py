@@ -159,3 +159,13 @@ def box_weights(weighting, structure=None, n_boxes: int = 1) -> tuple[torch.Tens
         raise ValueError(f"loss_weighting: expected {n_boxes} non-negative box weights, "
                          f"got {list(weighting)}")
     return weights, True
+
+
+@torch.no_grad()
+def batched_logits(network, X, masked: bool = True, batch: int = 1024) -> torch.Tensor:
+    """Logits ``(n, n_boxes, C)`` of raw objects (an array) in evaluation mode, masked or
+    raw (:attr:`CtxNetwork.raw`), in batches."""
+    network.eval()
+    forward = network if masked else network.raw
+    outs = [forward(torch.from_numpy(X[i:i + batch])) for i in range(0, len(X), batch)]
+    return torch.cat(outs) if outs else torch.empty(0, *network.masks.shape)

@@ -210,6 +210,11 @@ class TrainResult:
     seconds: float
 
 
+def epochs_run(result: TrainResult) -> int:
+    """Epochs up to the kept weights of one training (all epochs if none was kept)."""
+    return len(result.history) if result.best_epoch is None else result.best_epoch + 1
+
+
 def cuda_determinism(trainer_params: dict | None) -> None:
     """Let cuBLAS run deterministically on a GPU trainer (it raises otherwise).
 

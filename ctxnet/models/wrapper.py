@@ -30,7 +30,7 @@ from sklearn.utils.validation import (
 from ctxnet.models.encoders import encoder_name, encoder_spec
 from ctxnet.models.expansion import TrainingSet, check_expansion, network_objects
 from ctxnet.models.heads import box_masks
-from ctxnet.models.network import Ensemble, box_weights, build_network, remask
+from ctxnet.models.network import Ensemble, batched_logits, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.persistence import (
     load_classifier,
@@ -40,6 +40,7 @@ from ctxnet.models.persistence import (
 from ctxnet.models.training import (
     MONITORS,
     TrainSettings,
+    epochs_run,
     reproducible,
     stage_line,
     train_network,
@@ -340,7 +341,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         if epochs == "selected":
             counts = self._selection_epochs
             if not counts:  # no OCtx selection: one early-stopped training tells the count
-                counts = [_epochs_run(self._train(masks, weights, per_box_mean, "epochs",
+                counts = [epochs_run(self._train(masks, weights, per_box_mean, "epochs",
                                                   seed + 500))]
             epochs = max(1, int(np.median(counts)))
         self.final_epochs_ = int(epochs)
@@ -369,15 +370,15 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             result = self._train(self._all_classes, torch.ones(1), True, f"select{fold}",
                                  seed + 1 + fold, head="shared", index=train)
             self._selection_networks.append(result.network)
-            self._selection_epochs.append(_epochs_run(result))
-            return _logits(result.network, self._data.objects[val], masked=False)[:, 0, :]
+            self._selection_epochs.append(epochs_run(result))
+            return batched_logits(result.network, self._data.objects[val], masked=False)[:, 0, :]
         return train_logits
 
     # -- prediction ------------------------------------------------------------------------
     def box_logits(self, X) -> torch.Tensor:
         """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
         check_is_fitted(self, "network_")
-        return _logits(self.network_, network_objects(self.features_, self._check_X(X)))
+        return batched_logits(self.network_, network_objects(self.features_, self._check_X(X)))
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
         """Every box's prediction for every object (argmax of its masked logits, one pass)."""
@@ -407,16 +408,3 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         """Rebuild a fitted classifier written by :meth:`save` (identical predictions)."""
         return load_classifier(cls, path)
 
-
-def _epochs_run(result) -> int:
-    """Epochs up to the kept weights of one training (all epochs if none was kept)."""
-    return len(result.history) if result.best_epoch is None else result.best_epoch + 1
-
-
-@torch.no_grad()
-def _logits(network, X: np.ndarray, masked: bool = True, batch: int = 1024) -> torch.Tensor:
-    """Logits ``(n, n_boxes, C)`` of raw objects in evaluation mode, masked or raw, in batches."""
-    network.eval()
-    forward = network if masked else network.raw
-    outs = [forward(torch.from_numpy(X[i:i + batch])) for i in range(0, len(X), batch)]
-    return torch.cat(outs) if outs else torch.empty(0, *network.masks.shape)
