@@ -81,22 +81,25 @@ def tag_of(obj) -> str:
     return hashlib.blake2b(text.encode(), digest_size=6).hexdigest()
 
 
-def cached_cells(path: Path, label: str, bar, *args, **kwargs) -> pd.DataFrame:
-    """``evaluate_subject(*args, **kwargs)`` as a frame, read from ``path`` once written.
+def cached_cells(path: Path, label: str, bar, structure, inputs, y, cells, *args,
+                 **kwargs) -> pd.DataFrame:
+    """``evaluate_subject(structure, inputs, y, cells, *args, **kwargs)`` as a frame, read
+    from ``path`` once written.
 
     ``bar`` (tqdm) advances by every fold as it is done, or by all of them for a cache hit.
     """
-    model = args[3][0][0]  # the cells' classifier
+    model = cells[0][0]  # the cells' classifier
     bar.set_postfix_str(model if model == label else f"{model} on {label}")
     if not path.exists():
-        rows = evaluate_subject(*args, **kwargs, on_rows=lambda done: bar.update(len(done)))
+        rows = evaluate_subject(structure, inputs, y, cells, *args, **kwargs,
+                                on_rows=lambda done: bar.update(len(done)))
         frame = pd.DataFrame(rows).assign(features=label)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
         frame.to_csv(tmp, index=False)
         os.replace(tmp, path)
     else:
-        bar.update(len(args[3]))
+        bar.update(len(cells))
     return pd.read_csv(path).assign(subject=kwargs["subject"])
 
 

@@ -7,7 +7,12 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 from ctxnet.boxes import BoxStructure
-from ctxnet.jobs.factory import RecognizerFactory, network_params, protocol_config
+from ctxnet.jobs.factory import (
+    RecognizerFactory,
+    network_params,
+    protocol_config,
+    recorded_settings,
+)
 from ctxnet.protocol.experiment import describe_missing, report, run_experiment
 
 
@@ -38,9 +43,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
     protocol = protocol_config(cfg.protocol)
     # What determines the numbers of a cell; subjects, classifiers and methods may change
     # between resumed runs (cells are kept per subject, classifier and method).
-    settings = {key: OmegaConf.to_container(cfg[key], resolve=True)
-                for key in ("data", "structure", "features")}
-    settings["data"].pop("subjects", None)
+    settings = recorded_settings(cfg, ("data", "structure", "features"))
     networks = {name: node for name, node in (cfg.get("networks") or {}).items()
                 if name in classifiers}
     factory = RecognizerFactory({name: network_params(node, cfg.encoder, cfg.trainer)

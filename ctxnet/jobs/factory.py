@@ -132,3 +132,16 @@ def _instantiated(value):
 
         return instantiate(value, _convert_="all")
     return value
+
+
+def recorded_settings(cfg, keys) -> dict:
+    """``cfg[key]`` for each of ``keys`` present, as plain data, without ``data.subjects``:
+    the settings a job's ``run.json`` records (subjects may change between runs, each has
+    its own cells or folder)."""
+    from omegaconf import OmegaConf
+
+    settings = {key: OmegaConf.to_container(cfg[key], resolve=True)
+                if OmegaConf.is_config(cfg[key]) else cfg[key] for key in keys if key in cfg}
+    if isinstance(settings.get("data"), dict):
+        settings["data"].pop("subjects", None)
+    return settings

@@ -26,6 +26,7 @@ from ctxnet.jobs.factory import (
     ctxnet_recognizer,
     network_params,
     protocol_config,
+    recorded_settings,
     sklearn_recognizer,
 )
 from ctxnet.protocol import (
@@ -242,18 +243,12 @@ def guard_out_dir(cfg, out_dir) -> None:
     (the subjects apart: each has its own folder), as ``evaluate.py``'s does, so a second
     training with other settings cannot overwrite part of the first one's subjects.
     """
-    from omegaconf import OmegaConf
-
     out = Path(out_dir)
     run_file = out / "run.json"
     if (out / "metrics.csv").exists() and not run_file.exists():
         raise ValueError(f"{out}: holds a metrics.csv but no run.json (a training of "
                          "unknown settings); choose another out_dir or delete it")
-    settings = {key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(
-        cfg[key]) else cfg[key] for key in RECORDED if key in cfg}
-    if isinstance(settings.get("data"), dict):
-        settings["data"].pop("subjects", None)
-    guard_run_record(run_file, {"job": "train", **settings})
+    guard_run_record(run_file, {"job": "train", **recorded_settings(cfg, RECORDED)})
 
 
 def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> pd.DataFrame:

@@ -267,10 +267,9 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             None if data.groups is None else data.groups[index], data.expander(index, seed))
         self.stage_histories_[stage] = result.history
         if self.verbose:
-            n_select = 3 if self.inner_folds is None else max(1, int(self.inner_folds))
             prefix = self.verbose if isinstance(self.verbose, str) else ""
-            print(prefix + stage_line(stage, result, n_select, int(self.n_members),
-                                      self.monitor), flush=True)
+            print(prefix + stage_line(stage, result, max(1, self._inner_folds()),
+                                      int(self.n_members), self.monitor), flush=True)
         return result
 
     def fit(self, X, y, groups=None, positions=None):
@@ -323,10 +322,14 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.reset()
         return self
 
+    def _inner_folds(self) -> int:
+        """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
+        return 3 if self.inner_folds is None else int(self.inner_folds)
+
     def _choose_binding(self, structure, X, y, groups=None):
         return choose_binding_masked(
             structure, y, self._selection_logits(int(self.random_state)),
-            inner_folds=3 if self.inner_folds is None else int(self.inner_folds),
+            inner_folds=self._inner_folds(),
             val_fraction=float(self.val_fraction),
             n_repeats=int(self.n_repeats), random_state=int(self.random_state),
             max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,

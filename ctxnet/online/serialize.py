@@ -21,6 +21,7 @@ from pathlib import Path
 
 import joblib
 
+from ctxnet import __version__
 from ctxnet.data import atomic_path, atomic_write
 from ctxnet.online.detector import DetectorConfig
 from ctxnet.online.envelope import RestCalibration
@@ -34,21 +35,12 @@ class ControllerFileError(ValueError):
     """A controller folder that cannot be loaded (names the file and the reason)."""
 
 
-def _ctxnet_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("ctxnet")
-    except Exception:  # pragma: no cover - not installed as a distribution
-        return "unknown"
-
-
 def describe(controller) -> dict:
     """The JSON document of a controller."""
     rec = controller.recognizer
     cal = controller.calibration
     return {
-        "format": FORMAT, "version": VERSION, "ctxnet_version": _ctxnet_version(),
+        "format": FORMAT, "version": VERSION, "ctxnet_version": __version__,
         "recognizer": f"{type(rec).__module__}.{type(rec).__qualname__}",
         "settings": controller.settings(),
         "detector": controller.detector_config.to_dict(),
