@@ -114,10 +114,9 @@ def run_setting(setting, args, cache: Path) -> tuple[pd.DataFrame, float]:
                          OmegaConf.to_container(cfg.encoder, resolve=True),
                          OmegaConf.to_container(cfg.trainer, resolve=True)])
     windows = instantiate(cfg.data, subjects=cfg.subjects).windows()
-    subjects = [s for s in windows.subjects if not args.subjects or s in args.subjects]
     extractors = {name: feature_config(name) for name in args.feature_sets}
     frames = []
-    for subject in subjects:
+    for subject in windows.subjects:
         part = windows.for_subject(subject)
         n_folds = len(outer_folds(part.y, protocol, part.repetition))
         folds = list(range(min(n_folds, args.folds or n_folds)))
@@ -207,6 +206,8 @@ def main() -> None:
     args.classifiers = args.classifiers.split(",")
     args.subjects = [s for s in args.subjects.split(",") if s]
     args.override = [f"model@networks.ctxnet={args.model}", *args.override]
+    if args.subjects:  # after the setting's own list (synthetic: A1, A9), so any subject works
+        args.override.append(f"subjects=[{','.join(args.subjects)}]")
     unknown = set(args.settings.split(",")) - set(SETTINGS)
     if unknown:
         parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")

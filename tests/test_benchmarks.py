@@ -21,3 +21,15 @@ def test_a_missing_dataset_is_one_line_and_status_2(command):
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert "Traceback" not in proc.stderr
     assert proc.stderr.startswith("error: dataset 'contraction_intensity': data.root ")
+
+
+def test_ctxnet_benchmark_subjects_replace_the_settings_list_and_unknown_ones_are_named():
+    """``--subjects A22`` on the synthetic setting (A1, A9) names the unknown subject; it was
+    once filtered against A1, A9 and failed with pandas' "No objects to concatenate"."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "benchmarks.ctxnet", "--settings", "synthetic", "--subjects",
+         "A22", "--skip-timing", "--cache", "/tmp/ctxnet-no-cache"],
+        cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert proc.stderr.startswith("error: dataset 'synthetic': unknown subject 'A22'")
+    assert "'A2'" in proc.stderr  # a development subject outside the setting's A1, A9 is offered
