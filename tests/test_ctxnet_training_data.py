@@ -194,3 +194,17 @@ def test_the_dense_model_option_builds_ctxnet_on_raw_windows():
     clf = CtxNetClassifier(**network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
     assert clf.dense_step == 100 and clf.uses_positions and clf.input_kind == "windows"
     assert [name for name, _ in clf.features.transformer_list] == ["dwt", "td"]
+
+
+def test_the_ensemble_model_option_is_ctxnet_dense_with_fixed_schedule_members():
+    from hydra import compose, initialize_config_dir
+
+    from ctxnet.jobs import network_params
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        dense = compose("evaluate", ["model@networks.ctxnet=ctxnet_dense"]).networks.ctxnet
+        cfg = compose("evaluate", ["model@networks.ctxnet=ctxnet_ensemble"])
+    clf = CtxNetClassifier(**network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
+    assert clf.final_epochs == "selected" and clf.n_members == 3 and clf.dense_step == 100
+    differing = {k for k in dense if dense[k] != cfg.networks.ctxnet[k]}
+    assert differing == {"final_epochs", "n_members"}
