@@ -1,0 +1,13 @@
+# ctxnet_dense with the two levers that moved the development subjects in session 7 (README,
+# "CtxNet against the best scikit-learn recognizer"): the final networks train on all
+# training windows for the median best epoch of the OCtx selection trainings (fixed cosine
+# schedule, no early-stopping split), and three of them are averaged with the selection
+# networks. Cheaper per cell than ctxnet_dense (no patience epochs), but not yet measured
+# over every outer fold, so the benchmark's default is still ctxnet_dense.
+#   python train.py model=ctxnet_ensemble data=contraction_intensity 'data.classes=[2,3,4,5,6,7]'
+#   python evaluate.py model@networks.ctxnet=ctxnet_ensemble 'classifiers=[svl,ctxnet]' ...
+defaults:
+  - ctxnet_dense
+  - _self_
+final_epochs: selected
+n_members: 3
