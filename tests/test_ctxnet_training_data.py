@@ -184,27 +184,27 @@ def test_a_two_trial_optuna_sweep_runs(tmp_path):
     assert "best_value" in result and (tmp_path / "1" / "metrics.csv").exists()
 
 
-def test_the_dense_model_option_builds_ctxnet_on_raw_windows():
+def composed_ctxnet(option: str):
+    """``evaluate.py``'s CtxNet node for ``model@networks.ctxnet=option`` and its classifier."""
     from hydra import compose, initialize_config_dir
 
     from ctxnet.jobs import network_params
 
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("evaluate", ["model@networks.ctxnet=ctxnet_dense"])
+        cfg = compose("evaluate", [f"model@networks.ctxnet={option}"])
     clf = CtxNetClassifier(**network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
+    return cfg.networks.ctxnet, clf
+
+
+def test_the_dense_model_option_builds_ctxnet_on_raw_windows():
+    _, clf = composed_ctxnet("ctxnet_dense")
     assert clf.dense_step == 100 and clf.uses_positions and clf.input_kind == "windows"
     assert [name for name, _ in clf.features.transformer_list] == ["dwt", "td"]
 
 
 def test_the_ensemble_model_option_is_ctxnet_dense_with_fixed_schedule_members():
-    from hydra import compose, initialize_config_dir
-
-    from ctxnet.jobs import network_params
-
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        dense = compose("evaluate", ["model@networks.ctxnet=ctxnet_dense"]).networks.ctxnet
-        cfg = compose("evaluate", ["model@networks.ctxnet=ctxnet_ensemble"])
-    clf = CtxNetClassifier(**network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
+    dense, _ = composed_ctxnet("ctxnet_dense")
+    node, clf = composed_ctxnet("ctxnet_ensemble")
     assert clf.final_epochs == "selected" and clf.n_members == 3 and clf.dense_step == 100
-    differing = {k for k in dense if dense[k] != cfg.networks.ctxnet[k]}
+    differing = {k for k in dense if dense[k] != node[k]}
     assert differing == {"final_epochs", "n_members"}
