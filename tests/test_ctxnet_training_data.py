@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 
+import lightning as L
 import numpy as np
 import pytest
 import torch
@@ -21,7 +22,8 @@ from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.models import CtxNetClassifier
 from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.expansion import TrainingSet
-from ctxnet.models.training import cuda_determinism
+from ctxnet.models.network import build_network
+from ctxnet.models.training import TrainSettings, cuda_determinism, train_network
 from ctxnet.protocol import fit_params
 from tests.conftest import CONF, REPO
 
@@ -112,6 +114,50 @@ def test_augmentation_is_off_at_prediction(subject, monkeypatch, tmp_path):
     assert calls == [] and np.array_equal(first, clf.box_proba(subject.X))
     reloaded = CtxNetClassifier.load(clf.save(tmp_path / "m.ckpt"))
     assert np.array_equal(reloaded.box_proba(subject.X), first) and calls == []
+
+
+def test_training_batches_are_those_of_a_shuffled_dataloader():
+    X, y = np.arange(90 * 3, dtype=np.float32).reshape(90, 3), np.arange(90) % 3
+    module = WindowDataModule(X, y, 0.2, batch_size=16, seed=4)
+    train = torch.utils.data.TensorDataset(torch.from_numpy(module.train_X),
+                                           torch.from_numpy(module.train_y))
+    reference = torch.utils.data.DataLoader(train, batch_size=16, shuffle=True, drop_last=True,
+                                            generator=torch.Generator().manual_seed(4))
+    ours = module.train_dataloader()
+    for _ in range(2):  # two epochs: the generator's state carries over the same way
+        pairs = list(zip(ours, reference, strict=True))
+        assert len(pairs) == len(module.train_y) // 16
+        assert all(torch.equal(a[0], b[0]) and torch.equal(a[1], b[1]) for a, b in pairs)
+
+
+class BatchLosses(L.Callback):
+    """Each training batch's loss and size, by epoch."""
+
+    def __init__(self):
+        self.epochs: list[list[tuple[float, int]]] = []
+
+    def on_train_epoch_start(self, trainer, pl_module):
+        self.epochs.append([])
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        self.epochs[-1].append((float(outputs["loss"]), len(batch[1])))
+
+
+def test_epoch_metrics_are_batch_weighted_means_logged_once_per_epoch():
+    rng = np.random.default_rng(0)
+    y = np.arange(100) % 4
+    X = rng.normal(size=(100, 6)) + y[:, None]
+    masks = torch.tensor([[1, 1, 1, 1], [1, 1, 0, 0]], dtype=torch.bool)
+    network = build_network("mlp", {"hidden": [8]}, (6,), "per_box", masks)
+    recorder = BatchLosses()
+    settings = TrainSettings(max_epochs=3, batch_size=16, patience=None,
+                             callbacks=[lambda: recorder])
+    result = train_network(network, X, y, torch.ones(2), True, settings)
+    assert len(result.history) == len(recorder.epochs) == 3
+    for row, batches in zip(result.history, recorder.epochs, strict=True):
+        expected = sum(loss * n for loss, n in batches) / sum(n for _, n in batches)
+        assert row["train_loss"] == pytest.approx(expected, rel=1e-5)
+        assert {"train_acc", "val_loss", "val_acc"} <= set(row) and 0 <= row["val_acc"] <= 1
 
 
 def test_fixed_schedule_final_training_is_reproducible(subject):

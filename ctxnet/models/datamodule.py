@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import lightning as L
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, TensorDataset
+from torch.utils.data import BatchSampler, DataLoader, RandomSampler, TensorDataset
 
 from ctxnet.data import stratified_split
 
@@ -132,8 +132,12 @@ class WindowDataModule(L.LightningDataModule):
         n = len(self.train_y)
         generator = torch.Generator().manual_seed(self.seed)
         # BatchNorm cannot train on a last batch of one object: drop the ragged tail.
-        return DataLoader(self._dataset(self.train_X, self.train_y), batch_size=self.batch_size,
-                          shuffle=True, generator=generator, drop_last=n > self.batch_size)
+        batches = BatchSampler(RandomSampler(range(n), generator=generator), self.batch_size,
+                               drop_last=n > self.batch_size)
+        # A whole batch per index list (one tensor gather, no per-object collate), in the
+        # order DataLoader(shuffle=True, generator=generator) draws: the same batches.
+        return DataLoader(self._dataset(self.train_X, self.train_y), batch_size=None,
+                          sampler=batches, generator=generator)
 
     def val_dataloader(self) -> DataLoader | list:
         if not len(self.val_index):

@@ -9,6 +9,29 @@ from ctxnet.models.heads import joint_loss
 from ctxnet.models.network import CtxNetwork
 
 
+class EpochMeans:
+    """Batch-size-weighted epoch means of the loss and accuracy, as Lightning reduces them.
+
+    The same float32 arithmetic as ``self.log(..., on_epoch=True, batch_size=n)`` (sum of
+    ``value * n``, divided by the summed ``n``), so logging once per epoch instead of once
+    per batch changes no logged value and hence no early-stopping decision.
+    """
+
+    def __init__(self):
+        self.sums: dict[str, torch.Tensor] = {}
+        self.count = 0
+
+    def add(self, loss: torch.Tensor, acc: torch.Tensor, batch_size: int) -> None:
+        for name, value in (("loss", loss), ("acc", acc)):
+            weighted = value.float() * batch_size  # 0.0 + x is x: no zero start needed
+            self.sums[name] = self.sums[name] + weighted if name in self.sums else weighted
+        self.count += batch_size
+
+    def means(self) -> dict[str, torch.Tensor]:
+        count = torch.tensor(max(self.count, 1))
+        return {name: total / count for name, total in self.sums.items()}
+
+
 class CtxNetModule(L.LightningModule):
     """Trains a :class:`CtxNetwork` with the joint loss of :func:`ctxnet.models.heads.joint_loss`.
 
@@ -45,6 +68,7 @@ class CtxNetModule(L.LightningModule):
         self.optimizer, self.scheduler = optimizer, scheduler
         self.register_buffer("box_weights", torch.as_tensor(box_weights, dtype=torch.float32))
         self.save_hyperparameters(ignore=["network", "box_weights", "optimizer", "scheduler"])
+        self._sums = {"train": EpochMeans(), "val": EpochMeans()}
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.network(x)
@@ -66,17 +90,34 @@ class CtxNetModule(L.LightningModule):
         eligible = masks[:, y].T
         correct = (masked.argmax(dim=-1) == y[:, None]) & eligible
         acc = correct.sum() / eligible.sum().clamp_min(1)
-        self.log(f"{stage}_loss", loss, on_step=False, on_epoch=True, prog_bar=True,
-                 batch_size=len(y))
-        self.log(f"{stage}_acc", acc, on_step=False, on_epoch=True, prog_bar=stage == "val",
-                 batch_size=len(y))
+        self._sums[stage].add(loss.detach(), acc.detach(), len(y))
         return loss
+
+    def on_train_epoch_start(self):
+        self._sums["train"] = EpochMeans()
+
+    def on_validation_epoch_start(self):
+        self._sums["val"] = EpochMeans()
 
     def training_step(self, batch, batch_idx):
         return self._step(batch, "train")
 
+    def on_train_batch_end(self, outputs, batch, batch_idx):
+        # Logged at the last batch, not in on_train_epoch_end: History runs before that hook.
+        if batch_idx + 1 == self.trainer.num_training_batches:
+            self._log_epoch("train")
+
     def validation_step(self, batch, batch_idx):
         self._step(batch, "val")
+
+    def on_validation_epoch_end(self):
+        self._log_epoch("val")
+
+    def _log_epoch(self, stage: str) -> None:
+        # One self.log per metric and epoch: per batch it cost a third of a training's time.
+        for name, value in self._sums[stage].means().items():
+            self.log(f"{stage}_{name}", value, on_step=False, on_epoch=True,
+                     prog_bar=stage == "val" or name == "loss", batch_size=1)
 
     def configure_optimizers(self):
         hp = self.hparams
