@@ -130,6 +130,8 @@ def test_n_jobs_does_not_change_results(tmp_path):
     (["protocol.n_folds=30"], "fewer windows than the 30 folds"),
     (["classifiers=nb"], "classifiers='nb' must be a list of names, e.g. classifiers=[nb]"),
     (["methods=[]"], "methods=[] selects nothing: name at least one"),
+    (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_inputs", "methods=[plain,octx]"],
+     "networks.ctxnet.features: candidate feature sets ['dwt_td', 'td'] are chosen by OCtx"),
 ])
 def test_clear_errors(tmp_path, overrides, message):
     proc = evaluate(*SMALL, *overrides, f"out_dir={tmp_path / 'out'}", check=False)

@@ -9,6 +9,7 @@ from omegaconf import OmegaConf
 from ctxnet.boxes import BoxStructure
 from ctxnet.jobs.factory import (
     RecognizerFactory,
+    check_network_methods,
     network_params,
     protocol_config,
     recorded_settings,
@@ -46,8 +47,10 @@ def run_evaluation(cfg) -> pd.DataFrame:
     settings = recorded_settings(cfg, ("data", "structure", "features"))
     networks = {name: node for name, node in (cfg.get("networks") or {}).items()
                 if name in classifiers}
-    factory = RecognizerFactory({name: network_params(node, cfg.encoder, cfg.trainer)
-                                 for name, node in networks.items()})
+    params = {name: network_params(node, cfg.encoder, cfg.trainer)
+              for name, node in networks.items()}
+    check_network_methods(params, methods)
+    factory = RecognizerFactory(params)
     if networks:
         settings["networks"] = {
             name: OmegaConf.to_container(OmegaConf.create(

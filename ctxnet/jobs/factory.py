@@ -79,6 +79,22 @@ class RecognizerFactory:
         return sklearn_recognizer(classifier, method, structure, cfg, rctx_binding)
 
 
+def check_network_methods(networks: dict[str, dict], methods) -> None:
+    """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx.
+
+    ``networks``: each network's CtxNetClassifier parameters by name; checked before any
+    data is read, since only OCtx's inner validation can choose among the candidates.
+    """
+    from collections.abc import Mapping
+
+    others = [m for m in methods if m != "octx"]
+    for name, params in networks.items():
+        if isinstance(params.get("features"), Mapping) and others:
+            raise ValueError(f"networks.{name}.features: candidate feature sets "
+                             f"{list(params['features'])} are chosen by OCtx's inner "
+                             f"validation; use method(s) octx only, not {others}")
+
+
 def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None) -> dict:
     """CtxNetClassifier parameters from the Hydra groups ``model``, ``encoder``, ``trainer``.
 
@@ -124,9 +140,12 @@ def _plain(node) -> dict:
 
 
 def _instantiated(value):
-    """A ``_target_`` node (or a list of them) as the object Hydra builds from it."""
+    """A ``_target_`` node (or a list, or a name -> node mapping, of them) as Hydra builds it."""
     if isinstance(value, list):
         return [_instantiated(v) for v in value] or None
+    if (isinstance(value, dict) and value and "_target_" not in value
+            and all(isinstance(v, dict) and "_target_" in v for v in value.values())):
+        return {name: _instantiated(v) for name, v in value.items()}  # e.g. feature candidates
     if isinstance(value, dict) and "_target_" in value:
         from hydra.utils import instantiate
 

@@ -23,6 +23,7 @@ from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import SequenceDraws, movement_sequences
 from ctxnet.data import atomic_path, atomic_write, stratified_split
 from ctxnet.jobs.factory import (
+    check_network_methods,
     ctxnet_recognizer,
     network_params,
     protocol_config,
@@ -265,6 +266,8 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     spec = model_spec(cfg, model_choice)
     if spec.network is not None:
         from ctxnet.models import CtxNetClassifier
+
+        check_network_methods({"model": spec.network}, [cfg.method])
 
         settings = CtxNetClassifier(structure=BoxStructure.from_dict(cfg.structure),
                                     **spec.network).check_settings()

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.utils.validation import check_array, validate_data
 
 from ctxnet.data import SignalAugment, dense_windows
 
@@ -38,6 +39,30 @@ def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAug
         raise ValueError("dense_step and augment work on raw windows: give CtxNet its "
                          "features (features=DWTFeatures(), ...) or use a window encoder")
     return augment
+
+
+def check_objects(estimator, X, reset: bool = False) -> np.ndarray:
+    """``X`` as objects of ``estimator.input_kind``, validated as scikit-learn does.
+
+    Features: float32 via ``validate_data``; windows: ``(n, T, C)``, in double precision
+    when the estimator computes features itself (as outside). Sparse, complex, NaN/inf and
+    wrongly shaped input are refused with a clear message; after fitting (``reset=False``)
+    objects must have the shape seen in ``fit``.
+    """
+    minimum = 1 if reset else 0
+    if estimator.input_kind == "features":
+        return validate_data(estimator, X, reset=reset, dtype=np.float32,
+                             ensure_min_samples=minimum)
+    dtype = np.float32 if estimator.features is None else np.float64
+    X = check_array(X, dtype=dtype, allow_nd=True, ensure_min_samples=minimum)
+    if X.ndim != 3:
+        raise ValueError(f"encoder {estimator.encoder_name!r} takes (n, T, C) windows, got X "
+                         f"of shape {X.shape}")
+    if not reset and tuple(X.shape[1:]) != estimator.window_shape_:
+        raise ValueError(f"X has windows of shape {X.shape[1:]}, but "
+                         f"{type(estimator).__name__} was fitted on windows of shape "
+                         f"{estimator.window_shape_}")
+    return X
 
 
 def network_objects(features, X) -> np.ndarray:

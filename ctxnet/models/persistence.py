@@ -81,7 +81,10 @@ def save_classifier(clf, path) -> Path:
     params["encoder"] = encoder_to_dict(clf.encoder, clf.encoder_params)
     params["encoder_params"] = None
     params["optimizer"] = params["scheduler"] = params["callbacks"] = None
-    params["features"] = features_to_spec(clf.features)
+    # Candidate feature sets: the chosen one is what the network takes (and what loads).
+    chosen = getattr(clf, "input_choice_", None)
+    params["features"] = features_to_spec(clf.features if chosen is None
+                                          else clf.features[chosen.name])
     if isinstance(params["augment"], SignalAugment):
         params["augment"] = asdict(params["augment"])
     if isinstance(params["binding"], tuple):

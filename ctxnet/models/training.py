@@ -33,6 +33,19 @@ from ctxnet.models.network import CtxNetwork
 _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
 
 
+def rng_states() -> tuple:
+    """Python's, NumPy's legacy global and torch's random states (see :func:`set_rng_states`)."""
+    return (random.getstate(), np.random.get_state(),  # noqa: NPY002
+            torch.random.get_rng_state())
+
+
+def set_rng_states(states: tuple) -> None:
+    """Put back the random states :func:`rng_states` returned."""
+    random.setstate(states[0])
+    np.random.set_state(states[1])  # noqa: NPY002
+    torch.random.set_rng_state(states[2])
+
+
 @contextmanager
 def reproducible(seed: int, quiet: bool = True):
     """Seed Python, NumPy and torch, use deterministic algorithms, then restore it all.
@@ -40,9 +53,7 @@ def reproducible(seed: int, quiet: bool = True):
     The caller's random states, the deterministic-algorithms flag and (with ``quiet``) the
     Lightning log levels are put back on exit, so fitting has no global side effect.
     """
-    # seed_everything seeds NumPy's legacy global generator: save and restore exactly that.
-    states = (random.getstate(), np.random.get_state(),  # noqa: NPY002
-              torch.random.get_rng_state())
+    states = rng_states()  # seed_everything seeds NumPy's legacy global generator: that one
     deterministic = torch.are_deterministic_algorithms_enabled()
     env_seed = os.environ.get("PL_GLOBAL_SEED")
     levels = {name: logging.getLogger(name).level for name in _LIGHTNING_LOGGERS}
@@ -60,9 +71,7 @@ def reproducible(seed: int, quiet: bool = True):
             L.seed_everything(seed, workers=True, verbose=False)
             yield
     finally:
-        random.setstate(states[0])
-        np.random.set_state(states[1])  # noqa: NPY002
-        torch.random.set_rng_state(states[2])
+        set_rng_states(states)
         torch.use_deterministic_algorithms(deterministic)
         if env_seed is None:
             os.environ.pop("PL_GLOBAL_SEED", None)

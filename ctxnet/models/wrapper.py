@@ -17,19 +17,19 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import (
-    check_array,
-    check_consistent_length,
-    check_is_fitted,
-    column_or_1d,
-    validate_data,
-)
+from sklearn.utils.validation import check_consistent_length, check_is_fitted, column_or_1d
 
 from ctxnet.models.encoders import encoder_name, encoder_spec
-from ctxnet.models.expansion import TrainingSet, check_expansion, network_objects
+from ctxnet.models.expansion import (
+    TrainingSet,
+    check_expansion,
+    check_objects,
+    network_objects,
+)
 from ctxnet.models.heads import box_masks
+from ctxnet.models.inputs import check_candidates, choose_inputs
 from ctxnet.models.network import Ensemble, batched_logits, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.persistence import (
@@ -88,10 +88,12 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
     noise, gain : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
-    features : scikit-learn transformer of windows or None
+    features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
-        ``(n, T, C)``, which is what dense windows and signal augmentation need.
+        ``(n, T, C)``, which is what dense windows and signal augmentation need. A mapping
+        ``{name: extractor}`` gives candidates that OCtx's inner validation chooses among
+        (``binding="optimised"`` only; :mod:`ctxnet.models.inputs`).
     dense_step : int or None
         Training on dense windows (:func:`ctxnet.data.dense_windows`): a window starting
         every ``dense_step`` samples inside runs of touching training windows of one
@@ -146,6 +148,8 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     final_epochs_ : int or None
         Epochs of the fixed-schedule final training (``None``: early stopping).
     features_ : fitted feature extractor or None
+    input_choice_ : InputChoice or None
+        With candidate ``features``: the chosen name and every candidate's inner SqCov.
     state_ : list of open boxes (the state machine), initial box first
     """
 
@@ -216,26 +220,6 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         return encoder_name(self.encoder)
 
     # -- fitting ---------------------------------------------------------------------------
-    def _check_X(self, X, reset: bool = False) -> np.ndarray:
-        """``X`` as float32 objects of the encoder's input kind, validated as scikit-learn does.
-
-        Sparse, complex, NaN/inf and wrongly shaped input are refused with a clear message;
-        after fitting, objects must have the shape seen in ``fit``.
-        """
-        if self.input_kind == "features":
-            return validate_data(self, X, reset=reset, dtype=np.float32,
-                                 ensure_min_samples=1 if reset else 0)
-        # Features computed inside take the windows in double precision, as outside.
-        dtype = np.float32 if self.features is None else np.float64
-        X = check_array(X, dtype=dtype, allow_nd=True, ensure_min_samples=1 if reset else 0)
-        if X.ndim != 3:
-            raise ValueError(f"encoder {self.encoder_name!r} takes (n, T, C) windows, got X of "
-                             f"shape {X.shape}")
-        if not reset and tuple(X.shape[1:]) != self.window_shape_:
-            raise ValueError(f"X has windows of shape {X.shape[1:]}, but {type(self).__name__} "
-                             f"was fitted on windows of shape {self.window_shape_}")
-        return X
-
     def check_settings(self) -> TrainSettings:
         """The training settings, validated (raises ValueError naming the bad one)."""
         return self._settings(self.random_state if isinstance(self.random_state, int) else 0)
@@ -281,7 +265,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         :meth:`ctxnet.data.Windows.positions`) is needed with ``dense_step``.
         """
         augment = check_expansion(self.dense_step, self.augment, self.n_copies, self.input_kind)
-        X = self._check_X(X, reset=True)
+        X = check_objects(self, X, reset=True)
         y = column_or_1d(y, warn=True)
         check_classification_targets(y)
         check_consistent_length(X, y)
@@ -290,16 +274,8 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                              f"structure's classes), got {np.unique(y)[:5].tolist()}")
         y = y.astype(np.int64)
         groups = None if groups is None else column_or_1d(groups)
-        features = None
-        if self.features is not None:
-            from sklearn.base import clone
-
-            features = clone(self.features).fit(X)
-        self._data = TrainingSet(X, y, groups, positions, features, self.dense_step, augment,
-                                 int(self.n_copies))
-        self.features_ = features
-        self.stage_histories_ = {}
         self._check_binding_mode()  # before the structure, which "plain" may lack
+        candidates = check_candidates(self.features, self.binding)
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:
@@ -308,9 +284,14 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.structure_, self.classes_ = structure, np.arange(n_classes)
         self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
-        self._selection_networks, self._selection_epochs = [], []
+        inputs, self.input_choice_ = (X, y, groups, positions, augment), None
         with reproducible(seed):  # Lightning's banners quiet: verbose prints our lines
-            self._bind(structure, self._resolve_binding(structure, X, y, groups=groups))
+            if candidates is None:
+                self._prepare(inputs, self.features)
+                binding = self._resolve_binding(structure, X, y, groups=groups)
+            else:
+                binding = self._choose_inputs(candidates, structure, inputs, seed)
+            self._bind(structure, binding)
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
@@ -321,6 +302,27 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
+
+    def _prepare(self, inputs, extractor) -> None:
+        """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given)."""
+        X, y, groups, positions, augment = inputs
+        self.features_ = None if extractor is None else clone(extractor).fit(X)
+        self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
+                                 augment, int(self.n_copies))
+        self._selection_networks, self._selection_epochs = [], []
+        self.stage_histories_ = {}
+
+    def _choose_inputs(self, candidates, structure, inputs, seed):
+        """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
+        def select(extractor):
+            self._prepare(inputs, extractor)
+            binding = self._resolve_binding(structure, *inputs[:2], groups=inputs[2])
+            return self.choice_.score, (binding, dict(vars(self)))
+
+        choice, (binding, state) = choose_inputs(candidates, select, seed)
+        vars(self).update(state)  # the winner's data, selection networks and choice
+        self.input_choice_ = choice
+        return binding
 
     def _inner_folds(self) -> int:
         """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
@@ -381,7 +383,8 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     def box_logits(self, X) -> torch.Tensor:
         """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
         check_is_fitted(self, "network_")
-        return batched_logits(self.network_, network_objects(self.features_, self._check_X(X)))
+        objects = network_objects(self.features_, check_objects(self, X))
+        return batched_logits(self.network_, objects)
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
         """Every box's prediction for every object (argmax of its masked logits, one pass)."""

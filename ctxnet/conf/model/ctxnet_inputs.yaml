@@ -1,0 +1,14 @@
+# ctxnet_ensemble with CtxNet's input feature set chosen in every fit by OCtx's inner
+# validation (ctxnet.models.inputs): the DWT + time-domain set side by side, or the
+# time-domain set alone, whichever gives the higher mean inner SqCov of its best binding
+# (ties: the first). Twice the selection trainings of ctxnet_ensemble; OCtx only
+# (evaluate.py methods=[octx]; train.py method=octx).
+#   python evaluate.py model@networks.ctxnet=ctxnet_inputs 'classifiers=[ctxnet]' 'methods=[octx]' ...
+defaults:
+  - ctxnet
+  - /features@features.dwt_td: dwt_td
+  - /features@features.td: td
+  - _self_
+dense_step: 100          # as conf/model/ctxnet_dense.yaml
+final_epochs: selected   # as conf/model/ctxnet_ensemble.yaml
+n_members: 3

@@ -1,0 +1,81 @@
+"""CtxNet's input feature set chosen by inner validation, as OCtx chooses the binding.
+
+``CtxNetClassifier(features={"dwt_td": ..., "td": ...}, binding="optimised")`` runs OCtx's
+selection (the selection trainings on the inner folds, then the binding search) once per
+candidate feature set, each from the same random state, and keeps the candidate whose best
+binding has the highest mean inner SqCov (ties: the first listed). The final networks are
+trained on that set only, exactly as if it had been the only one given (the random state
+after its selection is restored). Only the training part is split: no test object takes
+part. Cost: the selection trainings times the number of candidates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import lightning as L
+
+from ctxnet.models.training import rng_states, set_rng_states
+
+
+@dataclass
+class InputChoice:
+    """The chosen feature set and every candidate's inner-validation SqCov.
+
+    Attributes
+    ----------
+    name : str
+    scores : dict of str to float
+        Mean inner SqCov of each candidate's best binding, in the order given.
+    """
+
+    name: str
+    scores: dict[str, float]
+
+
+def feature_candidates(features) -> dict | None:
+    """The candidate extractors by name, or ``None`` for one extractor (or none)."""
+    if not isinstance(features, Mapping):
+        return None
+    if not features:
+        raise ValueError("features: an empty mapping; give one extractor, or a mapping of "
+                         "names to extractors for OCtx to choose from")
+    missing = [name for name, extractor in features.items() if extractor is None]
+    if missing:
+        raise ValueError(f"features: candidate(s) {missing} are null; every candidate must "
+                         "be a feature extractor")
+    return dict(features)
+
+
+def check_candidates(features, binding) -> dict | None:
+    """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them."""
+    candidates = feature_candidates(features)
+    if candidates is not None and binding != "optimised":
+        raise ValueError(f"features: candidates {list(candidates)} are chosen by OCtx's inner "
+                         f"validation, which needs binding='optimised' (got {binding!r}); "
+                         "give one extractor for the other modes")
+    return candidates
+
+
+def choose_inputs(candidates: dict, select: Callable, seed: int):
+    """Run ``select(extractor) -> (score, state)`` for every candidate; keep the best.
+
+    Each candidate starts from the random state ``seed`` gives; the winner's random state
+    after its selection is restored, so what follows (the final training) runs as it
+    would have with that candidate alone.
+
+    Returns
+    -------
+    (InputChoice, state)
+        ``state`` is the winner's (what ``select`` returned beside its score).
+    """
+    scores, states = {}, {}
+    for name, extractor in candidates.items():
+        L.seed_everything(seed, workers=True, verbose=False)  # as reproducible(seed) does
+        score, state = select(extractor)
+        scores[name], states[name] = float(score), (state, rng_states())
+    best = max(scores, key=lambda name: (scores[name], -list(scores).index(name)))
+    state, rng = states[best]
+    set_rng_states(rng)
+    return InputChoice(best, scores), state

@@ -1,0 +1,63 @@
+"""CtxNet's input feature set chosen by OCtx's inner validation (ctxnet.models.inputs)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.models import CtxNetClassifier
+from tests.test_ctxnet_training_data import composed_ctxnet, tiny
+
+
+@pytest.fixture(scope="module")
+def windows():
+    w = SyntheticEMG(n_subjects=1, n_trials=2, trial_seconds=2, seed=3).windows()
+    return w.subset(w.y < 6)
+
+
+def same_weights(a: CtxNetClassifier, b: CtxNetClassifier) -> bool:
+    first, second = a.network_.state_dict(), b.network_.state_dict()
+    return first.keys() == second.keys() and all(torch.equal(first[k], second[k]) for k in first)
+
+
+def test_the_candidate_with_the_best_inner_sqcov_wins_and_fits_as_if_alone(windows, tmp_path):
+    alone = {name: tiny(features=extractor).fit(windows.X, windows.y)
+             for name, extractor in (("dwt", DWTFeatures()), ("td", TimeDomainFeatures()))}
+    both = tiny(features={"dwt": DWTFeatures(), "td": TimeDomainFeatures()})
+    both.fit(windows.X, windows.y)
+    scores = {name: clf.choice_.score for name, clf in alone.items()}
+    winner = max(scores, key=lambda name: (scores[name], name == "dwt"))  # ties: the first
+    assert both.input_choice_.scores == scores and both.input_choice_.name == winner
+    assert type(both.features_) is type(alone[winner].features_)
+    assert both.binding_ == alone[winner].binding_ and same_weights(both, alone[winner])
+    reloaded = CtxNetClassifier.load(both.save(tmp_path / "inputs.ckpt"))
+    assert type(reloaded.features) is type(alone[winner].features)  # the chosen set loads
+    assert np.array_equal(reloaded.box_proba(windows.X), both.box_proba(windows.X))
+
+
+def test_one_candidate_is_the_same_fit_as_the_extractor_itself(windows):
+    one = tiny(features={"td": TimeDomainFeatures()}).fit(windows.X, windows.y)
+    plain = tiny(features=TimeDomainFeatures()).fit(windows.X, windows.y)
+    assert same_weights(one, plain) and one.input_choice_.name == "td"
+    assert plain.input_choice_ is None
+
+
+@pytest.mark.parametrize(("params", "message"), [
+    ({"binding": "random", "features": {"td": TimeDomainFeatures()}}, "binding='optimised'"),
+    ({"features": {}}, "empty mapping"),
+    ({"features": {"td": None}}, r"\['td'\] are null"),
+])
+def test_bad_candidates_are_refused_before_training(windows, params, message):
+    with pytest.raises(ValueError, match=message):
+        tiny(**params).fit(windows.X, windows.y)
+
+
+def test_the_inputs_model_option_offers_two_candidate_sets():
+    node, clf = composed_ctxnet("ctxnet_inputs")
+    assert list(clf.features) == ["dwt_td", "td"] and clf.input_kind == "windows"
+    assert type(clf.features["td"]) is TimeDomainFeatures
+    ensemble, _ = composed_ctxnet("ctxnet_ensemble")
+    assert {k for k in node if node[k] != ensemble[k]} == {"features"}
