@@ -17,13 +17,13 @@ template: |-
   correction=holm alpha=0.05  the statistics
   report_only=true            tables from out_dir's cells, no fitting
   out_dir=...                 resumes there (run.json guards it against other settings)
-  networks.ctxnet.<key>=      CtxNet's settings (model@networks.ctxnet=ctxnet_dense)
+  networks.ctxnet.<key>=      CtxNet's settings (model@networks.ctxnet=ctxnet_ensemble)
 
   == Config groups it uses (group=option) ==
   data: authors_csv, contraction_intensity, folder, signalset3, synthetic, synthetic_signalset1, synthetic_signalset2, threedc
   structure: signalset1, signalset2, signalset3, twelve_class
   features: dwt, dwt_td, td
-  model@networks.ctxnet: ctxnet, ctxnet_dense, ctxnet_ensemble
+  model@networks.ctxnet: ctxnet, ctxnet_dense, ctxnet_ensemble, ctxnet_inputs
   encoder: cnn1d, mlp, tcn
   trainer: default, gpu
   protocol: default
