@@ -7,8 +7,9 @@ the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of 
 base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
 time-domain set, both side by side): the best (classifier, features) pair by its mean
 SqCov over the setting's cells. CtxNet runs with a shipped configuration: ``--model``
-(default ``ctxnet_dense``, ``conf/model/ctxnet_dense.yaml``: DWT + time-domain features
-computed by CtxNet, dense training windows), ``conf/encoder/mlp.yaml``,
+(default ``ctxnet_ensemble``, ``conf/model/ctxnet_ensemble.yaml``: DWT + time-domain
+features computed by CtxNet, dense training windows, three fixed-schedule final networks
+averaged with the selection networks), ``conf/encoder/mlp.yaml``,
 ``conf/trainer/default.yaml``; ``--override`` takes Hydra overrides of
 ``conf/evaluate.yaml``, e.g. ``networks.ctxnet.final_epochs=selected``. Goal: mean
 (1 - SqCov) of CtxNet <= 0.7 x that of the best baseline.
@@ -19,7 +20,7 @@ Part (a) times one MLP training on the first outer fold of contraction_intensity
 folds of every subject (the same for every model).
 
     python -m benchmarks.ctxnet [--settings ci-windows,...] [--folds N] [--n-jobs 2]
-    python -m benchmarks.ctxnet --model ctxnet    # CtxNet as conf/model/ctxnet.yaml
+    python -m benchmarks.ctxnet --model ctxnet_dense    # one network, early stopping
 """
 
 from __future__ import annotations
@@ -192,7 +193,7 @@ def main() -> None:
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
     parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
-    parser.add_argument("--model", default="ctxnet_dense",
+    parser.add_argument("--model", default="ctxnet_ensemble",
                         help="CtxNet's option of the model group (conf/model/)")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")
