@@ -8,7 +8,7 @@ import torch
 
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
-from ctxnet.models import CtxNetClassifier
+from ctxnet.models import CtxNetClassifier, wrapper
 from tests.test_ctxnet_training_data import composed_ctxnet, tiny
 
 
@@ -45,10 +45,31 @@ def test_one_candidate_is_the_same_fit_as_the_extractor_itself(windows):
     assert plain.input_choice_ is None
 
 
+def test_input_folds_compares_on_the_first_folds_and_the_winner_fits_as_if_alone(windows,
+                                                                              monkeypatch):
+    extractors = {"dwt": DWTFeatures(), "td": TimeDomainFeatures()}
+    stages, train = [], wrapper.train_network
+    monkeypatch.setattr(wrapper, "train_network",
+                        lambda *args, **kw: stages.append(args[6]) or train(*args, **kw))
+    cheap = tiny(features=dict(extractors), input_folds=1).fit(windows.X, windows.y)
+    assert stages == ["select0", "select0", "select1", "final"]  # 2 candidates x fold 0, then
+    scores = cheap.input_choice_.scores                           # the winner's fold 1
+    assert cheap.input_choice_.name == max(scores, key=lambda n: (scores[n], n == "dwt"))
+    alone = tiny(features=extractors[cheap.input_choice_.name]).fit(windows.X, windows.y)
+    assert cheap.binding_ == alone.binding_ and cheap.choice_.score == alone.choice_.score
+    assert same_weights(cheap, alone)
+    every = tiny(features=dict(extractors), input_folds=2).fit(windows.X, windows.y)
+    full = tiny(features=dict(extractors)).fit(windows.X, windows.y)
+    assert every.input_choice_ == full.input_choice_ and same_weights(every, full)
+
+
 @pytest.mark.parametrize(("params", "message"), [
     ({"binding": "random", "features": {"td": TimeDomainFeatures()}}, "binding='optimised'"),
     ({"features": {}}, "empty mapping"),
     ({"features": {"td": None}}, r"\['td'\] are null"),
+    ({"features": TimeDomainFeatures(), "input_folds": 1}, "set input_folds=null"),
+    ({"features": {"td": TimeDomainFeatures()}, "input_folds": 3}, "from 1 to OCtx's 2 "),
+    ({"features": {"td": TimeDomainFeatures()}, "input_folds": 0}, "not 0"),
 ])
 def test_bad_candidates_are_refused_before_training(windows, params, message):
     with pytest.raises(ValueError, match=message):

@@ -13,7 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sklearn.utils.validation import check_array, validate_data
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import (
+    check_array,
+    check_consistent_length,
+    column_or_1d,
+    validate_data,
+)
 
 from ctxnet.data import SignalAugment, dense_windows
 
@@ -63,6 +69,17 @@ def check_objects(estimator, X, reset: bool = False) -> np.ndarray:
                          f"{type(estimator).__name__} was fitted on windows of shape "
                          f"{estimator.window_shape_}")
     return X
+
+
+def check_labels(X, y) -> np.ndarray:
+    """``y`` as int64 class labels 0..C-1, one per object of ``X`` (scikit-learn's checks)."""
+    y = column_or_1d(y, warn=True)
+    check_classification_targets(y)
+    check_consistent_length(X, y)
+    if not np.issubdtype(y.dtype, np.number) or not np.array_equal(y, np.round(y)):
+        raise ValueError("CtxNetClassifier takes integer class labels 0..C-1 (the "
+                         f"structure's classes), got {np.unique(y)[:5].tolist()}")
+    return y.astype(np.int64)
 
 
 def network_objects(features, X) -> np.ndarray:

@@ -6,7 +6,9 @@ candidate feature set, each from the same random state, and keeps the candidate 
 binding has the highest mean inner SqCov (ties: the first listed). The final networks are
 trained on that set only, exactly as if it had been the only one given (the random state
 after its selection is restored). Only the training part is split: no test object takes
-part. Cost: the selection trainings times the number of candidates.
+part. Cost: the selection trainings times the number of candidates; with ``input_folds=k``
+the candidates are compared on the first k selection folds only and the winner then trains
+its other folds (its selection, and what follows, unchanged from a fit with it alone).
 """
 
 from __future__ import annotations
@@ -56,6 +58,20 @@ def check_candidates(features, binding) -> dict | None:
                          f"validation, which needs binding='optimised' (got {binding!r}); "
                          "give one extractor for the other modes")
     return candidates
+
+
+def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
+    """``input_folds`` checked: None, or 1..``n_select`` (the selection folds) with candidates."""
+    if input_folds is None:
+        return None
+    if candidates is None:
+        raise ValueError(f"input_folds={input_folds!r} compares candidate feature sets, but "
+                         "features is not a mapping of them: set input_folds=null")
+    if isinstance(input_folds, bool) or not isinstance(input_folds, int) or not (
+            1 <= input_folds <= n_select):
+        raise ValueError(f"input_folds must be null or an integer from 1 to OCtx's {n_select} "
+                         f"selection fold(s), not {input_folds!r}")
+    return int(input_folds)
 
 
 def choose_inputs(candidates: dict, select: Callable, seed: int):

@@ -53,7 +53,7 @@ def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int
 
 def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1,
                           val_fraction=0.2, n_repeats=20, random_state=0, max_exhaustive=5000,
-                          search_params=None, groups=None) -> BindingChoice:
+                          search_params=None, groups=None, n_folds=None) -> BindingChoice:
     """The binding maximising inner SqCov, scored through one shared head per inner fold.
 
     Parameters
@@ -69,6 +69,9 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
     n_repeats, random_state, max_exhaustive, search_params : as for the sklearn OCtx.
     groups : array-like or None
         The windows' repetitions: every split repetition-wise.
+    n_folds : int or None
+        Train and score the first ``n_folds`` inner folds only (None: all); the cheap
+        comparison of candidate inputs in :mod:`ctxnet.models.inputs`.
 
     Returns
     -------
@@ -78,7 +81,7 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
     class_sets = sorted(structure.class_sets())
     masks = box_masks(class_sets, structure.n_classes)
     lookups, y_val = [], []
-    splits = inner_splits(y, inner_folds, val_fraction, random_state, groups)
+    splits = inner_splits(y, inner_folds, val_fraction, random_state, groups)[:n_folds]
     for k, (train, val) in enumerate(splits):
         logits = torch.as_tensor(np.asarray(train_logits(train, val, k)))
         preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)

@@ -208,6 +208,20 @@ class TrainSettings:
                 raise ValueError(f"{group}.{name}={getattr(self, name)!r}: must be "
                                  f"{wanted[name]}")
 
+    @classmethod
+    def of(cls, estimator, seed: int) -> TrainSettings:
+        """The settings held by ``estimator``'s parameters of the same names, with ``seed``."""
+        if estimator.monitor not in MONITORS:
+            raise ValueError(f"monitor must be one of {sorted(MONITORS)}, not "
+                             f"{estimator.monitor!r}")
+        e = estimator
+        return cls(max_epochs=int(e.max_epochs), batch_size=int(e.batch_size), lr=float(e.lr),
+                   weight_decay=float(e.weight_decay), val_fraction=float(e.val_fraction),
+                   patience=e.patience, monitor=str(e.monitor), noise=float(e.noise),
+                   gain=float(e.gain), log_scale=bool(e.log_scale), optimizer=e.optimizer,
+                   scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
+                   trainer_params=dict(e.trainer_params or {}), log_dir=e.log_dir)
+
 
 @dataclass
 class TrainResult:

@@ -18,18 +18,18 @@ from pathlib import Path
 import numpy as np
 import torch
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
-from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_consistent_length, check_is_fitted, column_or_1d
+from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from ctxnet.models.encoders import encoder_name, encoder_spec
 from ctxnet.models.expansion import (
     TrainingSet,
     check_expansion,
+    check_labels,
     check_objects,
     network_objects,
 )
 from ctxnet.models.heads import box_masks
-from ctxnet.models.inputs import check_candidates, choose_inputs
+from ctxnet.models.inputs import check_candidates, check_input_folds, choose_inputs
 from ctxnet.models.network import Ensemble, batched_logits, box_weights, build_network, remask
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.persistence import (
@@ -38,7 +38,6 @@ from ctxnet.models.persistence import (
     save_classifier,
 )
 from ctxnet.models.training import (
-    MONITORS,
     TrainSettings,
     epochs_run,
     reproducible,
@@ -94,6 +93,10 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         ``(n, T, C)``, which is what dense windows and signal augmentation need. A mapping
         ``{name: extractor}`` gives candidates that OCtx's inner validation chooses among
         (``binding="optimised"`` only; :mod:`ctxnet.models.inputs`).
+    input_folds : int or None
+        With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
+        selection folds only (None: all); the winner then trains its other folds, so its
+        selection is the one it has alone (1 of 3: 4 selection trainings, not 6).
     dense_step : int or None
         Training on dense windows (:func:`ctxnet.data.dense_windows`): a window starting
         every ``dense_step`` samples inside runs of touching training windows of one
@@ -164,7 +167,8 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                  monitor=_DEFAULTS.monitor, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
                  features=None, dense_step=None, augment=None, n_copies=0,
-                 final_epochs=None, pretrained_encoder=None, inner_folds=None, n_repeats=20,
+                 input_folds=None, final_epochs=None, pretrained_encoder=None,
+                 inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
                  verbose=False, random_state=0):
@@ -191,6 +195,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.dense_step = dense_step
         self.augment = augment
         self.n_copies = n_copies
+        self.input_folds = input_folds
         self.final_epochs = final_epochs
         self.pretrained_encoder = pretrained_encoder
         self.inner_folds = inner_folds
@@ -225,15 +230,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         return self._settings(self.random_state if isinstance(self.random_state, int) else 0)
 
     def _settings(self, stage_seed: int) -> TrainSettings:
-        if self.monitor not in MONITORS:
-            raise ValueError(f"monitor must be one of {sorted(MONITORS)}, not {self.monitor!r}")
-        return TrainSettings(
-            max_epochs=int(self.max_epochs), batch_size=int(self.batch_size), lr=float(self.lr),
-            weight_decay=float(self.weight_decay), val_fraction=float(self.val_fraction),
-            patience=self.patience, monitor=str(self.monitor), noise=float(self.noise),
-            gain=float(self.gain), log_scale=bool(self.log_scale), optimizer=self.optimizer,
-            scheduler=self.scheduler, callbacks=self.callbacks, seed=stage_seed,
-            trainer_params=dict(self.trainer_params or {}), log_dir=self.log_dir)
+        return TrainSettings.of(self, stage_seed)
 
     def _train(self, masks, weights, per_box_mean, stage, seed, head=None, index=None,
                settings=None):
@@ -266,16 +263,11 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         """
         augment = check_expansion(self.dense_step, self.augment, self.n_copies, self.input_kind)
         X = check_objects(self, X, reset=True)
-        y = column_or_1d(y, warn=True)
-        check_classification_targets(y)
-        check_consistent_length(X, y)
-        if not np.issubdtype(y.dtype, np.number) or not np.array_equal(y, np.round(y)):
-            raise ValueError("CtxNetClassifier takes integer class labels 0..C-1 (the "
-                             f"structure's classes), got {np.unique(y)[:5].tolist()}")
-        y = y.astype(np.int64)
+        y = check_labels(X, y)
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
         candidates = check_candidates(self.features, self.binding)
+        input_folds = check_input_folds(self.input_folds, candidates, self._inner_folds())
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:
@@ -290,7 +282,7 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
                 self._prepare(inputs, self.features)
                 binding = self._resolve_binding(structure, X, y, groups=groups)
             else:
-                binding = self._choose_inputs(candidates, structure, inputs, seed)
+                binding = self._choose_inputs(candidates, structure, inputs, seed, input_folds)
             self._bind(structure, binding)
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))
@@ -312,30 +304,32 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_ = {}
 
-    def _choose_inputs(self, candidates, structure, inputs, seed):
+    def _choose_inputs(self, candidates, structure, inputs, seed, n_folds):
         """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
+        X, y, groups = inputs[:3]
+
         def select(extractor):
             self._prepare(inputs, extractor)
-            binding = self._resolve_binding(structure, *inputs[:2], groups=inputs[2])
-            return self.choice_.score, (binding, dict(vars(self)))
+            choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds)
+            return choice.score, dict(vars(self))
 
-        choice, (binding, state) = choose_inputs(candidates, select, seed)
-        vars(self).update(state)  # the winner's data, selection networks and choice
+        choice, state = choose_inputs(candidates, select, seed)
+        vars(self).update(state)  # the winner's data and its selection trainings so far
         self.input_choice_ = choice
-        return binding
+        return self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
 
     def _inner_folds(self) -> int:
         """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
         return 3 if self.inner_folds is None else int(self.inner_folds)
 
-    def _choose_binding(self, structure, X, y, groups=None):
+    def _choose_binding(self, structure, X, y, groups=None, n_folds=None):
         return choose_binding_masked(
             structure, y, self._selection_logits(int(self.random_state)),
             inner_folds=self._inner_folds(),
             val_fraction=float(self.val_fraction),
             n_repeats=int(self.n_repeats), random_state=int(self.random_state),
             max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,
-            groups=groups)
+            groups=groups, n_folds=n_folds)
 
     def _final_settings(self, masks, weights, per_box_mean, seed):
         """Settings of final member seeds: early stopping, or a fixed schedule on all objects."""
@@ -370,13 +364,16 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.fit_seconds_ = sum(r.seconds for r in results)
 
     def _selection_logits(self, seed):
-        """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold."""
+        """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold,
+        trained once per fit (the input choice's winner keeps the folds it has trained)."""
         def train_logits(train, val, fold):
-            result = self._train(self._all_classes, torch.ones(1), True, f"select{fold}",
-                                 seed + 1 + fold, head="shared", index=train)
-            self._selection_networks.append(result.network)
-            self._selection_epochs.append(epochs_run(result))
-            return batched_logits(result.network, self._data.objects[val], masked=False)[:, 0, :]
+            if fold == len(self._selection_networks):
+                result = self._train(self._all_classes, torch.ones(1), True, f"select{fold}",
+                                     seed + 1 + fold, head="shared", index=train)
+                self._selection_networks.append(result.network)
+                self._selection_epochs.append(epochs_run(result))
+            network = self._selection_networks[fold]
+            return batched_logits(network, self._data.objects[val], masked=False)[:, 0, :]
         return train_logits
 
     # -- prediction ------------------------------------------------------------------------

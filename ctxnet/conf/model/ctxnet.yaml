@@ -33,6 +33,8 @@ dense_step: null         # samples between dense training windows cut inside run
 augment: null            # signal-domain augmentation of training windows (ctxnet.data.SignalAugment):
                          # {scale: 0.3, channel_gain: 0.1, noise: 0.05, rotate: 0}; null: off
 n_copies: 0              # augmented copies per training window
+input_folds: null        # with candidate features ({name: extractor}, conf/model/ctxnet_inputs.yaml):
+                         # compare them on the first k OCtx selection folds only; null: all
 final_epochs: null       # null: the final network stops early on val_fraction; selected: all
                          # training windows, fixed cosine schedule, the median best epoch of the
                          # selection trainings; or an int: that many epochs on all windows
