@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 import torch
 
+from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.jobs import RecognizerFactory
 from ctxnet.models import CtxNetClassifier, wrapper
-from tests.test_ctxnet_training_data import composed_ctxnet, tiny
+from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds, subject_inputs
+from tests.test_ctxnet_training_data import STRUCTURE, composed_ctxnet, tiny
 
 
 @pytest.fixture(scope="module")
@@ -82,3 +85,18 @@ def test_the_inputs_model_option_offers_two_candidate_sets():
     assert type(clf.features["td"]) is TimeDomainFeatures
     ensemble, _ = composed_ctxnet("ctxnet_ensemble")
     assert {k for k in node if node[k] != ensemble[k]} == {"features"}
+
+
+def test_the_protocol_records_the_chosen_input_set_of_every_cell(windows):
+    structure, cfg = BoxStructure.from_yaml(STRUCTURE), ProtocolConfig(n_folds=2, n_repeats=3)
+    protocol_keys = ("structure", "binding", "n_repeats", "max_exhaustive", "search_params",
+                     "random_state")
+    params = {k: v for k, v in tiny().get_params().items() if k not in protocol_keys}
+    factory = RecognizerFactory({"ctxnet": {**params, "features": {
+        "dwt": DWTFeatures(), "td": TimeDomainFeatures()}}})
+    rows = evaluate_subject(structure, subject_inputs(DWTFeatures(), windows.X), windows.y,
+                            [("ctxnet", "octx", 0), ("nb", "octx", 0)], cfg, factory)
+    train, _ = outer_folds(windows.y, cfg)[0]
+    alone = factory("ctxnet", "octx", structure, cfg, None).fit(windows.X[train],
+                                                                  windows.y[train])
+    assert [r["inputs"] for r in rows] == [alone.input_choice_.name, ""]

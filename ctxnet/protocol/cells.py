@@ -158,12 +158,14 @@ def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer, r
         zo, sqcov, binding, _ = score_recognizer(structure, recognizer, method, rctx_binding,
                                                  draws, X_test, y_test)
         choice = getattr(recognizer, "choice_", None)
+        inputs_chosen = getattr(recognizer, "input_choice_", None)
         rows.append({
             "classifier": classifier, "method": method, "fold": fold,
             "sqcov": sqcov, "zo": zo, "seed": cfg.seed,
             "binding": "-".join(str(c) for c in binding),
             "fit_seconds": fit_seconds,
             "n_evaluations": choice.n_evaluations if choice is not None else 0,
+            "inputs": inputs_chosen.name if inputs_chosen is not None else "",
         })
     return rows
 

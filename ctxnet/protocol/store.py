@@ -29,7 +29,10 @@ from ctxnet import __version__
 from ctxnet.data import atomic_write
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
-           "binding", "fit_seconds", "n_evaluations"]
+           "binding", "fit_seconds", "n_evaluations", "inputs"]
+# Columns added since the first release, with the value of cells written before them
+# ("inputs": the candidate feature set a CtxNet with candidates chose; "" for all others).
+LATER_COLUMNS = {"inputs": ""}
 VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
 NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps", "verbose")
@@ -187,6 +190,7 @@ class CellStore:
         """The row of a cell file, or None (with a warning naming it) if it is damaged."""
         try:
             row = json.loads(path.read_text())
+            row = {**LATER_COLUMNS, **row} if isinstance(row, dict) else row
             problem = (None if isinstance(row, dict) and not set(COLUMNS) - set(row) else
                        f"keys {sorted(set(COLUMNS) - set(row))} missing" if isinstance(row, dict)
                        else "not a JSON object")
