@@ -129,14 +129,15 @@ def protocol_config(node) -> ProtocolConfig:
     return instantiate(node, search_params=_plain(node.search_params))
 
 
-def _plain(node) -> dict:
+def _as_data(value):
+    """An OmegaConf node as plain (resolved) containers; anything else as it is."""
     from omegaconf import OmegaConf
 
-    if node is None:
-        return {}
-    if OmegaConf.is_config(node):
-        return OmegaConf.to_container(node, resolve=True)
-    return dict(node)
+    return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
+
+
+def _plain(node) -> dict:
+    return {} if node is None else dict(_as_data(node))
 
 
 def _instantiated(value):
@@ -157,10 +158,7 @@ def recorded_settings(cfg, keys) -> dict:
     """``cfg[key]`` for each of ``keys`` present, as plain data, without ``data.subjects``:
     the settings a job's ``run.json`` records (subjects may change between runs, each has
     its own cells or folder)."""
-    from omegaconf import OmegaConf
-
-    settings = {key: OmegaConf.to_container(cfg[key], resolve=True)
-                if OmegaConf.is_config(cfg[key]) else cfg[key] for key in keys if key in cfg}
+    settings = {key: _as_data(cfg[key]) for key in keys if key in cfg}
     if isinstance(settings.get("data"), dict):
         settings["data"].pop("subjects", None)
     return settings
