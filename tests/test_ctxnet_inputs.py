@@ -66,6 +66,12 @@ def test_input_folds_compares_on_the_first_folds_and_the_winner_fits_as_if_alone
     assert every.input_choice_ == full.input_choice_ and same_weights(every, full)
 
 
+def test_input_folds_1_works_with_one_validation_split(windows):
+    clf = tiny(features={"dwt": DWTFeatures(), "td": TimeDomainFeatures()}, input_folds=1)
+    clf.set_params(inner_folds=1).fit(windows.X, windows.y)
+    assert set(clf.input_choice_.scores) == {"dwt", "td"} and clf.choice_.n_fits == 1
+
+
 @pytest.mark.parametrize(("params", "message"), [
     ({"binding": "random", "features": {"td": TimeDomainFeatures()}}, "binding='optimised'"),
     ({"features": {}}, "empty mapping"),

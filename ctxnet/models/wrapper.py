@@ -267,7 +267,8 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
         candidates = check_candidates(self.features, self.binding)
-        input_folds = check_input_folds(self.input_folds, candidates, self._inner_folds())
+        input_folds = check_input_folds(self.input_folds, candidates,
+                                        max(1, self._inner_folds()))
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:
