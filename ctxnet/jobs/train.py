@@ -33,6 +33,7 @@ from ctxnet.jobs.factory import (
 from ctxnet.protocol import (
     check_classes,
     check_method,
+    choice_columns,
     fit_params,
     score_recognizer,
     subject_inputs,
@@ -154,14 +155,11 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
     scores = held_out_scores(structure, recognizer, method, rctx_binding, X[test], y[test],
                              protocol.n_repeats, protocol.seed)
     binding = getattr(recognizer, "binding_", None) if method != "plain" else rctx_binding
-    choice = getattr(recognizer, "choice_", None)
-    inputs_chosen = getattr(recognizer, "input_choice_", None)
     row = {"subject": str(subject), "model": spec.name, "method": method,
            "encoder": recognizer.encoder_name if spec.network is not None else "",
            "pretrain": "loso" if spec.pretrain is not None else "none",
            **scores, "binding": "-".join(str(c) for c in binding),
-           "n_evaluations": choice.n_evaluations if choice is not None else 0,
-           "inputs": inputs_chosen.name if inputs_chosen is not None else "",
+           **choice_columns(recognizer),
            "n_train": int(len(train)), "n_test": int(len(test)), "fit_seconds": fit_seconds}
     if spec.network is not None:
         from ctxnet.models import plot_curve

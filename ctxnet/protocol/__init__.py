@@ -8,6 +8,7 @@ The whole run with its files is :func:`ctxnet.protocol.experiment.run_experiment
 
 from ctxnet.protocol.cells import (
     check_classes,
+    choice_columns,
     evaluate_subject,
     fit_params,
     outer_folds,
@@ -23,6 +24,7 @@ __all__ = [
     "ProtocolConfig",
     "block_ranks",
     "check_classes",
+    "choice_columns",
     "check_method",
     "check_methods",
     "evaluate_subject",

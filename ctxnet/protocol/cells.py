@@ -60,6 +60,15 @@ def subject_inputs(extractor, X: np.ndarray, positions=None) -> dict[str, np.nda
     return inputs
 
 
+def choice_columns(recognizer) -> dict:
+    """What a fitted recognizer chose, as result columns: ``n_evaluations`` (OCtx's search;
+    0 without one) and ``inputs`` (the candidate feature set a CtxNet chose; "" without)."""
+    choice = getattr(recognizer, "choice_", None)
+    inputs = getattr(recognizer, "input_choice_", None)
+    return {"n_evaluations": choice.n_evaluations if choice is not None else 0,
+            "inputs": inputs.name if inputs is not None else ""}
+
+
 def fit_params(recognizer, X, index, groups=None) -> dict:
     """Keyword arguments of ``recognizer.fit`` for the objects ``index`` besides ``X, y``.
 
@@ -157,15 +166,11 @@ def _run_fold(structure, X, y, train, test, fold, cells, cfg, make_recognizer, r
         fit_seconds = time.perf_counter() - start
         zo, sqcov, binding, _ = score_recognizer(structure, recognizer, method, rctx_binding,
                                                  draws, X_test, y_test)
-        choice = getattr(recognizer, "choice_", None)
-        inputs_chosen = getattr(recognizer, "input_choice_", None)
         rows.append({
             "classifier": classifier, "method": method, "fold": fold,
             "sqcov": sqcov, "zo": zo, "seed": cfg.seed,
             "binding": "-".join(str(c) for c in binding),
-            "fit_seconds": fit_seconds,
-            "n_evaluations": choice.n_evaluations if choice is not None else 0,
-            "inputs": inputs_chosen.name if inputs_chosen is not None else "",
+            "fit_seconds": fit_seconds, **choice_columns(recognizer),
         })
     return rows
 
