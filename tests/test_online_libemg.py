@@ -34,8 +34,12 @@ class FakeHandler:
         self.count = 0
 
     def write(self, rows):
-        self.buffer = np.vstack([rows[::-1], self.buffer])[: self.buffer.shape[0]]
+        self.write_buffer(rows)
         self.count += rows.shape[0]
+
+    def write_buffer(self, rows):
+        """The streamer's first write alone (LibEMG's streamers then update the counter)."""
+        self.buffer = np.vstack([rows[::-1], self.buffer])[: self.buffer.shape[0]]
 
     def get_data(self, N=0, filter=True):
         assert filter is False  # the controller filters itself
@@ -62,6 +66,36 @@ def test_source_passes_new_rows_oldest_first_and_warns_when_behind():
         assert np.array_equal(start.poll(), handler.buffer[::-1])
     with pytest.raises(KeyError, match="no modality 'imu'"):
         LibEMGSource(handler, "imu").poll()
+
+
+def test_source_lines_the_buffer_up_when_buffer_and_counter_disagree():
+    """A poll between the streamer's two writes sees the buffer and its counter out of step."""
+    rng = np.random.default_rng(3)
+    handler = FakeHandler(size=50)
+    source = LibEMGSource(handler)
+    source.poll()
+    blocks = [rng.normal(size=(5, 3)) for _ in range(4)]
+    handler.write(blocks[0])
+    handler.write_buffer(blocks[1])  # the buffer holds block 1, the counter does not yet
+    got = [source.poll()]
+    handler.count += 5
+    got.append(source.poll())  # counted now, already passed on
+    handler.count += 5  # the counter counts block 2 before the buffer holds it
+    got.append(source.poll())
+    handler.write_buffer(blocks[2])
+    handler.write(blocks[3])
+    got.append(source.poll())
+    assert [g.shape[0] for g in got] == [10, 0, 0, 10]
+    assert np.array_equal(np.concatenate(got), np.concatenate(blocks))
+    assert source.samples_read == 20 and source.samples_lost == 0
+
+
+def test_a_flat_buffer_trusts_the_counter():
+    handler = FakeHandler(size=50)  # zeros line up at every shift: the counter decides
+    source = LibEMGSource(handler)
+    source.poll()
+    handler.write(np.zeros((7, 3)))
+    assert source.poll().shape == (7, 3)
 
 
 def test_features_are_bit_identical_across_numpy_versions():
@@ -131,16 +165,19 @@ def test_libemg_shared_memory_feeds_the_controller_without_loss(contraction_root
     fitted_controller(contraction_root, calibration, tmp_path)
 
     context = multiprocessing.get_context("spawn")
-    lock, done = context.Lock(), context.Event()
+    lock, done, go = context.Lock(), context.Event(), context.Event()
     items = [["emg", (BUFFER, stream.shape[1]), np.double, lock],
              ["emg_count", (1, 1), np.int32, lock]]
-    child = context.Process(target=write_stream, args=(stream, items, 1000.0, done))
+    child = context.Process(target=write_stream, args=(stream, items, 1000.0, done, go))
     child.start()
     try:
         handler = OnlineDataHandler(items)
         source = LibEMGSource(handler, from_start=True)
         live = Controller.load(tmp_path / "ctl")
-        chunks, events = [], []
+        # the first poll has no earlier buffer to line up with: it must come before the
+        # stream starts; every later poll lines up by content, however the writes interleave
+        chunks, events = [source.poll()], []
+        go.set()
         deadline = time.monotonic() + 60
         with warnings.catch_warnings():
             warnings.simplefilter("error", SamplesLost)  # no sample may be lost

@@ -11,6 +11,17 @@ poll's new rows back into time order (oldest first) and hands them on, e.g. to
 the buffer holds, the oldest are gone: it warns with the count (poll faster or enlarge
 the buffer) and passes on what is left.
 
+The buffer and its counter are two shared variables, written one after the other by the
+streamer and read one after the other by ``get_data``, each under its own lock: a poll
+can see a block in the buffer that the counter does not count yet, or the other way
+round (a streamer descheduled between its two writes makes this likely on a loaded
+machine). So the counter is only the first guess: the number of new rows is the shift
+that lines the buffer up with the one of the previous poll (the guess first, then the
+nearest shifts), and only where no shift lines up (more arrived than the buffer holds,
+or a flat signal that lines up everywhere) does the counter decide alone. The first poll
+has no earlier buffer: with ``from_start`` it trusts the counter, so poll once before the
+streamer starts where the very first samples matter.
+
 This module imports nothing of LibEMG itself: it only calls the handler's ``get_data``,
 so it works with any object that behaves like one (and the package without LibEMG).
 """
@@ -52,7 +63,8 @@ class LibEMGSource:
         self.handler = handler
         self.modality = modality
         self.from_start = bool(from_start)
-        self._count: int | None = None
+        self._consumed: int | None = None  # counter value of the rows passed on so far
+        self._previous: np.ndarray | None = None
         self.samples_read = 0
         self.samples_lost = 0
 
@@ -68,11 +80,12 @@ class LibEMGSource:
     def poll(self) -> np.ndarray:
         """The samples written since the last poll, ``(n, n_channels)``, oldest first."""
         buffer, total = self._read()
-        if self._count is None:
-            self._count = 0 if self.from_start else total
-        new = total - self._count
-        if new < 0:  # the handler was reset: its counter started again
-            new = total
+        if self._consumed is None:
+            self._consumed = 0 if self.from_start else total
+        guess = total - self._consumed
+        if guess < 0:  # the handler was reset: its counter started again
+            self._consumed, guess, self._previous = 0, total, None
+        new = self._aligned_shift(buffer, guess)
         lost = max(new - buffer.shape[0], 0)
         if lost:
             self.samples_lost += lost
@@ -80,9 +93,23 @@ class LibEMGSource:
                           f"than its buffer holds ({buffer.shape[0]}); poll more often or "
                           "enlarge the streamer's buffer", SamplesLost, stacklevel=2)
         rows = buffer[:new - lost][::-1]  # newest first in LibEMG: back into time order
-        self._count = total
+        self._consumed += new
+        self._previous = buffer
         self.samples_read += rows.shape[0]
         return np.ascontiguousarray(rows, dtype=np.float64)
+
+    def _aligned_shift(self, buffer: np.ndarray, guess: int, overlap: int = 256) -> int:
+        """Rows new since the previous poll: the shift nearest ``guess`` that lines up."""
+        previous, size = self._previous, buffer.shape[0]
+        if previous is None or previous.shape != buffer.shape or guess >= size:
+            return guess
+        for distance in range(size):
+            for shift in (guess - distance, guess + distance) if distance else (guess,):
+                if 0 <= shift < size:
+                    rows = min(size - shift, overlap)
+                    if np.array_equal(buffer[shift:shift + rows], previous[:rows]):
+                        return shift
+        return guess
 
     def stream(self, interval_s: float = 0.01, duration_s: float | None = None,
                clock: Callable[[], float] = time.monotonic) -> Iterator[np.ndarray]:
