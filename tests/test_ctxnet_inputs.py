@@ -66,6 +66,14 @@ def test_input_folds_compares_on_the_first_folds_and_the_winner_fits_as_if_alone
     assert every.input_choice_ == full.input_choice_ and same_weights(every, full)
 
 
+def test_every_candidate_logs_its_selection_in_its_own_folder(windows, tmp_path):
+    clf = tiny(features={"dwt": DWTFeatures(), "td": TimeDomainFeatures()}, input_folds=1,
+               log_dir=str(tmp_path)).fit(windows.X, windows.y)
+    logged = {str(p.parent.relative_to(tmp_path)) for p in tmp_path.rglob("metrics.csv")}
+    winner = clf.input_choice_.name
+    assert logged == {"dwt/select0", "td/select0", f"{winner}/select1", "final"}
+
+
 def test_input_folds_1_works_with_one_validation_split(windows):
     clf = tiny(features={"dwt": DWTFeatures(), "td": TimeDomainFeatures()}, input_folds=1)
     clf.set_params(inner_folds=1).fit(windows.X, windows.y)

@@ -75,7 +75,7 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
 
 
 def choose_inputs(candidates: dict, select: Callable, seed: int):
-    """Run ``select(extractor) -> (score, state)`` for every candidate; keep the best.
+    """Run ``select(name, extractor) -> (score, state)`` for every candidate; keep the best.
 
     Each candidate starts from the random state ``seed`` gives; the winner's random state
     after its selection is restored, so what follows (the final training) runs as it
@@ -89,7 +89,7 @@ def choose_inputs(candidates: dict, select: Callable, seed: int):
     scores, states = {}, {}
     for name, extractor in candidates.items():
         L.seed_everything(seed, workers=True, verbose=False)  # as reproducible(seed) does
-        score, state = select(extractor)
+        score, state = select(name, extractor)
         scores[name], states[name] = float(score), (state, rng_states())
     best = max(scores, key=lambda name: (scores[name], -list(scores).index(name)))
     state, rng = states[best]

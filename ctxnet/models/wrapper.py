@@ -237,14 +237,16 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         """One training on the objects ``index`` of the fit's :class:`TrainingSet` (all: None)."""
         data = self._data
         index = np.arange(len(data.y)) if index is None else np.asarray(index)
+        settings = settings or self._settings(seed)
+        if self._log_group is not None and settings.log_dir is not None:  # one per candidate
+            settings = replace(settings, log_dir=str(Path(settings.log_dir) / self._log_group))
         objects = data.objects[index]
         network = build_network(self.encoder, self.encoder_params, objects.shape[1:],
                                 head or self.head, masks)
         if self.pretrained_encoder is not None:
             load_encoder_weights(network.encoder, self.pretrained_encoder, self.encoder_name)
         result = train_network(
-            network, objects, data.y[index], weights, per_box_mean,
-            settings or self._settings(seed), stage,
+            network, objects, data.y[index], weights, per_box_mean, settings, stage,
             None if data.groups is None else data.groups[index], data.expander(index, seed))
         self.stage_histories_[stage] = result.history
         if self.verbose:
@@ -291,33 +293,39 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
             self._fit_final(masks, weights, per_box_mean, seed)
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
         self.input_shape_ = tuple(int(s) for s in self._data.objects.shape[1:])
-        del self._selection_networks, self._all_classes, self._data
+        del self._selection_networks, self._all_classes, self._data, self._log_group
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
 
-    def _prepare(self, inputs, extractor) -> None:
-        """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given)."""
+    def _prepare(self, inputs, extractor, candidate=None) -> None:
+        """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given).
+
+        ``candidate`` names a candidate input set: its trainings log under
+        ``<log_dir>/<candidate>/`` (the candidates' selection stages share their names).
+        """
         X, y, groups, positions, augment = inputs
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
         self._selection_networks, self._selection_epochs = [], []
-        self.stage_histories_ = {}
+        self.stage_histories_, self._log_group = {}, candidate
 
     def _choose_inputs(self, candidates, structure, inputs, seed, n_folds):
         """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
         X, y, groups = inputs[:3]
 
-        def select(extractor):
-            self._prepare(inputs, extractor)
+        def select(name, extractor):
+            self._prepare(inputs, extractor, name)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds)
             return choice.score, dict(vars(self))
 
         choice, state = choose_inputs(candidates, select, seed)
         vars(self).update(state)  # the winner's data and its selection trainings so far
         self.input_choice_ = choice
-        return self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
+        binding = self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
+        self._log_group = None  # the final networks log at the top, as without candidates
+        return binding
 
     def _inner_folds(self) -> int:
         """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
