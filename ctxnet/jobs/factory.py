@@ -85,13 +85,14 @@ def check_network_methods(networks: dict[str, dict], methods) -> None:
     ``networks``: each network's CtxNetClassifier parameters by name; checked before any
     data is read, since only OCtx's inner validation can choose among the candidates.
     """
-    from collections.abc import Mapping
+    from ctxnet.models.inputs import feature_candidates
 
     others = [m for m in methods if m != "octx"]
     for name, params in networks.items():
-        if isinstance(params.get("features"), Mapping) and others:
+        candidates = feature_candidates(params.get("features"))
+        if candidates is not None and others:
             raise ValueError(f"networks.{name}.features: candidate feature sets "
-                             f"{list(params['features'])} are chosen by OCtx's inner "
+                             f"{list(candidates)} are chosen by OCtx's inner "
                              f"validation; use method(s) octx only, not {others}")
 
 
