@@ -29,14 +29,14 @@ from ctxnet.models.expansion import (
     network_objects,
 )
 from ctxnet.models.heads import box_masks
-from ctxnet.models.inputs import check_candidates, check_input_folds, choose_inputs
+from ctxnet.models.inputs import check_candidates, check_input_folds
 from ctxnet.models.network import Ensemble, batched_logits, box_weights, build_network, remask
-from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.persistence import (
     load_classifier,
     load_encoder_weights,
     save_classifier,
 )
+from ctxnet.models.selection import OCtxSelectionMixin
 from ctxnet.models.training import (
     TrainSettings,
     epochs_run,
@@ -49,7 +49,7 @@ from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
 
 
-class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
+class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     """Shared encoder with masked per-box heads, trained jointly (see ``ctxnet.models``).
 
     Parameters
@@ -311,35 +311,6 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_, self._log_group = {}, candidate
 
-    def _choose_inputs(self, candidates, structure, inputs, seed, n_folds):
-        """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
-        X, y, groups = inputs[:3]
-
-        def select(name, extractor):
-            self._prepare(inputs, extractor, name)
-            choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds)
-            return choice.score, dict(vars(self))
-
-        choice, state = choose_inputs(candidates, select, seed)
-        vars(self).update(state)  # the winner's data and its selection trainings so far
-        self.input_choice_ = choice
-        binding = self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
-        self._log_group = None  # the final networks log at the top, as without candidates
-        return binding
-
-    def _inner_folds(self) -> int:
-        """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
-        return 3 if self.inner_folds is None else int(self.inner_folds)
-
-    def _choose_binding(self, structure, X, y, groups=None, n_folds=None):
-        return choose_binding_masked(
-            structure, y, self._selection_logits(int(self.random_state)),
-            inner_folds=self._inner_folds(),
-            val_fraction=float(self.val_fraction),
-            n_repeats=int(self.n_repeats), random_state=int(self.random_state),
-            max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,
-            groups=groups, n_folds=n_folds)
-
     def _final_settings(self, masks, weights, per_box_mean, seed):
         """Settings of final member seeds: early stopping, or a fixed schedule on all objects."""
         if self.final_epochs is None:
@@ -371,19 +342,6 @@ class CtxNetClassifier(BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
         self.network_ = (members[0] if len(members) == 1 else Ensemble(members)).eval()
         self.history_, self.best_epoch_ = results[0].history, results[0].best_epoch
         self.fit_seconds_ = sum(r.seconds for r in results)
-
-    def _selection_logits(self, seed):
-        """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold,
-        trained once per fit (the input choice's winner keeps the folds it has trained)."""
-        def train_logits(train, val, fold):
-            if fold == len(self._selection_networks):
-                result = self._train(self._all_classes, torch.ones(1), True, f"select{fold}",
-                                     seed + 1 + fold, head="shared", index=train)
-                self._selection_networks.append(result.network)
-                self._selection_epochs.append(epochs_run(result))
-            network = self._selection_networks[fold]
-            return batched_logits(network, self._data.objects[val], masked=False)[:, 0, :]
-        return train_logits
 
     # -- prediction ------------------------------------------------------------------------
     def box_logits(self, X) -> torch.Tensor:
