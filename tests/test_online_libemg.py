@@ -90,6 +90,30 @@ def test_source_lines_the_buffer_up_when_buffer_and_counter_disagree():
     assert source.samples_read == 20 and source.samples_lost == 0
 
 
+class TearingHandler(FakeHandler):
+    """LibEMG's order inside ``get_data`` (buffer, then counter) with the streamer's next
+    block written in between, on a zero-filled buffer: the counter always one block ahead."""
+
+    def __init__(self, blocks, **kwargs):
+        super().__init__(**kwargs)
+        self.blocks = list(blocks)
+
+    def get_data(self, N=0, filter=True):
+        buffer = self.buffer.copy()
+        if self.blocks:
+            self.write(self.blocks.pop(0))
+        return {"emg": buffer}, {"emg": np.array([[self.count]], dtype=np.int32)}
+
+
+def test_a_block_written_inside_get_data_is_neither_lost_nor_doubled():
+    rng = np.random.default_rng(5)
+    blocks = [rng.normal(size=(4, 3)) for _ in range(8)]
+    handler = TearingHandler(blocks, size=40)
+    source = LibEMGSource(handler, from_start=True)
+    got = np.concatenate([source.poll() for _ in range(12)])
+    assert np.array_equal(got, np.concatenate(blocks))  # no zeros of the empty buffer
+
+
 def test_a_flat_buffer_trusts_the_counter():
     handler = FakeHandler(size=50)  # zeros line up at every shift: the counter decides
     source = LibEMGSource(handler)
@@ -223,6 +247,9 @@ def test_live_command_sends_the_controllers_events_over_udp(contraction_root, tm
          "--shared-memory", f"emg:{size}x{stream.shape[1]}", "--from-start", "--udp", str(port),
          "--duration-s", "10", "--kinds", "all"], cwd=REPO, stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True)
+    for line in iter(live.stderr.readline, ""):  # its first poll done: start the stream
+        if "attached to 'emg'" in line:
+            break
     go.set()
     received = []
     try:

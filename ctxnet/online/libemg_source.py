@@ -12,14 +12,17 @@ the buffer holds, the oldest are gone: it warns with the count (poll faster or e
 the buffer) and passes on what is left.
 
 The buffer and its counter are two shared variables, written one after the other by the
-streamer and read one after the other by ``get_data``, each under its own lock: a poll
-can see a block in the buffer that the counter does not count yet, or the other way
-round (a streamer descheduled between its two writes makes this likely on a loaded
-machine). So the counter is only the first guess: the number of new rows is the shift
-that lines the buffer up with the one of the previous poll (the guess first, then the
-nearest shifts), and only where no shift lines up (more arrived than the buffer holds,
-or a flat signal that lines up everywhere) does the counter decide alone. The first poll
-has no earlier buffer: with ``from_start`` it trusts the counter, so poll once before the
+streamer (buffer, then counter) and read one after the other by ``get_data`` (buffer,
+then counter), each under its own lock: a poll can see the counter count a block the
+buffer does not hold yet, or the buffer hold a block not counted yet (a streamer
+descheduled between its two writes makes this likely on a loaded machine). So each poll
+reads the counter in one ``get_data`` call and the buffer in the next: the buffer then
+holds at least every sample counted. The counter is only the first guess: the number of
+new rows is the shift that lines the buffer up with the one of the previous poll (the
+guess, then larger shifts, then smaller ones), and only where no shift lines up (more
+arrived than the buffer holds) does the counter decide alone; a flat signal lines up
+everywhere, and its rows are the same whichever poll passes them on. The first poll has
+no earlier buffer: with ``from_start`` it trusts the counter, so poll once before the
 streamer starts where the very first samples matter.
 
 This module imports nothing of LibEMG itself: it only calls the handler's ``get_data``,
@@ -28,6 +31,7 @@ so it works with any object that behaves like one (and the package without LibEM
 
 from __future__ import annotations
 
+import itertools
 import time
 import warnings
 from collections.abc import Callable, Iterator
@@ -69,7 +73,8 @@ class LibEMGSource:
         self.samples_lost = 0
 
     def _read(self) -> tuple[np.ndarray, int]:
-        data, count = self.handler.get_data(filter=False)
+        _, count = self.handler.get_data(filter=False)  # the counter first, then the
+        data, _ = self.handler.get_data(filter=False)   # buffer: it holds all counted
         try:
             buffer, total = np.asarray(data[self.modality]), count[self.modality]
         except KeyError:
@@ -99,16 +104,15 @@ class LibEMGSource:
         return np.ascontiguousarray(rows, dtype=np.float64)
 
     def _aligned_shift(self, buffer: np.ndarray, guess: int, overlap: int = 256) -> int:
-        """Rows new since the previous poll: the shift nearest ``guess`` that lines up."""
+        """Rows new since the previous poll: the first shift from ``guess`` up (the buffer
+        holds at least the counted rows), then down, that lines up with the last buffer."""
         previous, size = self._previous, buffer.shape[0]
         if previous is None or previous.shape != buffer.shape or guess >= size:
             return guess
-        for distance in range(size):
-            for shift in (guess - distance, guess + distance) if distance else (guess,):
-                if 0 <= shift < size:
-                    rows = min(size - shift, overlap)
-                    if np.array_equal(buffer[shift:shift + rows], previous[:rows]):
-                        return shift
+        for shift in itertools.chain(range(max(guess, 0), size), range(guess - 1, -1, -1)):
+            rows = min(size - shift, overlap)
+            if np.array_equal(buffer[shift:shift + rows], previous[:rows]):
+                return shift
         return guess
 
     def stream(self, interval_s: float = 0.01, duration_s: float | None = None,

@@ -12,12 +12,15 @@ attaches to the memory of a streamer another program already runs. The controlle
 (:meth:`ctxnet.online.Controller.load`) is fed every new sample (:mod:`.libemg_source`)
 and each event is printed as one JSON line and, with ``--udp PORT``, sent as JSON over UDP
 to 127.0.0.1 (as LibEMG's own online classifier sends its decisions), for a virtual hand
-or a prosthesis bridge. Needs ``pip install ctxnet[libemg]``.
+or a prosthesis bridge. Once its first poll is done it says so on stderr (``... attached
+to 'emg' ...; streaming``): every sample written after that line is processed. Needs
+``pip install ctxnet[libemg]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import socket
 import sys
@@ -95,8 +98,15 @@ def main(argv=None) -> int:
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if args.udp else None
     try:
         src = LibEMGSource(handler, args.modality, from_start=args.from_start)
-        for event in feed(controller, src, interval_s=args.poll_ms / 1000.0,
-                          duration_s=args.duration_s):
+        # The first poll fixes where the stream starts (every later poll lines up with it);
+        # the line on stderr tells a caller that samples written from now on are all taken.
+        first = src.poll()
+        print(f"{parser.prog}: attached to {args.modality!r} ({src.samples_read} sample(s) "
+              "taken from the buffer); streaming", file=sys.stderr, flush=True)
+        events = itertools.chain(controller.process(first) if first.shape[0] else (),
+                                 feed(controller, src, interval_s=args.poll_ms / 1000.0,
+                                      duration_s=args.duration_s))
+        for event in events:
             if kinds is None or event.kind in kinds:
                 line = json.dumps(event.to_dict())
                 print(line, flush=True)
