@@ -47,6 +47,7 @@ from ctxnet.boxes import BoxStructure
 from ctxnet.conf import CONF_DIR
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
 from ctxnet.jobs.errors import report_user_errors
+from ctxnet.models.inputs import feature_candidates
 from ctxnet.protocol import evaluate_subject, fit_params, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
@@ -165,12 +166,21 @@ def summarise(cells: pd.DataFrame) -> dict:
             "fit_s": net.fit_seconds.mean()}
 
 
+def timed_params(params: dict) -> dict:
+    """The CtxNet parameters of (a): with candidate input sets (``ctxnet_inputs``), which
+    only OCtx's inner validation chooses among, the first candidate (one MLP training)."""
+    candidates = feature_candidates(params.get("features"))
+    if candidates is None:
+        return params
+    return {**params, "features": next(iter(candidates.values())), "input_folds": None}
+
+
 def timing(args) -> float:
     """(a): one MLP network (RCtx binding) on the first outer fold of contraction_intensity S1."""
     cfg = compose_setting("ci-windows", [*args.override, "subjects=[S1]"], args.data)
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
-    params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+    params = timed_params(network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
     part = instantiate(cfg.data, subjects=cfg.subjects).windows()
     inputs = subject_inputs(instantiate(cfg.features), part.X, part.positions())
     train, _ = outer_folds(part.y, protocol)[0]

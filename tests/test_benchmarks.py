@@ -33,3 +33,13 @@ def test_ctxnet_benchmark_subjects_replace_the_settings_list_and_unknown_ones_ar
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert proc.stderr.startswith("error: dataset 'synthetic': unknown subject 'A22'")
     assert "'A2'" in proc.stderr  # a development subject outside the setting's A1, A9 is offered
+
+
+def test_the_timed_training_of_candidate_inputs_is_one_network_on_the_first_candidate():
+    from benchmarks.ctxnet import timed_params
+    from ctxnet.features import DWTFeatures, TimeDomainFeatures
+
+    first, second = DWTFeatures(), TimeDomainFeatures()
+    params = {"features": {"dwt": first, "td": second}, "input_folds": 2, "lr": 0.01}
+    assert timed_params(params) == {"features": first, "input_folds": None, "lr": 0.01}
+    assert timed_params({"features": second, "lr": 0.01}) == {"features": second, "lr": 0.01}
