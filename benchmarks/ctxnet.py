@@ -7,9 +7,11 @@ the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of 
 base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
 time-domain set, both side by side): the best (classifier, features) pair by its mean
 SqCov over the setting's cells. CtxNet runs with a shipped configuration: ``--model``
-(default ``ctxnet_ensemble``, ``conf/model/ctxnet_ensemble.yaml``: DWT + time-domain
-features computed by CtxNet, dense training windows, three fixed-schedule final networks
-averaged with the selection networks), ``conf/encoder/mlp.yaml``,
+(default ``ctxnet_inputs``, ``conf/model/ctxnet_inputs.yaml``: CtxNet's input set, DWT +
+time-domain features or the time-domain set alone, chosen in every fit by OCtx's inner
+validation, dense training windows, three fixed-schedule final networks averaged with the
+selection networks; ``ctxnet_ensemble``: the fused set only, about 1.5x faster),
+``conf/encoder/mlp.yaml``,
 ``conf/trainer/default.yaml``; ``--override`` takes Hydra overrides of
 ``conf/evaluate.yaml``, e.g. ``networks.ctxnet.final_epochs=selected``. Goal: mean
 (1 - SqCov) of CtxNet <= 0.7 x that of the best baseline.
@@ -203,7 +205,7 @@ def main() -> None:
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
     parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
-    parser.add_argument("--model", default="ctxnet_ensemble",
+    parser.add_argument("--model", default="ctxnet_inputs",
                         help="CtxNet's option of the model group (conf/model/)")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")
