@@ -224,6 +224,9 @@ def main() -> None:
     unknown = set(args.settings.split(",")) - set(SETTINGS)
     if unknown:
         parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")
+    for setting in args.settings.split(","):  # a bad --override fails now, not hours in
+        cfg = compose_setting(setting, args.override, args.data)
+        network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
     cache = Path(args.cache)
     print(f"load average at start: {os.getloadavg()[0]:.1f}", flush=True)
     if not args.skip_timing:

@@ -43,3 +43,21 @@ def test_the_timed_training_of_candidate_inputs_is_one_network_on_the_first_cand
     params = {"features": {"dwt": first, "td": second}, "input_folds": 2, "lr": 0.01}
     assert timed_params(params) == {"features": first, "input_folds": None, "lr": 0.01}
     assert timed_params({"features": second, "lr": 0.01}) == {"features": second, "lr": 0.01}
+
+
+@pytest.mark.parametrize(("override", "named"), [
+    ("networks.ctxnet.no_such_key=1", "no_such_key"),
+    ("networks.ctxnet.lr=[", "networks.ctxnet.lr=["),
+])
+def test_a_bad_override_is_named_before_any_work(override, named, tmp_path):
+    """A key that does not exist or does not parse: one message naming it, status 2, before
+    the timing and the first setting start (it once surfaced as a traceback mid-run)."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "benchmarks.ctxnet", "--settings", "synthetic,ci-windows",
+         "--override", override, "--cache", str(tmp_path / "cache")],
+        cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.startswith("error: ") and named in proc.stderr.splitlines()[0]
+    assert "load average at start" not in proc.stdout  # nothing started
+    assert not (tmp_path / "cache").exists()

@@ -2,7 +2,9 @@
 
 The project's own errors (:class:`ctxnet.data.DataError`,
 :class:`ctxnet.boxes.StructureError`, a setting refused with a ``ValueError`` that names
-the key, file, subject or box; a ``PermissionError`` such as a read-only ``out_dir``) are
+the key, file, subject or box; a ``PermissionError`` such as a read-only ``out_dir``) and
+Hydra's composition errors raised inside a task (an override of a key that does not exist,
+or that does not parse, given to a script composing with Hydra's compose API) are
 printed as ``error: <message>`` on stderr, with a hint
 how to see the traceback, and the command exits with status 2. With ``HYDRA_FULL_ERROR=1``
 in the environment (Hydra's own switch) the exception propagates with its full traceback.
@@ -19,10 +21,14 @@ import sys
 import warnings
 from pathlib import Path
 
+from hydra.errors import ConfigCompositionException, OverrideParseException
+
 EXIT_USER_ERROR = 2
 # DataError, StructureError and ControllerFileError derive from ValueError; a PermissionError
-# (a read-only out_dir) names its file.
-USER_ERRORS = (ValueError, PermissionError)
+# (a read-only out_dir) names its file. (Hydra reports its own composition errors of the
+# command line before a @hydra.main task runs; these are the ones of compose() inside it.)
+HYDRA_ERRORS = (ConfigCompositionException, OverrideParseException)
+USER_ERRORS = (ValueError, PermissionError, *HYDRA_ERRORS)
 
 
 def report_user_errors(task):
@@ -36,12 +42,28 @@ def report_user_errors(task):
         except USER_ERRORS as exc:
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise
-            print(f"error: {exc}", file=sys.stderr)
+            print(f"error: {error_message(exc)}", file=sys.stderr)
             print("(set HYDRA_FULL_ERROR=1 for the traceback)", file=sys.stderr)
             raise SystemExit(EXIT_USER_ERROR) from None
         finally:
             warnings.formatwarning = shown
     return wrapper
+
+
+def error_message(exc: BaseException) -> str:
+    """The message of a user error; for Hydra's, with the first line of its cause.
+
+    Hydra says which override failed (``Could not override 'model.lr'``) and its cause
+    why (``Key 'lr' is not in struct``); both are needed to mend the command.
+    """
+    text = str(exc).strip()
+    if isinstance(exc, OverrideParseException):  # its message lacks the override itself
+        text = f"override {exc.override!r}: {text}"
+    cause = exc.__cause__
+    if isinstance(exc, HYDRA_ERRORS) and cause is not None and str(cause).strip():
+        first, *rest = text.splitlines() or [""]
+        text = "\n".join([f"{first} ({str(cause).strip().splitlines()[0]})", *rest])
+    return text
 
 
 def one_line_warning(message, category, filename, lineno, line=None) -> str:
