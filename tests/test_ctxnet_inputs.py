@@ -114,3 +114,24 @@ def test_the_protocol_records_the_chosen_input_set_of_every_cell(windows):
     alone = factory("ctxnet", "octx", structure, cfg, None).fit(windows.X[train],
                                                                   windows.y[train])
     assert [r["inputs"] for r in rows] == [alone.input_choice_.name, ""]
+
+
+def test_the_compact_option_is_ctxnet_inputs_with_a_narrow_mlp_and_batches_of_128():
+    """``model=ctxnet_compact`` overrides the sibling encoder group; a named encoder wins."""
+    from hydra import compose, initialize_config_dir
+
+    from ctxnet.conf import CONF_DIR
+    from ctxnet.jobs import network_params
+
+    inputs, wide = composed_ctxnet("ctxnet_inputs")
+    node, clf = composed_ctxnet("ctxnet_compact")
+    assert {k for k in node if node[k] != inputs[k]} == {"batch_size"}
+    assert clf.batch_size == 128 and wide.batch_size == 64
+    assert clf.encoder.keywords["hidden"] == [128, 128]
+    assert wide.encoder.keywords["hidden"] == [256, 256]
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        named = compose("evaluate", ["model@networks.ctxnet=ctxnet_compact", "encoder=cnn1d"])
+        trained = compose("train", ["model=ctxnet_compact"])
+    assert network_params(named.networks.ctxnet, named.encoder)["encoder"].func.__name__ == (
+        "CNN1DEncoder")
+    assert trained.encoder.hidden == [128, 128] and trained.model.batch_size == 128

@@ -4,8 +4,8 @@ defaults:
   - data: synthetic
   - structure: signalset3
   - features: dwt
+  - encoder: mlp                    # CtxNet's encoder (conf/encoder/) (before model: a model option may override it)
   - model@networks.ctxnet: ctxnet   # CtxNet, used when `ctxnet` is in classifiers
-  - encoder: mlp                    # CtxNet's encoder (conf/encoder/)
   - trainer: default                # CtxNet's Lightning Trainer (conf/trainer/)
   - protocol: default               # the paper's protocol (conf/protocol/default.yaml)
   - _self_

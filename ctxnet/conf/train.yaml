@@ -10,8 +10,8 @@ defaults:
   - data: synthetic
   - structure: signalset3
   - features: dwt
+  - encoder: mlp          # before model: a model option may override it (ctxnet_compact)
   - model: ctxnet
-  - encoder: mlp
   - trainer: default
   - pretrain: none
   - protocol: default

@@ -1,0 +1,7 @@
+# The MLP of conf/encoder/mlp.yaml at half the width: (B, F) -> (B, 128); the encoder of
+# model=ctxnet_compact (conf/model/ctxnet_compact.yaml), chosen there on the development
+# subjects (README, "CtxNet against the best scikit-learn recognizer").
+defaults:
+  - mlp
+  - _self_
+hidden: [128, 128]     # Linear -> LayerNorm -> GELU -> Dropout per entry
