@@ -1,5 +1,5 @@
 # The MLP of conf/encoder/mlp.yaml at half the width: (B, F) -> (B, 128); the encoder of
-# model=ctxnet_compact (conf/model/ctxnet_compact.yaml), chosen there on the development
+# model=ctxnet_compact (conf/model/ctxnet_compact.yaml), tried there on the development
 # subjects (README, "CtxNet against the best scikit-learn recognizer").
 defaults:
   - mlp

@@ -1,8 +1,9 @@
 # ctxnet_inputs with a compact MLP (two hidden layers of 128, conf/encoder/mlp_compact.yaml)
-# trained on batches of 128: about 0.55x the fit time, chosen in session 11 on the
-# development subjects (contraction_intensity S1, S2; 3DC P1, P2) to bring the 10-subject
-# contraction_intensity run inside the 30-minute budget (README, "CtxNet against the best
-# scikit-learn recognizer"). An encoder named on the command line still wins:
+# trained on batches of 128: 0.55-0.65x the fit. Session 11 (README, "A compact CtxNet for
+# the budget"): the 10-subject contraction_intensity run takes 25.8 min, inside the 30-minute
+# budget, and it is level with ctxnet_inputs repetition-wise (error ratio 0.89 vs 0.90), but
+# it loses the window-CV gain (1.03 vs 0.50): an option, not the default. An encoder named
+# on the command line still wins:
 #   python evaluate.py model@networks.ctxnet=ctxnet_compact 'classifiers=[ctxnet]' 'methods=[octx]' ...
 #   python train.py model=ctxnet_compact encoder=cnn1d ...   (the compact MLP replaced)
 defaults:
