@@ -137,3 +137,24 @@ def test_evolutionary_results_are_feasible(s, seed):
     assert all(s.is_feasible(b) for b in seen)  # every evaluated child was repaired
     assert len(seen) == len(set(seen)) == result.n_evaluations
     assert result.score == objective(result.binding) == max(map(objective, seen))
+
+
+
+def test_a_restart_binding_better_than_the_best_is_kept_on_the_last_generation():
+    """The EA's restart draws fresh bindings; one better than the best so far must win even
+    when no generation follows (hypothesis found a run returning a worse binding than one it
+    had evaluated: classes=6, one box, seed 2)."""
+    from ctxnet.boxes.evolutionary import EAParams, evolve
+
+    target, draws = (2, 1, 0), iter([[(0, 1, 2), (1, 0, 2)], [(2, 1, 0)]])
+    seen = []
+
+    def evaluate(bindings):
+        seen.extend(bindings)
+        return [float(tuple(b) == target) for b in bindings]
+
+    params = EAParams(population=2, generations=1, stagnation=1, crossover_rate=0.0,
+                      mutation_rate=0.0)
+    best, score, history = evolve([[0, 1, 2]] * 3, lambda n: next(draws), evaluate,
+                                  lambda: len(seen), np.random.default_rng(0), params)
+    assert (tuple(best), score) == (target, 1.0) and history == [0.0, 1.0]

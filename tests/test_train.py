@@ -52,11 +52,15 @@ def test_encoder_and_trainer_configs_reach_the_network(encoder, config_name):
     model = cfg.model if config_name == "train" else cfg.networks.ctxnet
     params = network_params(model, cfg.encoder, cfg.trainer)
     clf = CtxNetClassifier(**params)
-    assert clf.encoder_name == encoder and clf.max_epochs == 7
+    # A variant of a registered encoder (mlp_compact: the MLP, narrower) keeps its name.
+    registered = next(name for name, spec in REGISTRY.items()
+                      if cfg.encoder._target_.endswith(spec.build.__name__))
+    assert encoder == registered or encoder.startswith(f"{registered}_")
+    assert clf.encoder_name == registered and clf.max_epochs == 7
     # The encoder is the _target_ class with the config's keyword arguments.
     keywords = {k: v for k, v in cfg.encoder.items() if not k.startswith("_")}
     assert clf.encoder.keywords == keywords and clf.encoder_params is None
-    assert clf.input_kind == REGISTRY[encoder].input_kind
+    assert clf.input_kind == REGISTRY[registered].input_kind
     if config_name == "train":
         assert params["trainer_params"]["accelerator"] == "gpu"
 

@@ -185,5 +185,8 @@ def evolve(permitted: Sequence[Sequence[int]], sample: Callable[[int], list[Bind
             pop = [best, *sample(params.population - 1)]
             scores = np.array(evaluate(pop))
             stale = 0
+            top = int(np.argmax(scores))  # a fresh binding may beat the best (last generation)
+            if scores[top] > best_score:
+                best, best_score = pop[top], float(scores[top])
         history.append(best_score)
     return best, best_score, history
