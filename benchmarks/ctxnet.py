@@ -107,10 +107,10 @@ def cached_cells(path: Path, label: str, bar, structure, inputs, y, cells, *args
     return pd.read_csv(path).assign(subject=kwargs["subject"])
 
 
-def run_setting(setting, args, cache: Path) -> tuple[pd.DataFrame, float]:
-    """Every cell of one setting: baselines per feature set, then CtxNet; and its wall time."""
+def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
+    """Every cell of one setting (its composed configuration ``cfg``): baselines per feature
+    set, then CtxNet; and its wall time."""
     start = time.perf_counter()
-    cfg = compose_setting(setting, args.override, args.data)
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
     params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
@@ -224,8 +224,10 @@ def main() -> None:
     unknown = set(args.settings.split(",")) - set(SETTINGS)
     if unknown:
         parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")
-    for setting in args.settings.split(","):  # a bad --override fails now, not hours in
-        cfg = compose_setting(setting, args.override, args.data)
+    # Every setting composed before any work: a bad --override fails now, not hours in.
+    configs = {setting: compose_setting(setting, args.override, args.data)
+               for setting in args.settings.split(",")}
+    for cfg in configs.values():
         network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
     cache = Path(args.cache)
     print(f"load average at start: {os.getloadavg()[0]:.1f}", flush=True)
@@ -234,8 +236,8 @@ def main() -> None:
         print(f"(a) one MLP training, contraction_intensity S1 fold 0: {seconds:.1f} s "
               f"(<= 30 s: {'met' if seconds <= 30 else 'MISSED'})\n", flush=True)
     rows, all_cells = [], []
-    for setting in args.settings.split(","):
-        cells, wall = run_setting(setting, args, cache)
+    for setting, cfg in configs.items():
+        cells, wall = run_setting(setting, cfg, args, cache)
         all_cells.append(cells)
         s = summarise(cells)
         rows.append((setting, s, wall))

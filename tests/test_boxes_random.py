@@ -139,7 +139,6 @@ def test_evolutionary_results_are_feasible(s, seed):
     assert result.score == objective(result.binding) == max(map(objective, seen))
 
 
-
 def test_a_restart_binding_better_than_the_best_is_kept_on_the_last_generation():
     """The EA's restart draws fresh bindings; one better than the best so far must win even
     when no generation follows (hypothesis found a run returning a worse binding than one it
