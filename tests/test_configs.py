@@ -83,8 +83,9 @@ def test_ctxnet_model_config_equals_the_wrapper_defaults():
     assert params, "conf/model/ctxnet.yaml sets no parameter"
     for key, value in params.items():
         assert key in defaults, f"conf/model/ctxnet.yaml: {key} is no CtxNetClassifier parameter"
-        if key == "optimizer":  # a Hydra partial of the default class, without arguments
-            assert value.func is defaults[key] and not value.args and not value.keywords
+        if key == "optimizer":  # a Hydra partial of the default partial's class and keywords
+            assert value.func is defaults[key].func and not value.args
+            assert value.keywords == defaults[key].keywords
         else:
             assert value == defaults[key], f"conf/model/ctxnet.yaml: {key}={value!r}, " \
                                            f"the wrapper's default is {defaults[key]!r}"

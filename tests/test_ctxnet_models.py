@@ -313,6 +313,25 @@ def test_encoder_optimizer_scheduler_and_callbacks_as_config(structure, data, tm
     assert again.encoder.func is MLPEncoder and again.encoder.keywords == {"hidden": [16]}
 
 
+def test_the_default_multi_tensor_adamw_gives_the_weights_of_the_per_parameter_loop(
+        structure, data):
+    """DEFAULT_OPTIMIZER (foreach) is a speed-up only: bit-identical to AdamW's loop on CPU."""
+    from ctxnet.models.lightning import DEFAULT_OPTIMIZER
+
+    part = one_subject(data)
+    assert DEFAULT_OPTIMIZER.func is torch.optim.AdamW
+    assert CtxNetClassifier().optimizer is DEFAULT_OPTIMIZER
+    fits = [small(structure=structure, binding="random", patience=None,
+                  optimizer=optimizer).fit(part["features"], part["y"])
+            for optimizer in (DEFAULT_OPTIMIZER, partial(torch.optim.AdamW, foreach=False))]
+    states = [fit.network_.state_dict() for fit in fits]
+    assert states[0].keys() == states[1].keys()
+    assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
+    other = small(structure=structure, binding="random", patience=None, lr=0.01).fit(
+        part["features"], part["y"]).network_.state_dict()
+    assert not torch.equal(other["encoder.net.1.weight"], states[0]["encoder.net.1.weight"])
+
+
 def test_an_encoder_class_needs_an_input_kind():
     class Bare(torch.nn.Module):
         def __init__(self, input_shape):

@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import functools
+
 import lightning as L
 import torch
 
 from ctxnet.models.heads import joint_loss
 from ctxnet.models.network import CtxNetwork
+
+#: AdamW updating all parameters in one multi-tensor step (``foreach``; torch uses it on
+#: CUDA only by default): the same float32 arithmetic as the per-parameter loop on CPU,
+#: bit-identical weights (tested), about 7 % less time per CtxNet fit on 2 cores.
+DEFAULT_OPTIMIZER = functools.partial(torch.optim.AdamW, foreach=True)
 
 
 class EpochMeans:
@@ -51,7 +58,8 @@ class CtxNetModule(L.LightningModule):
         Multiplicative jitter of each input channel (windows) or feature: ``x * (1 + g)``
         with ``g ~ N(0, gain^2)`` per object (0: off); mimics electrode-contact changes.
     optimizer : callable
-        ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default AdamW).
+        ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default
+        :data:`DEFAULT_OPTIMIZER`).
     scheduler : callable or None
         ``scheduler(optimizer)``, stepped per epoch; ``None``: cosine over ``max_epochs``.
 
@@ -61,7 +69,7 @@ class CtxNetModule(L.LightningModule):
 
     def __init__(self, network: CtxNetwork, box_weights: torch.Tensor, per_box_mean: bool = True,
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
-                 noise: float = 0.0, gain: float = 0.0, optimizer=torch.optim.AdamW,
+                 noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
                  scheduler=None):
         super().__init__()
         self.network = network

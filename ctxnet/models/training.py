@@ -27,7 +27,7 @@ import torch
 from lightning.pytorch.callbacks import EarlyStopping, ModelCheckpoint
 
 from ctxnet.models.datamodule import WindowDataModule
-from ctxnet.models.lightning import CtxNetModule
+from ctxnet.models.lightning import DEFAULT_OPTIMIZER, CtxNetModule
 from ctxnet.models.network import CtxNetwork
 
 _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
@@ -162,7 +162,7 @@ class TrainSettings:
         See :class:`ctxnet.models.datamodule.Standardizer`.
     optimizer : callable
         ``optimizer(parameters, lr=..., weight_decay=...)``: a torch optimizer class or a
-        partial of one (Hydra ``_partial_: true``).
+        partial of one (Hydra ``_partial_: true``). Default: :data:`DEFAULT_OPTIMIZER`.
     scheduler : callable or None
         ``scheduler(optimizer)`` -> a learning-rate scheduler stepped once per epoch (a
         Hydra partial); ``None``: cosine annealing over ``max_epochs``.
@@ -186,7 +186,7 @@ class TrainSettings:
     noise: float = 0.0
     gain: float = 0.0
     log_scale: bool = True
-    optimizer: Callable = torch.optim.AdamW
+    optimizer: Callable = DEFAULT_OPTIMIZER
     scheduler: Callable | None = None
     callbacks: list | None = None
     seed: int = 0

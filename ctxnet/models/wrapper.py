@@ -72,7 +72,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         context); a tuple: that binding.
     max_epochs, batch_size, lr, weight_decay : optimisation.
     optimizer, scheduler, callbacks : see :class:`ctxnet.models.TrainSettings`
-        (default: AdamW with ``lr`` and ``weight_decay``, cosine annealing over
+        (default: AdamW (multi-tensor) with ``lr`` and ``weight_decay``, cosine annealing over
         ``max_epochs``, no extra Lightning callbacks).
     val_fraction : float
         Stratified share of the training data held out for early stopping.
