@@ -11,6 +11,7 @@ from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory
 from ctxnet.models import CtxNetClassifier, wrapper
+from ctxnet.models.inputs import InputChoice, choose_inputs
 from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds, subject_inputs
 from tests.test_ctxnet_training_data import STRUCTURE, composed_ctxnet, tiny
 
@@ -33,12 +34,30 @@ def test_the_candidate_with_the_best_inner_sqcov_wins_and_fits_as_if_alone(windo
     both.fit(windows.X, windows.y)
     scores = {name: clf.choice_.score for name, clf in alone.items()}
     winner = max(scores, key=lambda name: (scores[name], name == "dwt"))  # ties: the first
-    assert both.input_choice_.scores == scores and both.input_choice_.name == winner
+    choice = both.input_choice_
+    assert choice.name == winner and set(choice.scores) == set(scores)
+    for name, score in choice.scores.items():  # a stopped candidate: the score it lost to
+        assert score == scores[name] if name not in choice.stopped else scores[name] <= score
     assert type(both.features_) is type(alone[winner].features_)
     assert both.binding_ == alone[winner].binding_ and same_weights(both, alone[winner])
     reloaded = CtxNetClassifier.load(both.save(tmp_path / "inputs.ckpt"))
     assert type(reloaded.features) is type(alone[winner].features)  # the chosen set loads
     assert np.array_equal(reloaded.box_proba(windows.X), both.box_proba(windows.X))
+
+
+def test_a_later_candidate_is_told_the_score_to_beat_and_may_stop():
+    seen = []
+
+    def select(name, extractor, to_beat):
+        seen.append((name, to_beat))
+        return {"a": (0.9, "state a"), "b": None, "c": (0.95, "state c")}[name]
+
+    choice, state = choose_inputs({"a": 1, "b": 2, "c": 3}, select, seed=0)
+    assert seen == [("a", None), ("b", 0.9), ("c", 0.9)]
+    assert choice == InputChoice("c", {"a": 0.9, "b": 0.9, "c": 0.95}, ("b",))
+    assert state == "state c"
+    tie, _ = choose_inputs({"a": 1, "c": 3}, lambda n, e, t: (0.9, n), seed=0)
+    assert tie.name == "a" and tie.stopped == ()  # ties keep the first
 
 
 def test_one_candidate_is_the_same_fit_as_the_extractor_itself(windows):

@@ -10,9 +10,12 @@ import lightning as L
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sklearn.base import clone
 
 from ctxnet.boxes import BoxStructure
+from ctxnet.criteria import inner_draws
 from ctxnet.criteria.scoring import SequenceDraws, score_binding
 from ctxnet.criteria.sequences import movement_sequences
 from ctxnet.data import SyntheticEMG
@@ -21,9 +24,9 @@ from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer
 from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, build_network
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
 from ctxnet.models.encoders import MLPEncoder
-from ctxnet.models.heads import mask_logits
+from ctxnet.models.heads import mask_logits, masked_argmax
 from ctxnet.models.network import InputScaler, remask
-from ctxnet.models.octx import choose_binding_masked, inner_splits
+from ctxnet.models.octx import best_reachable, choose_binding_masked, inner_splits
 from ctxnet.models.pretrain import loso_pretrain
 from ctxnet.protocol import ProtocolConfig, evaluate_subject
 from tests.conftest import CONF
@@ -219,6 +222,79 @@ def test_masked_selection_finds_the_best_binding(structure):
     best = max(brute(b) for b in structure.feasible_bindings())
     assert choice.score == pytest.approx(best) == pytest.approx(brute(choice.binding))
     assert best < 1.0  # the confusion matters for some bindings
+
+
+def fake_fold_logits(y, quality):
+    """``train_logits`` of a fake network: on fold k it mistakes class 0 for class 1
+    (when 1 is allowed) on a share ``1 - quality[k]`` of class 0's validation objects."""
+    def train_logits(train, val, fold):
+        logits = np.eye(6)[y[val]]
+        zeros = np.flatnonzero(y[val] == 0)
+        wrong = zeros[:int(round((1 - quality[fold]) * len(zeros)))]
+        logits[wrong, 1] = 2.0
+        return logits
+    return train_logits
+
+
+@given(quality=st.lists(st.sampled_from([0.0, 0.5, 1.0]), min_size=3, max_size=3))
+@settings(max_examples=15, deadline=None)
+def test_best_reachable_bounds_the_final_score_and_stopping_is_exact(quality):
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    y = np.repeat(np.arange(6), 12)
+    logits = fake_fold_logits(y, quality)
+    full = choose_binding_masked(structure, y, logits, inner_folds=3, n_repeats=5)
+    calls = []
+
+    def counted(train, val, fold):
+        calls.append(fold)
+        return logits(train, val, fold)
+
+    # stop_below: every score just under, at and just over the full score.
+    for to_beat in (full.score - 1e-6, full.score, full.score + 1e-6):
+        calls.clear()
+        stopped = choose_binding_masked(structure, y, counted, inner_folds=3, n_repeats=5,
+                                        stop_below=to_beat)
+        if to_beat < full.score:  # it could win: never stopped, the same choice
+            assert stopped == full and calls == [0, 1, 2]
+        else:
+            assert stopped is None or stopped.score <= to_beat
+    # The bound after k folds is never below the final score, and exact when the rest
+    # are perfect.
+    draws = inner_draws(structure, 5, 0, 3)
+    splits = inner_splits(y, 3, 0.2, 0)
+    class_sets = sorted(structure.class_sets())
+    masks = box_masks(class_sets, 6)
+    lookups, y_val = [], []
+    for k, (train, val) in enumerate(splits):
+        reach = best_reachable(structure, lookups, y_val, draws[:k], 3)
+        assert reach >= full.score
+        if all(q == 1.0 for q in quality[k:]):
+            assert reach == pytest.approx(full.score, abs=1e-8)
+        preds = masked_argmax(torch.as_tensor(logits(train, val, k))[:, None, :], masks).numpy()
+        lookups.append({c: preds[:, i] for i, c in enumerate(class_sets)}.__getitem__)
+        y_val.append(y[val])
+
+
+def test_a_candidate_that_cannot_win_stops_after_the_fold_that_shows_it(structure):
+    y = np.repeat(np.arange(6), 12)
+    calls = []
+
+    def counted(train, val, fold):
+        calls.append(fold)
+        return fake_fold_logits(y, [0.0, 0.0, 1.0])(train, val, fold)
+
+    def select(**kw):
+        calls.clear()
+        return choose_binding_masked(structure, y, counted, inner_folds=3, n_repeats=5, **kw)
+
+    full = select()
+    assert full.score < 1.0 and calls == [0, 1, 2]
+    assert select(stop_below=1.0) is None and calls == []  # nothing beats a perfect score
+    fold0 = select(n_folds=1).score
+    to_beat = (fold0 + 2) / 3 + 1e-3  # more than fold 0 leaves reachable
+    assert full.score < to_beat  # so it would have lost
+    assert select(stop_below=to_beat) is None and calls == [0]  # one training, not three
+    assert select(stop_below=full.score - 1e-3) == full and calls == [0, 1, 2]
 
 
 def test_protocol_factory_covers_the_three_methods(structure, data):

@@ -9,6 +9,9 @@ after its selection is restored). Only the training part is split: no test objec
 part. Cost: the selection trainings times the number of candidates; with ``input_folds=k``
 the candidates are compared on the first k selection folds only and the winner then trains
 its other folds (its selection, and what follows, unchanged from a fit with it alone).
+A later candidate stops training as soon as it cannot beat the best score so far any more
+(:func:`ctxnet.models.octx.best_reachable`): the choice is the one the full comparison
+makes, at fewer trainings (``InputChoice.stopped``).
 """
 
 from __future__ import annotations
@@ -29,11 +32,15 @@ class InputChoice:
     ----------
     name : str
     scores : dict of str to float
-        Mean inner SqCov of each candidate's best binding, in the order given.
+        Mean inner SqCov of each candidate's best binding, in the order given; for a
+        stopped candidate the score it had to beat (it could not exceed it).
+    stopped : tuple of str
+        Candidates stopped before all their selection folds, as they could not win.
     """
 
     name: str
     scores: dict[str, float]
+    stopped: tuple[str, ...] = ()
 
 
 def feature_candidates(features) -> dict | None:
@@ -75,23 +82,32 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
 
 
 def choose_inputs(candidates: dict, select: Callable, seed: int):
-    """Run ``select(name, extractor) -> (score, state)`` for every candidate; keep the best.
+    """Run ``select(name, extractor, to_beat) -> (score, state)`` for every candidate; keep
+    the best.
 
-    Each candidate starts from the random state ``seed`` gives; the winner's random state
-    after its selection is restored, so what follows (the final training) runs as it
-    would have with that candidate alone.
+    ``to_beat`` is the best score so far (None for the first candidate); ``select`` may
+    return None once it knows its candidate cannot exceed it (ties keep the earlier
+    candidate). Each candidate starts from the random state ``seed`` gives; the winner's
+    random state after its selection is restored, so what follows (the final training)
+    runs as it would have with that candidate alone.
 
     Returns
     -------
     (InputChoice, state)
         ``state`` is the winner's (what ``select`` returned beside its score).
     """
-    scores, states = {}, {}
+    scores, states, stopped = {}, {}, []
     for name, extractor in candidates.items():
         L.seed_everything(seed, workers=True, verbose=False)  # as reproducible(seed) does
-        score, state = select(name, extractor)
-        scores[name], states[name] = float(score), (state, rng_states())
-    best = max(scores, key=lambda name: (scores[name], -list(scores).index(name)))
+        to_beat = max((scores[n] for n in states), default=None)
+        result = select(name, extractor, to_beat)
+        if result is None:
+            scores[name] = to_beat
+            stopped.append(name)
+            continue
+        scores[name], states[name] = float(result[0]), (result[1], rng_states())
+    order = list(scores)
+    best = max(states, key=lambda name: (scores[name], -order.index(name)))
     state, rng = states[best]
     set_rng_states(rng)
-    return InputChoice(best, scores), state
+    return InputChoice(best, scores, tuple(stopped)), state

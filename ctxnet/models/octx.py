@@ -22,6 +22,12 @@ Strategy (cost in brackets):
    (:func:`ctxnet.models.network.remask`), join it in an ensemble at no extra training.
 
 Total: ``max(1, inner_folds) + 1`` trainings instead of one per candidate binding.
+
+With ``stop_below`` (the score another candidate input set already reached,
+:mod:`ctxnet.models.inputs`), the folds stop as soon as no binding can beat it any more:
+after k of n folds the best any binding can reach is (the best sum of SqCov over the k
+folds + n - k) / n, every fold still to come counted as perfect
+(:func:`best_reachable`). Exact: a stopped candidate would have lost.
 """
 
 from __future__ import annotations
@@ -53,7 +59,8 @@ def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int
 
 def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1,
                           val_fraction=0.2, n_repeats=20, random_state=0, max_exhaustive=5000,
-                          search_params=None, groups=None, n_folds=None) -> BindingChoice:
+                          search_params=None, groups=None, n_folds=None,
+                          stop_below=None) -> BindingChoice | None:
     """The binding maximising inner SqCov, scored through one shared head per inner fold.
 
     Parameters
@@ -72,21 +79,48 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
     n_folds : int or None
         Train and score the first ``n_folds`` inner folds only (None: all); the cheap
         comparison of candidate inputs in :mod:`ctxnet.models.inputs`.
+    stop_below : float or None
+        A score to beat strictly (ties keep the earlier candidate): before each fold, stop
+        and return ``None`` once no binding can beat it (:func:`best_reachable`; only with
+        an exhaustive search, whose maximum is exact). None: every fold.
 
     Returns
     -------
-    BindingChoice
-        ``n_fits`` is the number of selection trainings.
+    BindingChoice or None
+        ``n_fits`` is the number of selection trainings; ``None``: stopped early.
     """
     class_sets = sorted(structure.class_sets())
     masks = box_masks(class_sets, structure.n_classes)
     lookups, y_val = [], []
     splits = inner_splits(y, inner_folds, val_fraction, random_state, groups)[:n_folds]
+    draws = inner_draws(structure, n_repeats, random_state, len(splits))
+    exhaustive = structure.n_feasible() <= max_exhaustive
     for k, (train, val) in enumerate(splits):
+        if stop_below is not None and exhaustive and best_reachable(
+                structure, lookups, y_val, draws[:k], len(splits)) <= stop_below:
+            return None
         logits = torch.as_tensor(np.asarray(train_logits(train, val, k)))
         preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)
         lookups.append({s: preds[:, i] for i, s in enumerate(class_sets)}.__getitem__)
         y_val.append(y[val])
-    draws = inner_draws(structure, n_repeats, random_state, len(lookups))
     return search_binding(structure, lookups, y_val, draws, max_exhaustive=max_exhaustive,
                           search_params=search_params, seed=random_state, n_fits=len(lookups))
+
+
+def best_reachable(structure, lookups, y_val, draws, n_folds: int) -> float:
+    """The highest mean inner SqCov over ``n_folds`` folds any binding can still reach.
+
+    ``lookups``, ``y_val``, ``draws``: the folds scored so far (k of them, exhaustively);
+    every fold still to come counts as perfect (SqCov 1): (best sum over the k + n - k) / n,
+    plus a margin for float rounding, so that ``best_reachable(...) <= to_beat`` means that
+    no binding can end above ``to_beat`` (with no fold scored: 1, which nothing exceeds).
+    """
+    k = len(lookups)
+    if k == 0:
+        return 1.0
+    best = search_binding(structure, lookups, y_val, draws, method="exhaustive").score
+    return (best * k + (n_folds - k)) / n_folds + _ROUNDING
+
+
+#: Added to every bound: float rounding of a mean of n SqCov values stays far below it.
+_ROUNDING = 1e-9

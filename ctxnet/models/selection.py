@@ -24,9 +24,16 @@ class OCtxSelectionMixin:
         """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
         X, y, groups = inputs[:3]
 
-        def select(name, extractor):
+        def select(name, extractor, to_beat):
             self._prepare(inputs, extractor, name)
-            choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds)
+            choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
+                                          stop_below=to_beat)
+            if choice is None:
+                if self.verbose:
+                    prefix = self.verbose if isinstance(self.verbose, str) else ""
+                    print(f"{prefix} {name}: stopped after {len(self._selection_networks)} "
+                          f"selection training(s), it cannot beat {to_beat:.4f}", flush=True)
+                return None
             return choice.score, dict(vars(self))
 
         choice, state = choose_inputs(candidates, select, seed)
@@ -40,14 +47,14 @@ class OCtxSelectionMixin:
         """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
         return 3 if self.inner_folds is None else int(self.inner_folds)
 
-    def _choose_binding(self, structure, X, y, groups=None, n_folds=None):
+    def _choose_binding(self, structure, X, y, groups=None, n_folds=None, stop_below=None):
         return choose_binding_masked(
             structure, y, self._selection_logits(int(self.random_state)),
             inner_folds=self._inner_folds(),
             val_fraction=float(self.val_fraction),
             n_repeats=int(self.n_repeats), random_state=int(self.random_state),
             max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,
-            groups=groups, n_folds=n_folds)
+            groups=groups, n_folds=n_folds, stop_below=stop_below)
 
     def _selection_logits(self, seed):
         """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold,
