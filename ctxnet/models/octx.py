@@ -107,6 +107,10 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
                           search_params=search_params, seed=random_state, n_fits=len(lookups))
 
 
+#: Added to every bound: float rounding of a mean of n SqCov values stays far below it.
+_ROUNDING = 1e-9
+
+
 def best_reachable(structure, lookups, y_val, draws, n_folds: int) -> float:
     """The highest mean inner SqCov over ``n_folds`` folds any binding can still reach.
 
@@ -120,7 +124,3 @@ def best_reachable(structure, lookups, y_val, draws, n_folds: int) -> float:
         return 1.0
     best = search_binding(structure, lookups, y_val, draws, method="exhaustive").score
     return (best * k + (n_folds - k)) / n_folds + _ROUNDING
-
-
-#: Added to every bound: float rounding of a mean of n SqCov values stays far below it.
-_ROUNDING = 1e-9
