@@ -408,6 +408,29 @@ def test_the_default_multi_tensor_adamw_gives_the_weights_of_the_per_parameter_l
     assert not torch.equal(other["encoder.net.1.weight"], states[0]["encoder.net.1.weight"])
 
 
+def test_the_validation_split_is_scored_with_the_epochs_weights_in_eval_mode(structure, data):
+    """CtxNetModule.validate (no Lightning validation loop): the kept epoch's val_loss and
+    val_acc are those of the restored weights on the early-stopping split, in eval mode."""
+    from ctxnet.models.heads import joint_loss
+    from ctxnet.models.training import TrainSettings, reproducible, train_network
+
+    part = one_subject(data)
+    X, y = part["features"].astype(np.float32), part["y"]
+    masks = box_masks([range(6), [0, 1, 2]], 6)
+    fixed = TrainSettings(max_epochs=6, batch_size=16, patience=None, seed=2)
+    with reproducible(2):
+        network = build_network("mlp", SMALL["mlp"], X.shape[1:], "per_box", masks)
+        result = train_network(network, X, y, torch.ones(2), True, fixed)
+    assert len(result.history) == 6 and all("val_loss" in row for row in result.history)
+    val = WindowDataModule(X, y, fixed.val_fraction, 16, fixed.seed).val_index
+    with torch.no_grad():
+        masked = network.eval()(torch.from_numpy(X[val]))
+        loss = joint_loss(masked, torch.from_numpy(y[val]), masks, torch.ones(2), True)
+    kept = result.history[result.best_epoch]
+    assert float(loss) == pytest.approx(kept["val_loss"], rel=1e-6)
+    assert kept["val_loss"] == min(row["val_loss"] for row in result.history)
+
+
 def test_an_encoder_class_needs_an_input_kind():
     class Bare(torch.nn.Module):
         def __init__(self, input_shape):

@@ -62,6 +62,12 @@ class CtxNetModule(L.LightningModule):
         :data:`DEFAULT_OPTIMIZER`).
     scheduler : callable or None
         ``scheduler(optimizer)``, stepped per epoch; ``None``: cosine over ``max_epochs``.
+    validation : DataLoader of (objects, classes) batches, or None
+        The early-stopping split, scored after the last training step of every epoch
+        (:meth:`validate`) instead of in Lightning's validation loop: the same weights,
+        batches, evaluation mode and precision context, and the same one random draw of a
+        new DataLoader iterator, so the same ``val_loss``, ``val_acc`` and random streams
+        to the bit, without the loop's per-epoch overhead (a tenth of a selection training).
 
     Logged: ``train_loss``, ``train_acc``, ``val_loss``, ``val_acc`` per epoch, where the
     accuracy is over (window, box) pairs whose box contains the window's class.
@@ -70,12 +76,14 @@ class CtxNetModule(L.LightningModule):
     def __init__(self, network: CtxNetwork, box_weights: torch.Tensor, per_box_mean: bool = True,
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
-                 scheduler=None):
+                 scheduler=None, validation=None):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
+        self.validation = validation
         self.register_buffer("box_weights", torch.as_tensor(box_weights, dtype=torch.float32))
-        self.save_hyperparameters(ignore=["network", "box_weights", "optimizer", "scheduler"])
+        self.save_hyperparameters(ignore=["network", "box_weights", "optimizer", "scheduler",
+                                          "validation"])
         self._sums = {"train": EpochMeans(), "val": EpochMeans()}
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -104,21 +112,29 @@ class CtxNetModule(L.LightningModule):
     def on_train_epoch_start(self):
         self._sums["train"] = EpochMeans()
 
-    def on_validation_epoch_start(self):
-        self._sums["val"] = EpochMeans()
-
     def training_step(self, batch, batch_idx):
         return self._step(batch, "train")
 
     def on_train_batch_end(self, outputs, batch, batch_idx):
         # Logged at the last batch, not in on_train_epoch_end: History runs before that hook.
         if batch_idx + 1 == self.trainer.num_training_batches:
+            if self.validation is not None:  # first: the order Lightning's loop logged in
+                self.validate()
             self._log_epoch("train")
 
-    def validation_step(self, batch, batch_idx):
-        self._step(batch, "val")
-
-    def on_validation_epoch_end(self):
+    @torch.no_grad()
+    def validate(self) -> None:
+        """Score and log the validation batches with the current weights, in eval mode."""
+        self._sums["val"] = EpochMeans()
+        modes = {module: module.training for module in self.network.modules()}
+        self.network.eval()
+        try:
+            with self.trainer.precision_plugin.val_step_context():
+                for x, y in self.validation:
+                    self._step((x.to(self.device), y.to(self.device)), "val")
+        finally:
+            for module, training in modes.items():
+                module.train(training)
         self._log_epoch("val")
 
     def _log_epoch(self, stage: str) -> None:

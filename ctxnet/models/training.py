@@ -3,8 +3,10 @@
 :func:`train_network` is the single place a :class:`lightning.Trainer` is built. By default
 it is silent (no logger, no checkpoint files, no progress bar: the protocol has its own
 progress bar); with ``log_dir`` it writes a CSV log and the best Lightning checkpoint of
-the stage under ``<log_dir>/<stage>/``. Early stopping watches ``val_loss`` (or
-``val_acc``, :data:`MONITORS`) on the inner validation split and the best epoch's weights
+the stage under ``<log_dir>/<stage>/``. Lightning runs the training loop only: the inner
+validation split is scored by :meth:`CtxNetModule.validate` after every epoch's last step
+(the same numbers as Lightning's validation loop, faster). Early stopping watches
+``val_loss`` (or ``val_acc``, :data:`MONITORS`) on that split and the best epoch's weights
 are restored at the end.
 """
 
@@ -254,11 +256,11 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
     kwargs = {"max_epochs": settings.max_epochs, **TRAINER_DEFAULTS, **_QUIET,
               **(settings.trainer_params or {})}
     callbacks += [make() for make in settings.callbacks or ()]
-    if not has_val:
-        kwargs["limit_val_batches"] = 0
+    kwargs["limit_val_batches"] = 0  # CtxNetModule.validate scores the split itself
     if settings.patience and has_val:
         callbacks.append(EarlyStopping(settings.monitor, patience=int(settings.patience),
-                                       mode=MONITORS[settings.monitor]))
+                                       mode=MONITORS[settings.monitor],
+                                       check_on_train_epoch_end=True))
     if settings.log_dir is not None:
         from lightning.pytorch.loggers import CSVLogger
 
@@ -289,10 +291,11 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     network.scaler.set(data.scaler)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
                           settings.max_epochs, settings.noise, settings.gain,
-                          settings.optimizer, settings.scheduler)
+                          settings.optimizer, settings.scheduler,
+                          validation=data.val_dataloader() if data.has_validation else None)
     history, best = History(), BestWeights(settings.monitor)
     trainer = _trainer(settings, data.has_validation, stage, [history, best])
-    trainer.fit(module, datamodule=data)
+    trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
 
