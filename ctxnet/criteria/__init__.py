@@ -11,7 +11,7 @@ scikit-learn one and CtxNet's) and the protocol use one objective:
 
 from ctxnet.criteria.metrics import first_error_positions, sequence_scores, zo_sqcov
 from ctxnet.criteria.scoring import SequenceDraws, score_binding, score_plain
-from ctxnet.criteria.search import BindingChoice, inner_draws, search_binding
+from ctxnet.criteria.search import BindingChoice, inner_draws, resolve_method, search_binding
 from ctxnet.criteria.sequences import Step, format_sequence, movement_sequences, step_classes
 
 __all__ = [
@@ -22,6 +22,7 @@ __all__ = [
     "format_sequence",
     "inner_draws",
     "movement_sequences",
+    "resolve_method",
     "score_binding",
     "score_plain",
     "search_binding",

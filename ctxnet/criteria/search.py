@@ -30,6 +30,16 @@ Lookup = Callable[[tuple[int, ...]], np.ndarray]
 SEARCH_METHODS = ("auto", "exhaustive", "evolutionary")
 
 
+def resolve_method(structure, method: str = "auto", max_exhaustive: int = 5000) -> str:
+    """``exhaustive`` or ``evolutionary``: ``auto`` is exhaustive up to ``max_exhaustive``
+    feasible bindings of ``structure``."""
+    if method not in SEARCH_METHODS:
+        raise ValueError(f"search method must be one of {SEARCH_METHODS}, not {method!r}")
+    if method != "auto":
+        return method
+    return "exhaustive" if structure.n_feasible() <= max_exhaustive else "evolutionary"
+
+
 @dataclass
 class BindingChoice:
     """The chosen binding, its inner-validation SqCov and the search's bookkeeping.
@@ -84,8 +94,7 @@ def search_binding(structure, lookups: Sequence[Lookup], y_val: Sequence[np.ndar
     n_fits : int
         Recorded in the result (what the lookups cost).
     """
-    if method not in SEARCH_METHODS:
-        raise ValueError(f"search method must be one of {SEARCH_METHODS}, not {method!r}")
+    method = resolve_method(structure, method, max_exhaustive)
     if not (len(lookups) == len(y_val) == len(draws)) or not lookups:
         raise ValueError("search_binding needs one lookup, y_val and draws per inner part "
                          f"(got {len(lookups)}, {len(y_val)}, {len(draws)})")
@@ -98,8 +107,6 @@ def search_binding(structure, lookups: Sequence[Lookup], y_val: Sequence[np.ndar
                           lambda b, lookup=lookup: lookup(box_classes[b]))[1]
             for lookup, y, part_draws in parts]))
 
-    if method == "auto":
-        method = "exhaustive" if structure.n_feasible() <= max_exhaustive else "evolutionary"
     params = dict(search_params or {}) if method == "evolutionary" else {}
     result = optimise(structure, objective, method=method, seed=seed, **params)
     return BindingChoice(tuple(int(c) for c in result.binding), float(result.score),

@@ -37,7 +37,7 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from ctxnet.criteria import BindingChoice, inner_draws, search_binding
+from ctxnet.criteria import BindingChoice, inner_draws, resolve_method, search_binding
 from ctxnet.data import kfold_splits, stratified_split
 from ctxnet.models.heads import box_masks, masked_argmax
 
@@ -94,9 +94,10 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
     lookups, y_val = [], []
     splits = inner_splits(y, inner_folds, val_fraction, random_state, groups)[:n_folds]
     draws = inner_draws(structure, n_repeats, random_state, len(splits))
-    exhaustive = structure.n_feasible() <= max_exhaustive
+    if stop_below is not None and resolve_method(structure, "auto", max_exhaustive) != "exhaustive":
+        stop_below = None  # the evolutionary search's maximum is no exact bound
     for k, (train, val) in enumerate(splits):
-        if stop_below is not None and exhaustive and best_reachable(
+        if stop_below is not None and best_reachable(
                 structure, lookups, y_val, draws[:k], len(splits)) <= stop_below:
             return None
         logits = torch.as_tensor(np.asarray(train_logits(train, val, k)))

@@ -4,7 +4,8 @@ The selection trains one plain network (a shared all-class head) per inner fold,
 best binding on their inner-validation logits (:func:`ctxnet.models.octx.choose_binding_masked`)
 and, with candidate input sets (:mod:`ctxnet.models.inputs`), does both once per candidate
 and keeps the winner. A mixin of the wrapper: it uses the wrapper's ``_prepare`` (the fit's
-training set), ``_train`` (one training) and ``_resolve_binding`` (the binding mode).
+training set), ``_train`` (one training), ``_say`` (a verbose line) and ``_resolve_binding``
+(the binding mode).
 """
 
 from __future__ import annotations
@@ -29,10 +30,8 @@ class OCtxSelectionMixin:
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat)
             if choice is None:
-                if self.verbose:
-                    prefix = self.verbose if isinstance(self.verbose, str) else ""
-                    print(f"{prefix} {name}: stopped after {len(self._selection_networks)} "
-                          f"selection training(s), it cannot beat {to_beat:.4f}", flush=True)
+                self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
+                          f"training(s), it cannot beat {to_beat:.4f}")
                 return None
             return choice.score, dict(vars(self))
 

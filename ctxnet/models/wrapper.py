@@ -249,11 +249,15 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
             network, objects, data.y[index], weights, per_box_mean, settings, stage,
             None if data.groups is None else data.groups[index], data.expander(index, seed))
         self.stage_histories_[stage] = result.history
+        self._say(stage_line(stage, result, max(1, self._inner_folds()), int(self.n_members),
+                             self.monitor))
+        return result
+
+    def _say(self, line: str) -> None:
+        """Print ``line`` with ``verbose``, after its prefix when it is a string."""
         if self.verbose:
             prefix = self.verbose if isinstance(self.verbose, str) else ""
-            print(prefix + stage_line(stage, result, max(1, self._inner_folds()),
-                                      int(self.n_members), self.monitor), flush=True)
-        return result
+            print(prefix + line, flush=True)
 
     def fit(self, X, y, groups=None, positions=None):
         """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``.
