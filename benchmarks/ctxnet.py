@@ -50,7 +50,7 @@ from ctxnet.conf import CONF_DIR
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
 from ctxnet.jobs.errors import report_user_errors
 from ctxnet.models.inputs import feature_candidates
-from ctxnet.protocol import evaluate_subject, fit_params, outer_folds, subject_inputs
+from ctxnet.protocol import SubjectCells, evaluate_subjects, fit_params, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
 SETTINGS = {
@@ -85,31 +85,15 @@ def tag_of(obj) -> str:
     return hashlib.blake2b(text.encode(), digest_size=6).hexdigest()
 
 
-def cached_cells(path: Path, label: str, bar, structure, inputs, y, cells, *args,
-                 **kwargs) -> pd.DataFrame:
-    """``evaluate_subject(structure, inputs, y, cells, *args, **kwargs)`` as a frame, read
-    from ``path`` once written.
-
-    ``bar`` (tqdm) advances by every fold as it is done, or by all of them for a cache hit.
-    """
-    model = cells[0][0]  # the cells' classifier
-    bar.set_postfix_str(model if model == label else f"{model} on {label}")
-    if not path.exists():
-        rows = evaluate_subject(structure, inputs, y, cells, *args, **kwargs,
-                                on_rows=lambda done: bar.update(len(done)))
-        frame = pd.DataFrame(rows).assign(features=label)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        frame.to_csv(tmp, index=False)
-        os.replace(tmp, path)
-    else:
-        bar.update(len(cells))
-    return pd.read_csv(path).assign(subject=kwargs["subject"])
-
-
 def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
-    """Every cell of one setting (its composed configuration ``cfg``): baselines per feature
-    set, then CtxNet; and its wall time."""
+    """Every cell of one setting (its composed configuration ``cfg``): the baselines per
+    feature set and CtxNet, for every subject; and its wall time.
+
+    One cache file per (model, subject), read where written (runs share them); the cells
+    still to run go into one worker pool, CtxNet's first (the longest) and the baselines'
+    after them (short folds that fill the end), so that no worker idles while another
+    finishes a subject.
+    """
     start = time.perf_counter()
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
@@ -119,34 +103,59 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
                          OmegaConf.to_container(cfg.trainer, resolve=True)])
     windows = instantiate(cfg.data, subjects=cfg.subjects).windows()
     extractors = {name: feature_config(name) for name in args.feature_sets}
-    frames = []
-    for subject in windows.subjects:
+    nets, baselines = [], []  # (cache file, features label, SubjectCells)
+    for subject in tqdm(windows.subjects, desc=f"{setting}: features", leave=False):
         part = windows.for_subject(subject)
         n_folds = len(outer_folds(part.y, protocol, part.repetition))
-        folds = list(range(min(n_folds, args.folds or n_folds)))
-        common = {"subject": subject, "groups": part.repetition, "n_jobs": args.n_jobs}
-        bar = tqdm(total=len(folds) * (len(extractors) * len(args.classifiers) + 1),
-                   desc=f"{setting} {subject}", unit="cell", leave=False)
-        bar.set_postfix_str("computing features")
+        n = min(n_folds, args.folds or n_folds)
         by_features = {name: subject_inputs(instantiate(node), part.X, part.positions())
                        for name, node in extractors.items()}
         for name, inputs in by_features.items():
-            for classifier in args.classifiers:  # one cache file per model: runs share them
-                file = cache / setting / f"sklearn_{name}_{classifier}_{len(folds)}_{subject}.csv"
-                frames.append(cached_cells(file, name, bar, structure, inputs, part.y,
-                                           [(classifier, "octx", f) for f in folds], protocol,
-                                           RecognizerFactory(), **common))
-        inputs = by_features[args.feature_sets[0]]  # CtxNet's windows (or these features)
-        file = cache / setting / f"ctxnet_{ctxnet_tag}_{len(folds)}_{subject}.csv"
-        frame = cached_cells(file, "ctxnet", bar, structure, inputs, part.y,
-                             [("ctxnet", "octx", f) for f in folds], protocol,
-                             RecognizerFactory({"ctxnet": params}), **common)
-        bar.close()
-        frames.append(frame)
-        print(f"  {setting} {subject}: CtxNet SqCov {frame.sqcov.mean():.3f} "
-              f"({len(folds)} folds)", flush=True)
+            baselines += [(cache / setting / f"sklearn_{name}_{classifier}_{n}_{subject}.csv",
+                           name, SubjectCells(structure, inputs, part.y,
+                                              [(classifier, "octx", f) for f in range(n)],
+                                              RecognizerFactory(), subject, part.repetition))
+                          for classifier in args.classifiers]
+        # CtxNet reads its windows (or these features) from the first feature set's inputs.
+        nets.append((cache / setting / f"ctxnet_{ctxnet_tag}_{n}_{subject}.csv", "ctxnet",
+                     SubjectCells(structure, by_features[args.feature_sets[0]], part.y,
+                                  [("ctxnet", "octx", f) for f in range(n)],
+                                  RecognizerFactory({"ctxnet": params}), subject,
+                                  part.repetition)))
+    units = nets + baselines
+    todo = [u for u in units if not u[0].exists()]
+    bar = tqdm(total=sum(len(u[2].cells) for u in units), desc=setting, unit="cell",
+               initial=sum(len(u[2].cells) for u in units if u[0].exists()), leave=False)
+    found: dict[int, list[dict]] = {i: [] for i in range(len(todo))}
+
+    def persist(i, rows):  # a unit's cache file once all its folds are done
+        found[i] += rows
+        bar.update(len(rows))
+        file, label, part = todo[i]
+        model = part.cells[0][0]
+        bar.set_postfix_str(f"{model if model == label else f'{model} on {label}'}, "
+                            f"{part.subject}")
+        if len(found[i]) == len(part.cells):
+            write_cells(file, pd.DataFrame(sorted(found[i], key=lambda r: r["fold"])),
+                        label)
+            if label == "ctxnet":
+                print(f"  {setting} {part.subject}: CtxNet SqCov "
+                      f"{np.mean([r['sqcov'] for r in found[i]]):.3f} "
+                      f"({len(part.cells)} folds)", flush=True)
+
+    evaluate_subjects([u[2] for u in todo], protocol, args.n_jobs, on_rows=persist)
+    bar.close()
+    frames = [pd.read_csv(file).assign(subject=part.subject) for file, _, part in units]
     cells = pd.concat(frames, ignore_index=True).assign(setting=setting)
     return cells, time.perf_counter() - start
+
+
+def write_cells(path: Path, frame: pd.DataFrame, label: str) -> None:
+    """One (model, subject) cache file, written atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    frame.assign(features=label).to_csv(tmp, index=False)
+    os.replace(tmp, path)
 
 
 def summarise(cells: pd.DataFrame) -> dict:

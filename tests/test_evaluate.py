@@ -110,7 +110,7 @@ def test_interrupted_run_keeps_finished_cells(tmp_path):
 
 
 def test_n_jobs_does_not_change_results(tmp_path):
-    source = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=4)
+    source = SyntheticEMG(n_subjects=2, n_trials=3, trial_seconds=4)  # one pool for both
     structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
     kwargs = dict(classifiers=["nn"], methods=["rctx", "octx"], progress=False,
                   protocol=ProtocolConfig(n_folds=3, n_repeats=5), make_recognizer=FACTORY,

@@ -19,7 +19,13 @@ from ctxnet.data import SyntheticEMG, kfold_splits, stratified_split
 from ctxnet.features import DWTFeatures
 from ctxnet.jobs import RecognizerFactory
 from ctxnet.models import CtxNetClassifier
-from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds
+from ctxnet.protocol import (
+    ProtocolConfig,
+    SubjectCells,
+    evaluate_subject,
+    evaluate_subjects,
+    outer_folds,
+)
 from ctxnet.protocol.cells import subject_rctx_binding
 from ctxnet.recognizers import ContextRecognizer
 from tests.conftest import CONF
@@ -127,6 +133,30 @@ def test_the_protocol_passes_repetitions_to_every_fit(part, structure):
                             Spy(), subject="A1", groups=part.repetition)
     assert len(rows) == 2 and all(g is not None for g in seen)
     assert set(seen[0]) == {"2", "3", "4"} and set(seen[1]) == {"1", "3", "4"}
+
+
+def test_subjects_in_one_pool_give_each_subject_its_own_rows(structure):
+    windows = SyntheticEMG(n_subjects=2, n_trials=3, trial_seconds=2).windows()
+    cfg = ProtocolConfig(n_folds=3, n_repeats=3)
+    parts = []
+    for subject in windows.subjects:
+        part = windows.for_subject(subject)
+        cells = [(c, m, f) for c in ("nb", "nn") for m in ("plain", "octx") for f in range(3)]
+        parts.append(SubjectCells(structure, DWTFeatures().fit_transform(part.X), part.y,
+                                  cells[: 12 if subject == "A1" else 7], RecognizerFactory(),
+                                  subject))
+    seen = []
+    pooled = evaluate_subjects(parts, cfg, n_jobs=2,
+                               on_rows=lambda i, rows: seen.append((i, len(rows))))
+    alone = [evaluate_subject(p.structure, p.X, p.y, p.cells, cfg, p.make_recognizer,
+                              subject=p.subject) for p in parts]
+
+    def numbers(rows):
+        return [{k: v for k, v in r.items() if k != "fit_seconds"} for r in rows]
+    assert [numbers(rows) for rows in pooled] == [numbers(rows) for rows in alone]
+    assert [len(rows) for rows in pooled] == [12, 7]
+    assert sorted(seen) == [(0, 4), (0, 4), (0, 4), (1, 2), (1, 2), (1, 3)]  # fold by fold
+    assert [r["fold"] for r in pooled[1]] == sorted(r["fold"] for r in pooled[1])
 
 
 def test_rctx_is_drawn_per_subject(structure):

@@ -7,9 +7,11 @@ The whole run with its files is :func:`ctxnet.protocol.experiment.run_experiment
 """
 
 from ctxnet.protocol.cells import (
+    SubjectCells,
     check_classes,
     choice_columns,
     evaluate_subject,
+    evaluate_subjects,
     fit_params,
     outer_folds,
     run_fold,
@@ -22,12 +24,14 @@ from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_mark
 __all__ = [
     "METHODS",
     "ProtocolConfig",
+    "SubjectCells",
     "block_ranks",
     "check_classes",
     "choice_columns",
     "check_method",
     "check_methods",
     "evaluate_subject",
+    "evaluate_subjects",
     "fit_params",
     "outer_folds",
     "pairwise_tests",

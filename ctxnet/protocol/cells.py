@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import time
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from joblib import Parallel, delayed
@@ -197,6 +198,64 @@ def score_recognizer(structure, recognizer, method: str, rctx_binding, draws: Se
     return zo, sqcov, tuple(recognizer.binding_), boxes
 
 
+@dataclass(frozen=True)
+class SubjectCells:
+    """One subject's share of a pooled run (:func:`evaluate_subjects`).
+
+    The arguments of :func:`evaluate_subject` but the protocol settings, the worker count
+    and the callback, which a pooled run shares.
+    """
+
+    structure: object
+    X: object
+    y: np.ndarray
+    cells: list
+    make_recognizer: Callable
+    subject: object = ""
+    groups: object = None
+
+
+def evaluate_subjects(parts: Sequence[SubjectCells], cfg: ProtocolConfig, n_jobs: int = 1, *,
+                      on_rows: Callable[[int, list[dict]], None] | None = None,
+                      ) -> list[list[dict]]:
+    """Run the cells of several subjects in one worker pool; the rows of each part.
+
+    The outer folds of every part are jobs of the same pool, so that a worker that has
+    finished one subject's last fold takes the next subject's first instead of idling
+    until the slowest fold of the subject is done. A fold's rows do not depend on the
+    pool (each fold is seeded by itself): the rows of each part are those of
+    :func:`evaluate_subject`, in fold order. ``on_rows(i, rows)`` receives the rows of a
+    fold of ``parts[i]`` as soon as the fold is done (in the order folds finish).
+    """
+    jobs, slots = [], []
+    for i, part in enumerate(parts):
+        folds = outer_folds(part.y, cfg, part.groups)
+        rctx = subject_rctx_binding(part.structure, cfg.seed, part.subject)
+        fit_groups = part.groups if cfg.cv == "repetitions" else None
+        by_fold: dict[int, list[tuple[str, str]]] = {}
+        for classifier, method, fold in part.cells:
+            by_fold.setdefault(fold, []).append((classifier, method))
+        for f, todo in sorted(by_fold.items()):
+            jobs.append(delayed(numbered_fold)(len(slots), part.structure, part.X, part.y,
+                                               *folds[f], f, todo, cfg, part.make_recognizer,
+                                               rctx, fit_groups))
+            slots.append(i)
+    done: dict[int, list[dict]] = {}
+    for job, fold_rows in Parallel(n_jobs=n_jobs, return_as="generator_unordered")(jobs):
+        done[job] = fold_rows
+        if on_rows is not None:
+            on_rows(slots[job], fold_rows)
+    rows: list[list[dict]] = [[] for _ in parts]
+    for job in range(len(slots)):  # jobs were made part by part, in fold order
+        rows[slots[job]] += done[job]
+    return rows
+
+
+def numbered_fold(job: int, *args) -> tuple[int, list[dict]]:
+    """``(job, run_fold(*args))``: a pool's rows with the job they belong to."""
+    return job, run_fold(*args)
+
+
 def evaluate_subject(structure, X, y, cells: list[tuple[str, str, int]], cfg: ProtocolConfig,
                      make_recognizer: Callable, n_jobs: int = 1, *, subject="",
                      groups=None,
@@ -217,20 +276,8 @@ def evaluate_subject(structure, X, y, cells: list[tuple[str, str, int]], cfg: Pr
 
     Folds run in parallel with ``n_jobs`` (results identical for any ``n_jobs``);
     ``on_rows`` receives each fold's rows as soon as the fold is done, so that a caller can
-    persist finished cells before the next fold ends.
+    persist finished cells before the next fold ends. Several subjects: :func:`evaluate_subjects`.
     """
-    folds = outer_folds(y, cfg, groups)
-    rctx = subject_rctx_binding(structure, cfg.seed, subject)
-    fit_groups = groups if cfg.cv == "repetitions" else None
-    by_fold: dict[int, list[tuple[str, str]]] = {}
-    for classifier, method, fold in cells:
-        by_fold.setdefault(fold, []).append((classifier, method))
-    jobs = (delayed(run_fold)(structure, X, y, *folds[f], f, todo, cfg, make_recognizer, rctx,
-                              fit_groups)
-            for f, todo in sorted(by_fold.items()))
-    rows = []
-    for fold_rows in Parallel(n_jobs=n_jobs, return_as="generator")(jobs):
-        if on_rows is not None:
-            on_rows(fold_rows)
-        rows += fold_rows
-    return rows
+    part = SubjectCells(structure, X, y, cells, make_recognizer, subject, groups)
+    hook = None if on_rows is None else (lambda _, rows: on_rows(rows))
+    return evaluate_subjects([part], cfg, n_jobs, on_rows=hook)[0]

@@ -21,7 +21,7 @@ import pandas as pd
 from tqdm.auto import tqdm
 
 from ctxnet.data import atomic_write
-from ctxnet.protocol.cells import check_classes, evaluate_subject, subject_inputs
+from ctxnet.protocol.cells import SubjectCells, check_classes, evaluate_subjects, subject_inputs
 from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
@@ -70,6 +70,7 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     # Resumed cells count as done from the start (initial=), not into the rate.
     bar = tqdm(total=total, initial=total - sum(len(todo) for todo in plan.values()),
                desc="cells", unit="cell", disable=not progress)
+    parts = []
     for subject, todo in plan.items():
         if not todo:
             continue
@@ -77,16 +78,18 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         # The first call compiles the feature kernels (seconds): the bar says what it waits on.
         bar.set_postfix_str(f"subject={subject}, computing features")
         X = subject_inputs(extractor, part.X, part.positions())
-        bar.set_postfix(subject=subject)
+        parts.append(SubjectCells(structure, X, np.asarray(part.y), todo, make_recognizer,
+                                  subject, np.asarray(part.repetition)))
 
-        def persist(rows, subject=subject):
-            for row in rows:
-                store.write({"dataset": windows.dataset, "subject": subject, **row})
-            bar.update(len(rows))
+    def persist(i, rows):
+        for row in rows:
+            store.write({"dataset": windows.dataset, "subject": parts[i].subject, **row})
+        bar.set_postfix(subject=parts[i].subject)
+        bar.update(len(rows))
 
-        evaluate_subject(structure, X, np.asarray(part.y), todo, protocol, make_recognizer,
-                         n_jobs=n_jobs, on_rows=persist, subject=subject,
-                         groups=np.asarray(part.repetition))
+    if parts:  # all subjects' folds in one pool: no worker idles at each subject's end
+        bar.set_postfix_str(f"fitting {len(parts)} subject(s)")
+        evaluate_subjects(parts, protocol, n_jobs, on_rows=persist)
     bar.close()
     results = ordered(store.collect(), windows.subjects, classifiers, methods)
     write_outputs(results, structure, methods, out, correction, alpha, windows.dataset)
