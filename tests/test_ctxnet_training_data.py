@@ -160,6 +160,48 @@ def test_epoch_metrics_are_batch_weighted_means_logged_once_per_epoch():
         assert {"train_acc", "val_loss", "val_acc"} <= set(row) and 0 <= row["val_acc"] <= 1
 
 
+def noisy_training(settings, seed=0):
+    """A small network on labels without signal: the validation loss soon stops falling."""
+    rng = np.random.default_rng(seed)
+    X, y = rng.normal(size=(120, 6)), np.arange(120) % 4
+    masks = torch.tensor([[1, 1, 1, 1], [1, 1, 0, 0]], dtype=torch.bool)
+    torch.manual_seed(seed)
+    network = build_network("mlp", {"hidden": [16]}, (6,), "per_box", masks)
+    return train_network(network, X, y, torch.ones(2), True, settings)
+
+
+@pytest.mark.parametrize("monitor, mode", [("val_loss", "min"), ("val_acc", "max")])
+def test_own_early_stopping_stops_where_lightnings_early_stopping_does(monitor, mode):
+    from lightning.pytorch.callbacks import EarlyStopping
+
+    ours = noisy_training(TrainSettings(max_epochs=40, batch_size=16, patience=3, lr=0.02,
+                                        monitor=monitor))
+    lightning = noisy_training(TrainSettings(
+        max_epochs=40, batch_size=16, patience=None, lr=0.02, monitor=monitor,
+        callbacks=[lambda: EarlyStopping(monitor, patience=3, mode=mode,
+                                         check_on_train_epoch_end=True)]))
+    assert 4 <= len(ours.history) < 40
+    assert ours.history == lightning.history and ours.best_epoch == lightning.best_epoch
+
+
+def test_metrics_reach_lightnings_logging_only_when_something_listens(monkeypatch):
+    from ctxnet.models.lightning import CtxNetModule
+
+    calls = []
+    log = CtxNetModule.log
+    monkeypatch.setattr(CtxNetModule, "log", lambda self, *a, **k: (calls.append(a[0]),
+                                                                     log(self, *a, **k)))
+    alone = noisy_training(TrainSettings(max_epochs=4, batch_size=16, patience=2))
+    assert calls == [] and {"train_loss", "val_loss", "val_acc"} <= set(alone.history[-1])
+    listener = BatchLosses()  # a user's callback may read trainer.callback_metrics
+    heard = noisy_training(TrainSettings(max_epochs=4, batch_size=16, patience=2,
+                                         callbacks=[lambda: listener]))
+    assert calls.count("val_loss") == len(heard.history) == len(listener.epochs)
+    assert heard.history == alone.history and heard.best_epoch == alone.best_epoch
+    a, b = alone.network.state_dict(), heard.network.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
 def test_fixed_schedule_final_training_is_reproducible(subject):
     F = DWTFeatures().fit_transform(subject.X)
     fits = [tiny(final_epochs="selected", random_state=s).fit(F, subject.y) for s in (0, 0, 1)]

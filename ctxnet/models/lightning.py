@@ -69,21 +69,34 @@ class CtxNetModule(L.LightningModule):
         new DataLoader iterator, so the same ``val_loss``, ``val_acc`` and random streams
         to the bit, without the loop's per-epoch overhead (a tenth of a selection training).
 
-    Logged: ``train_loss``, ``train_acc``, ``val_loss``, ``val_acc`` per epoch, where the
-    accuracy is over (window, box) pairs whose box contains the window's class.
+    publish_metrics : bool
+        Hand the epoch metrics to Lightning's logging (``self.log``: loggers, progress bar,
+        ``trainer.callback_metrics``). :func:`ctxnet.models.training.train_network` turns it
+        off where nothing but its own callbacks listens: they read :attr:`epoch_metrics`,
+        and Lightning's logging costs about a sixth of a small network's training.
+
+    Attributes
+    ----------
+    epoch_metrics : dict of str to float
+        ``train_loss``, ``train_acc``, ``val_loss``, ``val_acc`` of the epoch that ends (the
+        ``val_`` ones with a validation split), where the accuracy is over (window, box)
+        pairs whose box contains the window's class: complete when the epoch's
+        ``on_train_epoch_end`` hooks run. The same values are logged when published.
     """
 
     def __init__(self, network: CtxNetwork, box_weights: torch.Tensor, per_box_mean: bool = True,
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
-                 scheduler=None, validation=None):
+                 scheduler=None, validation=None, publish_metrics: bool = True):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
         self.validation = validation
         self.register_buffer("box_weights", torch.as_tensor(box_weights, dtype=torch.float32))
         self.save_hyperparameters(ignore=["network", "box_weights", "optimizer", "scheduler",
-                                          "validation"])
+                                          "validation", "publish_metrics"])
+        self.publish_metrics = publish_metrics
+        self.epoch_metrics: dict[str, float] = {}
         self._sums = {"train": EpochMeans(), "val": EpochMeans()}
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -111,6 +124,7 @@ class CtxNetModule(L.LightningModule):
 
     def on_train_epoch_start(self):
         self._sums["train"] = EpochMeans()
+        self.epoch_metrics = {}
 
     def training_step(self, batch, batch_idx):
         return self._step(batch, "train")
@@ -140,8 +154,10 @@ class CtxNetModule(L.LightningModule):
     def _log_epoch(self, stage: str) -> None:
         # One self.log per metric and epoch: per batch it cost a third of a training's time.
         for name, value in self._sums[stage].means().items():
-            self.log(f"{stage}_{name}", value, on_step=False, on_epoch=True,
-                     prog_bar=stage == "val" or name == "loss", batch_size=1)
+            self.epoch_metrics[f"{stage}_{name}"] = float(value)
+            if self.publish_metrics:
+                self.log(f"{stage}_{name}", value, on_step=False, on_epoch=True,
+                         prog_bar=stage == "val" or name == "loss", batch_size=1)
 
     def configure_optimizers(self):
         hp = self.hparams

@@ -5,15 +5,19 @@ it is silent (no logger, no checkpoint files, no progress bar: the protocol has 
 progress bar); with ``log_dir`` it writes a CSV log and the best Lightning checkpoint of
 the stage under ``<log_dir>/<stage>/``. Lightning runs the training loop only: the inner
 validation split is scored by :meth:`CtxNetModule.validate` after every epoch's last step
-(the same numbers as Lightning's validation loop, faster). Early stopping watches
-``val_loss`` (or ``val_acc``, :data:`MONITORS`) on that split and the best epoch's weights
-are restored at the end.
+(the same numbers as Lightning's validation loop, faster). Early stopping
+(:class:`Patience`) watches ``val_loss`` (or ``val_acc``, :data:`MONITORS`) on that split
+and the best epoch's weights are restored at the end (:class:`BestWeights`). These
+callbacks read the module's own epoch metrics; the metrics go to Lightning's logging
+(``trainer.callback_metrics``, loggers, progress bar) only where something else listens,
+which saves about a sixth of a small network's training and changes no number.
 """
 
 from __future__ import annotations
 
 import copy
 import logging
+import math
 import os
 import random
 import time
@@ -26,7 +30,7 @@ from pathlib import Path
 import lightning as L
 import numpy as np
 import torch
-from lightning.pytorch.callbacks import EarlyStopping, ModelCheckpoint
+from lightning.pytorch.callbacks import ModelCheckpoint
 
 from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.lightning import DEFAULT_OPTIMIZER, CtxNetModule
@@ -84,15 +88,17 @@ def reproducible(seed: int, quiet: bool = True):
 
 
 class History(L.Callback):
-    """Epoch-wise metrics (``epoch``, ``train_loss``, ``val_loss``, ...) kept in memory."""
+    """Epoch-wise metrics (``epoch``, ``train_loss``, ``val_loss``, ...) kept in memory.
+
+    CtxNet's own callbacks read :attr:`CtxNetModule.epoch_metrics`, which hold the values
+    Lightning would log, whether or not they are published to Lightning's logging.
+    """
 
     def __init__(self):
         self.epochs: list[dict] = []
 
     def on_train_epoch_end(self, trainer, pl_module):
-        row = {"epoch": int(trainer.current_epoch)}
-        row.update({k: float(v) for k, v in trainer.callback_metrics.items()})
-        self.epochs.append(row)
+        self.epochs.append({"epoch": int(trainer.current_epoch), **pl_module.epoch_metrics})
 
 
 #: Metrics early stopping may watch, and whether lower is better.
@@ -115,10 +121,10 @@ class BestWeights(L.Callback):
         self.state: dict | None = None
 
     def on_train_epoch_end(self, trainer, pl_module):
-        value = trainer.callback_metrics.get(self.monitor)
+        value = pl_module.epoch_metrics.get(self.monitor)
         if value is None:
             return
-        value = self.sign * float(value)
+        value = self.sign * value
         if value < self.best_value or (self.sign < 0 and value == self.best_value):
             self.best_value = value
             self.best_epoch = int(trainer.current_epoch)
@@ -127,6 +133,36 @@ class BestWeights(L.Callback):
     def on_fit_end(self, trainer, pl_module):
         if self.state is not None:
             pl_module.network.load_state_dict(self.state)
+
+
+class Patience(L.Callback):
+    """Early stopping: stop after ``patience`` epochs without a strict gain in ``monitor``.
+
+    The rule of Lightning's ``EarlyStopping(monitor, patience=patience, mode=...,
+    min_delta=0, check_finite=True, check_on_train_epoch_end=True)`` (a non-finite value
+    stops at once; tested against it), applied to :attr:`CtxNetModule.epoch_metrics`, so
+    that it needs no Lightning logging.
+    """
+
+    def __init__(self, monitor: str, patience: int):
+        self.monitor, self.patience = monitor, int(patience)
+        self.sign = 1.0 if MONITORS[monitor] == "min" else -1.0
+        self.best_value = float("inf")
+        self.wait = 0
+
+    def on_train_epoch_end(self, trainer, pl_module):
+        value = pl_module.epoch_metrics.get(self.monitor)
+        if value is None:
+            return
+        value = self.sign * value
+        if not math.isfinite(value):
+            trainer.should_stop = True
+        elif value < self.best_value:
+            self.best_value, self.wait = value, 0
+        else:
+            self.wait += 1
+            if self.wait >= self.patience:
+                trainer.should_stop = True
 
 
 #: Lightning Trainer arguments of a CtxNet training unless ``trainer_params`` says otherwise
@@ -255,12 +291,10 @@ def cuda_determinism(trainer_params: dict | None) -> None:
 def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list) -> L.Trainer:
     kwargs = {"max_epochs": settings.max_epochs, **TRAINER_DEFAULTS, **_QUIET,
               **(settings.trainer_params or {})}
+    if settings.patience and has_val:
+        callbacks.append(Patience(settings.monitor, settings.patience))
     callbacks += [make() for make in settings.callbacks or ()]
     kwargs["limit_val_batches"] = 0  # CtxNetModule.validate scores the split itself
-    if settings.patience and has_val:
-        callbacks.append(EarlyStopping(settings.monitor, patience=int(settings.patience),
-                                       mode=MONITORS[settings.monitor],
-                                       check_on_train_epoch_end=True))
     if settings.log_dir is not None:
         from lightning.pytorch.loggers import CSVLogger
 
@@ -289,12 +323,17 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
                             log_scale=settings.log_scale, groups=groups, expand=expand)
     network.scaler.set(data.scaler)
+    history, best = History(), BestWeights(settings.monitor)
+    trainer = _trainer(settings, data.has_validation, stage, [history, best])
+    own = [history, best, *(cb for cb in trainer.callbacks if isinstance(cb, Patience))]
+    # Published to Lightning's logging only where something listens: a logger, the progress
+    # bar, a user's callback (they may read trainer.callback_metrics).
+    listened = bool(trainer.loggers) or any(cb not in own for cb in trainer.callbacks)
     module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
                           settings.max_epochs, settings.noise, settings.gain,
                           settings.optimizer, settings.scheduler,
-                          validation=data.val_dataloader() if data.has_validation else None)
-    history, best = History(), BestWeights(settings.monitor)
-    trainer = _trainer(settings, data.has_validation, stage, [history, best])
+                          validation=data.val_dataloader() if data.has_validation else None,
+                          publish_metrics=listened)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
