@@ -61,3 +61,26 @@ def test_a_bad_override_is_named_before_any_work(override, named, tmp_path):
     assert proc.stderr.startswith("error: ") and named in proc.stderr.splitlines()[0]
     assert "load average at start" not in proc.stdout  # nothing started
     assert not (tmp_path / "cache").exists()
+
+
+def test_the_ctxnet_benchmark_runs_every_subject_in_one_pool_and_resumes_from_its_cache(
+        tmp_path):
+    """A shrunken run (synthetic A1, A9, one fold, one epoch): a cache file per (model,
+    subject) with the subject's fold, the per-subject lines, and a second run that reads
+    every cell from the cache and prints the same table."""
+    command = [sys.executable, "-m", "benchmarks.ctxnet", "--settings", "synthetic", "--folds",
+               "1", "--classifiers", "nb", "--feature-sets", "td", "--model", "ctxnet",
+               "--override", "trainer.max_epochs=1", "--override", "encoder.hidden=[8]",
+               "--n-jobs", "2", "--skip-timing", "--cache", str(tmp_path)]
+    runs = [subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=300)
+            for _ in range(2)]
+    for proc in runs:
+        assert proc.returncode == 0, proc.stderr[-2000:]
+    files = sorted(p.name for p in (tmp_path / "synthetic").glob("*.csv"))
+    assert len(files) == 4 and {f.split("_")[-1] for f in files} == {"A1.csv", "A9.csv"}
+    assert "synthetic A1: CtxNet SqCov" in runs[0].stdout
+    assert "CtxNet SqCov" not in runs[1].stdout  # nothing left to fit
+    table = [line for line in runs[0].stdout.splitlines() if line.startswith("| synthetic")]
+    assert len(table) == 1 and table[0].split("|")[2].strip() == "2 (2)"
+    again = [line for line in runs[1].stdout.splitlines() if line.startswith("| synthetic")]
+    assert again[0].split("|")[3] == table[0].split("|")[3]  # the same CtxNet SqCov / ZO

@@ -4,8 +4,8 @@
 # (ties: the first). Twice the selection trainings of ctxnet_ensemble; OCtx only
 # (evaluate.py methods=[octx]; train.py method=octx). The benchmark's CtxNet since session
 # 10: ahead of the best baseline in all four real settings over all folds (error ratios
-# 0.50, 0.90, 0.73, 0.79; README), 31.3 min for the 10-subject contraction_intensity run
-# (session 12; 43.1 min in session 9): over the 30-minute budget.
+# 0.50, 0.90, 0.73, 0.79; README); its cells of the 10-subject contraction_intensity run
+# took 30.0 min in session 13 (43.1 min in session 9): at the 30-minute budget.
 #   python evaluate.py model@networks.ctxnet=ctxnet_inputs 'classifiers=[ctxnet]' 'methods=[octx]' ...
 defaults:
   - ctxnet
