@@ -5,7 +5,7 @@
 # (evaluate.py methods=[octx]; train.py method=octx). The benchmark's CtxNet since session
 # 10: ahead of the best baseline in all four real settings over all folds (error ratios
 # 0.50, 0.90, 0.73, 0.79; README); its cells of the 10-subject contraction_intensity run
-# took 30.0 min in session 13 (43.1 min in session 9): at the 30-minute budget.
+# took 28.3-30.0 min in session 13 (43.1 min in session 9): inside the 30-minute budget.
 #   python evaluate.py model@networks.ctxnet=ctxnet_inputs 'classifiers=[ctxnet]' 'methods=[octx]' ...
 defaults:
   - ctxnet
