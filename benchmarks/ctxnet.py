@@ -47,6 +47,7 @@ sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__)
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.conf import CONF_DIR
+from ctxnet.data import atomic_write
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
 from ctxnet.jobs.errors import report_user_errors
 from ctxnet.models.inputs import feature_candidates
@@ -136,8 +137,8 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
         bar.set_postfix_str(f"{model if model == label else f'{model} on {label}'}, "
                             f"{part.subject}")
         if len(found[i]) == len(part.cells):
-            write_cells(file, pd.DataFrame(sorted(found[i], key=lambda r: r["fold"])),
-                        label)
+            frame = pd.DataFrame(sorted(found[i], key=lambda r: r["fold"]))
+            atomic_write(file, frame.assign(features=label).to_csv(index=False))
             if label == "ctxnet":
                 print(f"  {setting} {part.subject}: CtxNet SqCov "
                       f"{np.mean([r['sqcov'] for r in found[i]]):.3f} "
@@ -148,14 +149,6 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     frames = [pd.read_csv(file).assign(subject=part.subject) for file, _, part in units]
     cells = pd.concat(frames, ignore_index=True).assign(setting=setting)
     return cells, time.perf_counter() - start
-
-
-def write_cells(path: Path, frame: pd.DataFrame, label: str) -> None:
-    """One (model, subject) cache file, written atomically."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    frame.assign(features=label).to_csv(tmp, index=False)
-    os.replace(tmp, path)
 
 
 def summarise(cells: pd.DataFrame) -> dict:
