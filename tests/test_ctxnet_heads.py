@@ -129,6 +129,30 @@ def test_joint_loss_counts_only_boxes_holding_the_class():
     torch.testing.assert_close(pairs, expected)
 
 
+def test_joint_loss_mixup_blends_the_targets_inside_each_box():
+    masks = box_masks([(0, 1, 2), (0, 1), (2,)], 3)
+    masked = mask_logits(torch.randn(6, 3, 3), masks)
+    y = torch.tensor([0, 1, 2, 0, 1, 2])
+    weights = torch.tensor([1.0, 2.0, 0.5])
+    for per_box in (True, False):
+        plain = joint_loss(masked, y, masks, weights, per_box)
+        # A full share, or a partner of the same class, is the plain loss.
+        for partner, share in ((y.flip(0), torch.ones(6)), (y, torch.rand(6))):
+            torch.testing.assert_close(
+                joint_loss(masked, y, masks, weights, per_box, (partner, share)), plain)
+    # Window 0 (class 0) blended 0.7 with class 2, window 1 (class 1) 0.6 with class 0.
+    masked, y = masked[:2], y[:2]
+    partner, share = torch.tensor([2, 0]), torch.tensor([0.7, 0.6])
+    nll = -torch.log_softmax(masked, -1)
+    box0 = (0.7 * nll[0, 0, 0] + 0.3 * nll[0, 0, 2] + 0.6 * nll[1, 0, 1]
+            + 0.4 * nll[1, 0, 0]) / 2.0
+    box1 = (0.7 * nll[0, 1, 0] + 0.6 * nll[1, 1, 1] + 0.4 * nll[1, 1, 0]) / 1.7  # no class 2
+    box2 = 0.3 * nll[0, 2, 2] / 0.3  # only window 0's share of class 2 is in box 2
+    expected = (box0 + 2.0 * box1 + 0.5 * box2) / 3.5
+    torch.testing.assert_close(
+        joint_loss(masked, y, masks, weights, True, (partner, share)), expected)
+
+
 def test_joint_loss_weights_boxes():
     masks = box_masks([(0, 1), (0, 1)], 2)
     masked = mask_logits(torch.tensor([[[2.0, 0.0], [0.0, 2.0]]]), masks)

@@ -125,7 +125,7 @@ def test_same_seed_same_results_and_clone(structure, data):
     part = one_subject(data)
     X, y = part["windows"], part["y"]
     make = lambda seed: small("cnn1d", structure=structure, binding="random",  # noqa: E731
-                              random_state=seed, noise=0.05, gain=0.05)
+                              random_state=seed, noise=0.05, gain=0.05, mixup=0.4)
     first, second = make(3).fit(X, y), make(3).fit(X, y)
     assert torch.equal(first.box_logits(X), second.box_logits(X))
     for key, value in first.network_.state_dict().items():

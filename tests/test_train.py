@@ -206,7 +206,8 @@ def test_recognizer_factories_check_the_method():
 
 @pytest.mark.parametrize("override, key", [("trainer.max_epochs=0", "trainer.max_epochs=0"),
                                            ("model.lr=0", "model.lr=0.0"),
-                                           ("model.batch_size=0", "model.batch_size=0")])
+                                           ("model.batch_size=0", "model.batch_size=0"),
+                                           ("model.mixup=-1", "model.mixup=-1.0")])
 def test_a_training_that_cannot_train_is_refused_before_any_work(override, key, tmp_path):
     from ctxnet.jobs.train import run_training
 

@@ -110,7 +110,8 @@ def build_head(kind: str, in_dim: int, masks: torch.Tensor) -> MaskedHead:
 
 
 def joint_loss(masked: torch.Tensor, y: torch.Tensor, masks: torch.Tensor,
-               box_weights: torch.Tensor, per_box_mean: bool = True) -> torch.Tensor:
+               box_weights: torch.Tensor, per_box_mean: bool = True,
+               mixed: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
     """Cross-entropy of every window in every box whose class set contains its class.
 
     Parameters
@@ -123,19 +124,30 @@ def joint_loss(masked: torch.Tensor, y: torch.Tensor, masks: torch.Tensor,
         ``True``: average each box's loss over its eligible windows, then take the weighted
         mean over boxes (every box counts by its weight, whatever its size); ``False``:
         weighted mean over all eligible (window, box) pairs (large boxes count more).
+    mixed : (partner classes (B,), share (B,)) or None
+        Mixup targets: window ``i`` is ``share[i]`` of a window of class ``y[i]`` and
+        ``1 - share[i]`` of one of class ``partner[i]``. In every box each class counts by
+        its share if the box holds it and not at all otherwise, so a box never learns a
+        class it does not contain; a (window, box) pair weighs the share of its classes
+        inside the box. ``share = 1`` everywhere is the plain loss.
     """
-    eligible = masks[:, y].T  # (B, n_boxes): the window's class is in the box
+    terms = [(y, None)] if mixed is None else [(y, mixed[1]), (mixed[0], 1.0 - mixed[1])]
     # Ineligible pairs get a harmless in-box target and weight 0 (no inf, no NaN gradient).
     fallback = masks.float().argmax(dim=1)
-    target = torch.where(eligible, y[:, None], fallback[None, :])
     logp = torch.log_softmax(masked, dim=-1)
-    nll = -logp.gather(-1, target.unsqueeze(-1)).squeeze(-1)
-    nll = torch.where(eligible, nll, torch.zeros_like(nll))
-    counts = eligible.sum(dim=0).float()
+    weight = loss = 0.0
+    for classes, share in terms:
+        eligible = masks[:, classes].T  # (B, n_boxes): the window's class is in the box
+        target = torch.where(eligible, classes[:, None], fallback[None, :])
+        nll = -logp.gather(-1, target.unsqueeze(-1)).squeeze(-1)
+        w = eligible.float() if share is None else eligible * share[:, None]
+        loss = loss + torch.where(eligible, nll, torch.zeros_like(nll)) * w
+        weight = weight + w
     if per_box_mean:
+        counts = weight.sum(dim=0)
         present = counts > 0
-        per_box = nll.sum(dim=0) / counts.clamp_min(1.0)
+        per_box = loss.sum(dim=0) / counts.clamp_min(1e-12)
         w = box_weights * present
         return (per_box * w).sum() / w.sum().clamp_min(1e-12)
-    w = eligible.float() * box_weights[None, :]
-    return (nll * w).sum() / w.sum().clamp_min(1e-12)
+    pairs = weight * box_weights[None, :]
+    return (loss * box_weights[None, :]).sum() / pairs.sum().clamp_min(1e-12)

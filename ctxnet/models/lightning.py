@@ -57,6 +57,12 @@ class CtxNetModule(L.LightningModule):
     gain : float
         Multiplicative jitter of each input channel (windows) or feature: ``x * (1 + g)``
         with ``g ~ N(0, gain^2)`` per object (0: off); mimics electrode-contact changes.
+    mixup : float
+        Mixup (Zhang et al. 2018) of the standardised inputs during training: every window
+        is blended with another window of its batch, ``s x_i + (1 - s) x_j`` with
+        ``s = max(u, 1 - u)``, ``u ~ Beta(mixup, mixup)``, and learnt with the blended
+        targets of :func:`~ctxnet.models.heads.joint_loss` (0: off; the training accuracy
+        counts the dominant class).
     optimizer : callable
         ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default
         :data:`DEFAULT_OPTIMIZER`).
@@ -87,7 +93,8 @@ class CtxNetModule(L.LightningModule):
     def __init__(self, network: CtxNetwork, box_weights: torch.Tensor, per_box_mean: bool = True,
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
-                 scheduler=None, validation=None, publish_metrics: bool = True):
+                 scheduler=None, validation=None, publish_metrics: bool = True,
+                 mixup: float = 0.0):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
@@ -111,11 +118,30 @@ class CtxNetModule(L.LightningModule):
             x = x + hp.noise * torch.randn_like(x)
         return x
 
+    def _mixup(self, y: torch.Tensor):
+        """The batch's blending: ``(augment, mixed)`` for the network and the joint loss."""
+        alpha = self.hparams.mixup
+        u = torch.distributions.Beta(alpha, alpha).sample((len(y),)).to(y.device)
+        share = torch.maximum(u, 1.0 - u)
+        partner = torch.randperm(len(y), device=y.device)
+
+        def augment(z: torch.Tensor) -> torch.Tensor:
+            z = self._augment(z)
+            s = share.view(-1, *([1] * (z.ndim - 1)))
+            return s * z + (1.0 - s) * z[partner]
+
+        return augment, (y[partner], share)
+
     def _step(self, batch, stage: str) -> torch.Tensor:
         x, y = batch
-        masked = self.network(x, augment=self._augment if stage == "train" else None)
+        augment, mixed = None, None
+        if stage == "train":
+            augment = self._augment
+            if self.hparams.mixup:
+                augment, mixed = self._mixup(y)
+        masked = self.network(x, augment=augment)
         masks = self.network.masks
-        loss = joint_loss(masked, y, masks, self.box_weights, self.hparams.per_box_mean)
+        loss = joint_loss(masked, y, masks, self.box_weights, self.hparams.per_box_mean, mixed)
         eligible = masks[:, y].T
         correct = (masked.argmax(dim=-1) == y[:, None]) & eligible
         acc = correct.sum() / eligible.sum().clamp_min(1)

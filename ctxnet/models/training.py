@@ -194,7 +194,7 @@ class TrainSettings:
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc"}
-    noise, gain : float
+    noise, gain, mixup : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
     log_scale : bool
         See :class:`ctxnet.models.datamodule.Standardizer`.
@@ -223,6 +223,7 @@ class TrainSettings:
     monitor: str = "val_loss"
     noise: float = 0.0
     gain: float = 0.0
+    mixup: float = 0.0
     log_scale: bool = True
     optimizer: Callable = DEFAULT_OPTIMIZER
     scheduler: Callable | None = None
@@ -236,10 +237,11 @@ class TrainSettings:
         checks = {"max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
                   "val_fraction": 0 <= self.val_fraction < 1,
-                  "patience": self.patience is None or self.patience >= 1}
+                  "patience": self.patience is None or self.patience >= 1,
+                  "mixup": math.isfinite(self.mixup) and self.mixup >= 0}
         wanted = {"max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
-                  "patience": "null or >= 1"}
+                  "patience": "null or >= 1", "mixup": ">= 0 (0: off)"}
         for name, ok in checks.items():
             if not ok:
                 group = "trainer" if name == "max_epochs" else "model"
@@ -256,7 +258,8 @@ class TrainSettings:
         return cls(max_epochs=int(e.max_epochs), batch_size=int(e.batch_size), lr=float(e.lr),
                    weight_decay=float(e.weight_decay), val_fraction=float(e.val_fraction),
                    patience=e.patience, monitor=str(e.monitor), noise=float(e.noise),
-                   gain=float(e.gain), log_scale=bool(e.log_scale), optimizer=e.optimizer,
+                   gain=float(e.gain), mixup=float(e.mixup), log_scale=bool(e.log_scale),
+                   optimizer=e.optimizer,
                    scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
                    trainer_params=dict(e.trainer_params or {}), log_dir=e.log_dir)
 
@@ -333,7 +336,7 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                           settings.max_epochs, settings.noise, settings.gain,
                           settings.optimizer, settings.scheduler,
                           validation=data.val_dataloader() if data.has_validation else None,
-                          publish_metrics=listened)
+                          publish_metrics=listened, mixup=settings.mixup)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)

@@ -87,6 +87,10 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
     noise, gain : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
+    mixup : float
+        Mixup of the standardised training inputs, ``Beta(mixup, mixup)`` shares, with
+        blended targets inside every box (:class:`ctxnet.models.lightning.CtxNetModule`;
+        0: off). Never at prediction.
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
@@ -166,7 +170,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
                  val_fraction=_DEFAULTS.val_fraction, patience=_DEFAULTS.patience,
                  monitor=_DEFAULTS.monitor, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
-                 features=None, dense_step=None, augment=None, n_copies=0,
+                 mixup=_DEFAULTS.mixup, features=None, dense_step=None, augment=None, n_copies=0,
                  input_folds=None, final_epochs=None, pretrained_encoder=None,
                  inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
@@ -191,6 +195,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         self.log_scale = log_scale
         self.noise = noise
         self.gain = gain
+        self.mixup = mixup
         self.features = features
         self.dense_step = dense_step
         self.augment = augment

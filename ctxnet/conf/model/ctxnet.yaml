@@ -25,6 +25,8 @@ loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.mode
 log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs
 gain: 0.0                # training augmentation: per-channel gain jitter
+mixup: 0.0               # training augmentation: mixup of the standardised inputs, the
+                         # Beta(mixup, mixup) shares also blending each box's targets; 0: off
 features: null           # null: the encoder's input as given (evaluate.py: conf/features/ for
                          # the MLP); or a _target_ extractor CtxNet applies itself to raw windows,
                          # e.g. ${features} or {_target_: ctxnet.features.DWTFeatures}: needed by
