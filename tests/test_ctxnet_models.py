@@ -389,6 +389,22 @@ def test_encoder_optimizer_scheduler_and_callbacks_as_config(structure, data, tm
     assert again.encoder.func is MLPEncoder and again.encoder.keywords == {"hidden": [16]}
 
 
+def test_the_wide_and_deep_mlp_hands_the_features_to_the_heads(structure, data):
+    x = torch.randn(5, 12)
+    wide = MLPEncoder((12,), hidden=[8], skip=True).eval()
+    out = wide(x)
+    assert wide.out_dim == out.shape[1] == 8 + 12
+    torch.testing.assert_close(out[:, 8:], x)  # the features as they came
+    torch.testing.assert_close(out[:, :8], wide.net(x))
+    assert MLPEncoder((12,), hidden=[], skip=True).out_dim == 12  # linear already: no copy
+    part = one_subject(data)
+    clf = CtxNetClassifier(structure, encoder_params={"hidden": [16], "skip": True},
+                           binding="random", max_epochs=2, batch_size=16)
+    clf.fit(part["features"], part["y"])
+    assert clf.network_.encoder.out_dim == 16 + part["features"].shape[1]
+    assert clf.predict(part["features"]).shape == part["y"].shape
+
+
 def test_the_default_multi_tensor_adamw_gives_the_weights_of_the_per_parameter_loop(
         structure, data):
     """DEFAULT_OPTIMIZER (foreach) is a speed-up only: bit-identical to AdamW's loop on CPU."""

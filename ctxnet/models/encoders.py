@@ -137,11 +137,17 @@ class MLPEncoder(nn.Module):
         Dropout after every hidden layer.
     input_dropout : float
         Dropout on the input features (a cheap augmentation for small training sets).
+    skip : bool
+        Wide and deep (Cheng et al. 2016): the standardised input features are passed on
+        beside the last hidden layer (``out_dim = hidden[-1] + F``), so every box's linear
+        head is a linear model of the features plus the MLP's correction; a linear model
+        carries over to a shifted recording more predictably than the MLP alone.
     """
 
     input_kind = "features"
 
-    def __init__(self, input_shape, hidden=(256, 256), dropout=0.2, input_dropout=0.1):
+    def __init__(self, input_shape, hidden=(256, 256), dropout=0.2, input_dropout=0.1,
+                 skip=False):
         super().__init__()
         layers: list[nn.Module] = [nn.Dropout(input_dropout)] if input_dropout else []
         width = input_shape[0]
@@ -149,9 +155,12 @@ class MLPEncoder(nn.Module):
             layers += [nn.Linear(width, h), nn.LayerNorm(h), nn.GELU(), nn.Dropout(dropout)]
             width = h
         self.net = nn.Sequential(*layers)
-        self.out_dim = width
+        self.skip = bool(skip) and bool(hidden)  # without hidden layers it is linear already
+        self.out_dim = width + (input_shape[0] if self.skip else 0)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.skip:
+            return torch.cat([self.net(x), x], dim=-1)
         return self.net(x)
 
 

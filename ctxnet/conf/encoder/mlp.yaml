@@ -6,3 +6,4 @@ _partial_: true
 hidden: [256, 256]     # Linear -> LayerNorm -> GELU -> Dropout per entry
 dropout: 0.2
 input_dropout: 0.1     # dropout on the input features
+skip: false            # wide and deep: the input features beside the last hidden layer
