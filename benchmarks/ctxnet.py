@@ -176,7 +176,8 @@ def timed_params(params: dict) -> dict:
     candidates = feature_candidates(params.get("features"))
     if candidates is None:
         return params
-    return {**params, "features": next(iter(candidates.values())), "input_folds": None}
+    first = next(iter(candidates.values()))
+    return {**params, **first.settings, "features": first.extractor, "input_folds": None}
 
 
 def timing(args) -> float:

@@ -106,10 +106,39 @@ def test_input_folds_1_works_with_one_validation_split(windows):
     ({"features": TimeDomainFeatures(), "input_folds": 1}, "set input_folds=null"),
     ({"features": {"td": TimeDomainFeatures()}, "input_folds": 3}, "from 1 to OCtx's 2 "),
     ({"features": {"td": TimeDomainFeatures()}, "input_folds": 0}, "not 0"),
+    ({"features": {"td": TimeDomainFeatures(), "mix": {"mixup": 0.2}}},
+     "features.mix: .*features key is missing"),
+    ({"features": {"mix": {"features": TimeDomainFeatures(), "mixpu": 0.2}}},
+     r"features.mix: .*unknown setting\(s\) \['mixpu'\]"),
+    ({"features": {"mix": {"features": TimeDomainFeatures(), "mixup": -1}}},
+     r"features.mix: model.mixup=-1: must be >= 0"),
 ])
 def test_bad_candidates_are_refused_before_training(windows, params, message):
     with pytest.raises(ValueError, match=message):
         tiny(**params).fit(windows.X, windows.y)
+
+
+def test_a_candidate_trains_with_its_own_settings_and_they_are_what_is_saved(windows,
+                                                                             tmp_path):
+    mixed = {"features": TimeDomainFeatures(), "mixup": 0.4, "lr": 0.01}
+    chosen = tiny(features={"mix": mixed}).fit(windows.X, windows.y)
+    alone = tiny(features=TimeDomainFeatures(), mixup=0.4, lr=0.01).fit(windows.X, windows.y)
+    assert same_weights(chosen, alone) and chosen.binding_ == alone.binding_
+    assert chosen.get_params()["mixup"] == 0.0 and chosen._overrides == {}  # params untouched
+    assert not same_weights(chosen, tiny(features=TimeDomainFeatures()).fit(windows.X,
+                                                                            windows.y))
+    reloaded = CtxNetClassifier.load(chosen.save(tmp_path / "mix.ckpt"))
+    assert (reloaded.mixup, reloaded.lr) == (0.4, 0.01)  # the settings that trained it
+    assert np.array_equal(reloaded.box_proba(windows.X), chosen.box_proba(windows.X))
+
+
+def test_the_mixup_option_adds_a_third_candidate_that_trains_with_mixup():
+    node, clf = composed_ctxnet("ctxnet_inputs_mixup")
+    inputs, _ = composed_ctxnet("ctxnet_inputs")
+    assert {k for k in node if node[k] != inputs[k]} == {"features"}
+    assert list(clf.features) == ["dwt_td", "td", "td_mixup"] and clf.mixup == 0.0
+    assert type(clf.features["td_mixup"]["features"]) is TimeDomainFeatures
+    assert clf.features["td_mixup"]["mixup"] == 0.2
 
 
 def test_the_inputs_model_option_offers_two_candidate_sets():

@@ -141,13 +141,21 @@ def _plain(node) -> dict:
     return {} if node is None else dict(_as_data(node))
 
 
+def _is_node(value) -> bool:
+    return isinstance(value, dict) and "_target_" in value
+
+
 def _instantiated(value):
     """A ``_target_`` node (or a list, or a name -> node mapping, of them) as Hydra builds it."""
     if isinstance(value, list):
         return [_instantiated(v) for v in value] or None
     if (isinstance(value, dict) and value and "_target_" not in value
-            and all(isinstance(v, dict) and "_target_" in v for v in value.values())):
-        return {name: _instantiated(v) for name, v in value.items()}  # e.g. feature candidates
+            and all(_is_node(v) or (isinstance(v, dict) and _is_node(v.get("features")))
+                    for v in value.values())):
+        # feature candidates: nodes, or {features: node, <training setting>: value}
+        return {name: _instantiated(v) if _is_node(v)
+                else {**v, "features": _instantiated(v["features"])}
+                for name, v in value.items()}
     if isinstance(value, dict) and "_target_" in value:
         from hydra.utils import instantiate
 

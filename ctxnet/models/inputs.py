@@ -12,16 +12,36 @@ its other folds (its selection, and what follows, unchanged from a fit with it a
 A later candidate stops training as soon as it cannot beat the best score so far any more
 (:func:`ctxnet.models.octx.best_reachable`): the choice is the one the full comparison
 makes, at fewer trainings (``InputChoice.stopped``).
+
+A candidate may also change training settings: ``{"features": extractor, "mixup": 0.2}``
+is the extractor trained with those settings (any :class:`ctxnet.models.training.TrainSettings`
+field but ``seed`` and ``log_dir``), its selection and, if it wins, its final networks. So a
+regulariser that helps across recordings but blurs neighbouring windows is chosen where the
+inner folds say it helps: they follow the outer validation (repetition-wise inner folds
+under ``cv=repetitions``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields, replace
 
 import lightning as L
 
-from ctxnet.models.training import rng_states, set_rng_states
+from ctxnet.models.training import TrainSettings, rng_states, set_rng_states
+
+#: Training settings a candidate may change (TrainSettings fields; the seed and the log
+#: folder belong to the fit).
+CANDIDATE_SETTINGS = tuple(f.name for f in fields(TrainSettings)
+                           if f.name not in ("seed", "log_dir"))
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One candidate input set: its feature extractor and the training settings it changes."""
+
+    extractor: object
+    settings: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -43,27 +63,50 @@ class InputChoice:
     stopped: tuple[str, ...] = ()
 
 
-def feature_candidates(features) -> dict | None:
-    """The candidate extractors by name, or ``None`` for one extractor (or none)."""
+def feature_candidates(features) -> dict[str, Candidate] | None:
+    """The :class:`Candidate` of each name, or ``None`` for one extractor (or none).
+
+    A candidate is an extractor, or a mapping ``{"features": extractor, <setting>: value}``.
+    """
     if not isinstance(features, Mapping):
         return None
     if not features:
         raise ValueError("features: an empty mapping; give one extractor, or a mapping of "
                          "names to extractors for OCtx to choose from")
-    missing = [name for name, extractor in features.items() if extractor is None]
+    candidates = {name: _candidate(name, value) for name, value in features.items()}
+    missing = [name for name, c in candidates.items() if c.extractor is None]
     if missing:
         raise ValueError(f"features: candidate(s) {missing} are null; every candidate must "
                          "be a feature extractor")
-    return dict(features)
+    return candidates
 
 
-def check_candidates(features, binding) -> dict | None:
-    """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them."""
+def _candidate(name, value) -> Candidate:
+    if not isinstance(value, Mapping):
+        return Candidate(value)
+    settings = {k: v for k, v in value.items() if k != "features"}
+    unknown = sorted(set(settings) - set(CANDIDATE_SETTINGS))
+    if "features" not in value or unknown:
+        raise ValueError(f"features.{name}: a candidate is an extractor or "
+                         f"{{features: extractor, <setting>: value}}; "
+                         + (f"unknown setting(s) {unknown}, known: {list(CANDIDATE_SETTINGS)}"
+                            if unknown else "its features key is missing"))
+    return Candidate(value["features"], settings)
+
+
+def check_candidates(features, binding, settings: TrainSettings) -> dict | None:
+    """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them;
+    each candidate's settings checked over the fit's ``settings`` (the error names it)."""
     candidates = feature_candidates(features)
     if candidates is not None and binding != "optimised":
         raise ValueError(f"features: candidates {list(candidates)} are chosen by OCtx's inner "
                          f"validation, which needs binding='optimised' (got {binding!r}); "
                          "give one extractor for the other modes")
+    for name, candidate in (candidates or {}).items():
+        try:
+            replace(settings, **candidate.settings)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"features.{name}: {err}") from None
     return candidates
 
 
@@ -82,7 +125,7 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
 
 
 def choose_inputs(candidates: dict, select: Callable, seed: int):
-    """Run ``select(name, extractor, to_beat) -> (score, state)`` for every candidate; keep
+    """Run ``select(name, candidate, to_beat) -> (score, state)`` for every candidate; keep
     the best.
 
     ``to_beat`` is the best score so far (None for the first candidate); ``select`` may
@@ -97,10 +140,10 @@ def choose_inputs(candidates: dict, select: Callable, seed: int):
         ``state`` is the winner's (what ``select`` returned beside its score).
     """
     scores, states, stopped = {}, {}, []
-    for name, extractor in candidates.items():
+    for name, candidate in candidates.items():
         L.seed_everything(seed, workers=True, verbose=False)  # as reproducible(seed) does
         to_beat = max((scores[n] for n in states), default=None)
-        result = select(name, extractor, to_beat)
+        result = select(name, candidate, to_beat)
         if result is None:
             scores[name] = to_beat
             stopped.append(name)

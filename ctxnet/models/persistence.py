@@ -25,6 +25,7 @@ from ctxnet.data import SignalAugment, atomic_path
 from ctxnet.features import features_from_spec, features_to_spec
 from ctxnet.models.encoders import encoder_from_dict, encoder_to_dict
 from ctxnet.models.heads import box_masks
+from ctxnet.models.inputs import feature_candidates
 from ctxnet.models.network import build_network
 from ctxnet.models.training import TrainSettings
 from ctxnet.recognizers import as_structure
@@ -80,11 +81,13 @@ def save_classifier(clf, path) -> Path:
     # class path; optimiser, schedule and callbacks matter for training, not prediction.
     params["encoder"] = encoder_to_dict(clf.encoder, clf.encoder_params)
     params["encoder_params"] = None
-    params["optimizer"] = params["scheduler"] = params["callbacks"] = None
-    # Candidate feature sets: the chosen one is what the network takes (and what loads).
+    # Candidate feature sets: the chosen one is what the network takes (and what loads),
+    # with the training settings it changed (they trained it).
     chosen = getattr(clf, "input_choice_", None)
-    params["features"] = features_to_spec(clf.features if chosen is None
-                                          else clf.features[chosen.name])
+    winner = None if chosen is None else feature_candidates(clf.features)[chosen.name]
+    params.update({} if winner is None else winner.settings)
+    params["optimizer"] = params["scheduler"] = params["callbacks"] = None
+    params["features"] = features_to_spec(clf.features if winner is None else winner.extractor)
     if isinstance(params["augment"], SignalAugment):
         params["augment"] = asdict(params["augment"])
     if isinstance(params["binding"], tuple):

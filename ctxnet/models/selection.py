@@ -25,8 +25,8 @@ class OCtxSelectionMixin:
         """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
         X, y, groups = inputs[:3]
 
-        def select(name, extractor, to_beat):
-            self._prepare(inputs, extractor, name)
+        def select(name, candidate, to_beat):
+            self._prepare(inputs, candidate.extractor, name, candidate.settings)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat)
             if choice is None:

@@ -234,8 +234,11 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         """The training settings, validated (raises ValueError naming the bad one)."""
         return self._settings(self.random_state if isinstance(self.random_state, int) else 0)
 
+    _overrides: dict = {}  # a candidate input set's own training settings, during its fit
+
     def _settings(self, stage_seed: int) -> TrainSettings:
-        return TrainSettings.of(self, stage_seed)
+        settings = TrainSettings.of(self, stage_seed)
+        return replace(settings, **self._overrides) if self._overrides else settings
 
     def _train(self, masks, weights, per_box_mean, stage, seed, head=None, index=None,
                settings=None):
@@ -277,7 +280,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         y = check_labels(X, y)
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
-        candidates = check_candidates(self.features, self.binding)
+        candidates = check_candidates(self.features, self.binding, self.check_settings())
         input_folds = check_input_folds(self.input_folds, candidates,
                                         max(1, self._inner_folds()))
         plain = self.binding == "plain"
@@ -303,16 +306,19 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
         self.input_shape_ = tuple(int(s) for s in self._data.objects.shape[1:])
         del self._selection_networks, self._all_classes, self._data, self._log_group
+        vars(self).pop("_overrides", None)
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
 
-    def _prepare(self, inputs, extractor, candidate=None) -> None:
+    def _prepare(self, inputs, extractor, candidate=None, settings=None) -> None:
         """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given).
 
         ``candidate`` names a candidate input set: its trainings log under
-        ``<log_dir>/<candidate>/`` (the candidates' selection stages share their names).
+        ``<log_dir>/<candidate>/`` (the candidates' selection stages share their names) and
+        use its training ``settings`` (``{name: value}``) over the estimator's.
         """
+        self._overrides = dict(settings or {})
         X, y, groups, positions, augment = inputs
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
