@@ -10,29 +10,42 @@ import pytest
 from tests.conftest import REPO
 
 
-@pytest.mark.parametrize("command", [
-    ["benchmarks.protocol", "--root", "/nonexistent/ci"],
-    ["benchmarks.ctxnet", "--settings", "ci-windows", "--data", "/nonexistent", "--skip-timing",
-     "--cache", "/tmp/ctxnet-no-cache"],
-])
-def test_a_missing_dataset_is_one_line_and_status_2(command):
-    proc = subprocess.run([sys.executable, "-m", *command], cwd=REPO, capture_output=True,
-                          text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert "Traceback" not in proc.stderr
-    assert proc.stderr.startswith("error: dataset 'contraction_intensity': data.root ")
+def ctxnet_benchmark(monkeypatch, capsys, *argv):
+    """``python -m benchmarks.ctxnet *argv`` in this process (as its ``__main__`` runs it,
+    without a fresh interpreter's imports): (exit status, stdout, stderr)."""
+    from benchmarks.ctxnet import main
+    from ctxnet.jobs.errors import report_user_errors
+
+    monkeypatch.setattr(sys, "argv", ["ctxnet.py", *argv])
+    with pytest.raises(SystemExit) as stop:
+        report_user_errors(main)()
+    out, err = capsys.readouterr()
+    return stop.value.code, out, err
 
 
-def test_ctxnet_benchmark_subjects_replace_the_settings_list_and_unknown_ones_are_named():
+def test_a_missing_dataset_is_one_line_and_status_2(monkeypatch, capsys):
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.protocol", "--root",
+                           "/nonexistent/ci"], cwd=REPO, capture_output=True, text=True,
+                          timeout=120)
+    status, _, err = ctxnet_benchmark(monkeypatch, capsys, "--settings", "ci-windows", "--data",
+                                      "/nonexistent", "--skip-timing", "--cache",
+                                      "/tmp/ctxnet-no-cache")
+    for code, stderr in ((proc.returncode, proc.stderr), (status, err)):
+        assert code == 2, stderr[-2000:]
+        assert "Traceback" not in stderr
+        assert stderr.startswith("error: dataset 'contraction_intensity': data.root ")
+
+
+def test_ctxnet_benchmark_subjects_replace_the_settings_list_and_unknown_ones_are_named(
+        monkeypatch, capsys):
     """``--subjects A22`` on the synthetic setting (A1, A9) names the unknown subject; it was
     once filtered against A1, A9 and failed with pandas' "No objects to concatenate"."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "benchmarks.ctxnet", "--settings", "synthetic", "--subjects",
-         "A22", "--skip-timing", "--cache", "/tmp/ctxnet-no-cache"],
-        cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert proc.stderr.startswith("error: dataset 'synthetic': unknown subject 'A22'")
-    assert "'A2'" in proc.stderr  # a development subject outside the setting's A1, A9 is offered
+    status, _, err = ctxnet_benchmark(monkeypatch, capsys, "--settings", "synthetic",
+                                      "--subjects", "A22", "--skip-timing", "--cache",
+                                      "/tmp/ctxnet-no-cache")
+    assert status == 2, err[-2000:]
+    assert err.startswith("error: dataset 'synthetic': unknown subject 'A22'")
+    assert "'A2'" in err  # a development subject outside the setting's A1, A9 is offered
 
 
 def test_the_timed_training_of_candidate_inputs_is_one_network_on_the_first_candidate():
@@ -49,17 +62,17 @@ def test_the_timed_training_of_candidate_inputs_is_one_network_on_the_first_cand
     ("networks.ctxnet.no_such_key=1", "no_such_key"),
     ("networks.ctxnet.lr=[", "networks.ctxnet.lr=["),
 ])
-def test_a_bad_override_is_named_before_any_work(override, named, tmp_path):
+def test_a_bad_override_is_named_before_any_work(override, named, tmp_path, monkeypatch,
+                                                capsys):
     """A key that does not exist or does not parse: one message naming it, status 2, before
     the timing and the first setting start (it once surfaced as a traceback mid-run)."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "benchmarks.ctxnet", "--settings", "synthetic,ci-windows",
-         "--override", override, "--cache", str(tmp_path / "cache")],
-        cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert "Traceback" not in proc.stderr
-    assert proc.stderr.startswith("error: ") and named in proc.stderr.splitlines()[0]
-    assert "load average at start" not in proc.stdout  # nothing started
+    status, out, err = ctxnet_benchmark(monkeypatch, capsys, "--settings",
+                                        "synthetic,ci-windows", "--override", override,
+                                        "--cache", str(tmp_path / "cache"))
+    assert status == 2, err[-2000:]
+    assert "Traceback" not in err
+    assert err.startswith("error: ") and named in err.splitlines()[0]
+    assert "load average at start" not in out  # nothing started
     assert not (tmp_path / "cache").exists()
 
 
