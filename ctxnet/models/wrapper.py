@@ -96,7 +96,8 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
         ``(n, T, C)``, which is what dense windows and signal augmentation need. A mapping
         ``{name: extractor}`` gives candidates that OCtx's inner validation chooses among
-        (``binding="optimised"`` only; :mod:`ctxnet.models.inputs`).
+        (``binding="optimised"`` only; :mod:`ctxnet.models.inputs`); a candidate
+        ``{"features": extractor, "mixup": 0.2}`` also changes training settings.
     input_folds : int or None
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
