@@ -132,6 +132,18 @@ def test_a_candidate_trains_with_its_own_settings_and_they_are_what_is_saved(win
     assert np.array_equal(reloaded.box_proba(windows.X), chosen.box_proba(windows.X))
 
 
+def test_the_jobs_refuse_a_bad_training_setting_before_any_data_is_read():
+    from ctxnet.jobs.factory import check_network_methods
+
+    mixed = {"features": TimeDomainFeatures(), "mixup": -1}
+    with pytest.raises(ValueError, match=r"networks.ctxnet: features.mix: model.mixup=-1"):
+        check_network_methods({"ctxnet": {"features": {"td": TimeDomainFeatures(),
+                                                       "mix": mixed}}}, ["octx"])
+    with pytest.raises(ValueError, match=r"networks.ctxnet: model.lr=0.0: must be > 0"):
+        check_network_methods({"ctxnet": {"lr": 0}}, ["octx"])
+    check_network_methods({"ctxnet": {"features": {"mix": {**mixed, "mixup": 0.2}}}}, ["octx"])
+
+
 def test_the_mixup_option_adds_a_third_candidate_that_trains_with_mixup():
     node, clf = composed_ctxnet("ctxnet_inputs_mixup")
     inputs, _ = composed_ctxnet("ctxnet_inputs")

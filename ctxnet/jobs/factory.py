@@ -79,21 +79,30 @@ class RecognizerFactory:
         return sklearn_recognizer(classifier, method, structure, cfg, rctx_binding)
 
 
-def check_network_methods(networks: dict[str, dict], methods) -> None:
-    """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx.
+def check_network_methods(networks: dict[str, dict], methods, group: str = "networks.") -> None:
+    """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx, and
+    training settings (a candidate's too) that a fit would refuse.
 
     ``networks``: each network's CtxNetClassifier parameters by name; checked before any
     data is read, since only OCtx's inner validation can choose among the candidates.
+    ``group`` is the config path above the names (``networks.`` in ``evaluate.py``; ``""``
+    in ``train.py``, whose network is the ``model`` group itself).
     """
-    from ctxnet.models.inputs import feature_candidates
+    from ctxnet.models import CtxNetClassifier
+    from ctxnet.models.inputs import check_candidates, feature_candidates
 
     others = [m for m in methods if m != "octx"]
     for name, params in networks.items():
         candidates = feature_candidates(params.get("features"))
         if candidates is not None and others:
-            raise ValueError(f"networks.{name}.features: candidate feature sets "
+            raise ValueError(f"{group}{name}.features: candidate feature sets "
                              f"{list(candidates)} are chosen by OCtx's inner "
                              f"validation; use method(s) octx only, not {others}")
+        try:
+            settings = CtxNetClassifier(**params).check_settings()
+            check_candidates(params.get("features"), "optimised", settings)
+        except ValueError as err:
+            raise ValueError(f"{group}{name}: {err}" if group else str(err)) from None
 
 
 def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None) -> dict:

@@ -267,7 +267,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     if spec.network is not None:
         from ctxnet.models import CtxNetClassifier
 
-        check_network_methods({"model": spec.network}, [cfg.method])
+        check_network_methods({"model": spec.network}, [cfg.method], group="")
 
         settings = CtxNetClassifier(structure=BoxStructure.from_dict(cfg.structure),
                                     **spec.network).check_settings()
