@@ -79,9 +79,11 @@ class RecognizerFactory:
         return sklearn_recognizer(classifier, method, structure, cfg, rctx_binding)
 
 
-def check_network_methods(networks: dict[str, dict], methods, group: str = "networks.") -> None:
+def check_network_methods(networks: dict[str, dict], methods,
+                          group: str = "networks.") -> dict:
     """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx, and
-    training settings (a candidate's too) that a fit would refuse.
+    training settings (a candidate's too) that a fit would refuse; each network's validated
+    :class:`ctxnet.models.training.TrainSettings` by name.
 
     ``networks``: each network's CtxNetClassifier parameters by name; checked before any
     data is read, since only OCtx's inner validation can choose among the candidates.
@@ -91,7 +93,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
     from ctxnet.models import CtxNetClassifier
     from ctxnet.models.inputs import check_candidates, feature_candidates
 
-    others = [m for m in methods if m != "octx"]
+    others, checked = [m for m in methods if m != "octx"], {}
     for name, params in networks.items():
         candidates = feature_candidates(params.get("features"))
         if candidates is not None and others:
@@ -99,10 +101,11 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
                              f"{list(candidates)} are chosen by OCtx's inner "
                              f"validation; use method(s) octx only, not {others}")
         try:
-            settings = CtxNetClassifier(**params).check_settings()
-            check_candidates(params.get("features"), "optimised", settings)
+            checked[name] = CtxNetClassifier(**params).check_settings()
+            check_candidates(params.get("features"), "optimised", checked[name])
         except ValueError as err:
             raise ValueError(f"{group}{name}: {err}" if group else str(err)) from None
+    return checked
 
 
 def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None) -> dict:

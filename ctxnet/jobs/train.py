@@ -265,20 +265,16 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
                          "of every class held out")
     spec = model_spec(cfg, model_choice)
     if spec.network is not None:
-        from ctxnet.models import CtxNetClassifier
-
-        check_network_methods({"model": spec.network}, [cfg.method], group="")
-
-        settings = CtxNetClassifier(structure=BoxStructure.from_dict(cfg.structure),
-                                    **spec.network).check_settings()
+        settings = check_network_methods({"model": spec.network}, [cfg.method],
+                                         group="")["model"]
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")
+    structure = BoxStructure.from_dict(cfg.structure)  # a bad one named before any folder
     guard_out_dir(cfg, out_dir)
     source = instantiate(cfg.data)
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None
-    structure = BoxStructure.from_dict(cfg.structure)
     extractor = instantiate(cfg.features)
     return train_subjects(source, structure, extractor, spec, cfg.method,
                           protocol_config(cfg.protocol), out_dir, cfg.test_fraction,
