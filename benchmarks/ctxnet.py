@@ -13,7 +13,9 @@ validation, dense training windows, three fixed-schedule final networks averaged
 selection networks; ``ctxnet_ensemble``: the fused set only, about 1.5x faster),
 ``conf/encoder/mlp.yaml``,
 ``conf/trainer/default.yaml``; ``--override`` takes Hydra overrides of
-``conf/evaluate.yaml``, e.g. ``networks.ctxnet.final_epochs=selected``. Goal: mean
+``conf/evaluate.yaml``, e.g. ``networks.ctxnet.final_epochs=selected``, or
+``pretrain=loso`` (with one input set, ``--model ctxnet_td``: every subject's encoder
+pretrained on the other subjects, :mod:`ctxnet.jobs.pretraining`). Goal: mean
 (1 - SqCov) of CtxNet <= 0.7 x that of the best baseline.
 
 Part (a) times one MLP training on the first outer fold of contraction_intensity S1
@@ -50,6 +52,7 @@ from ctxnet.conf import CONF_DIR
 from ctxnet.data import atomic_write
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
 from ctxnet.jobs.errors import report_user_errors
+from ctxnet.jobs.pretraining import LosoFactories, pretrain_settings
 from ctxnet.models.inputs import feature_candidates
 from ctxnet.protocol import SubjectCells, evaluate_subjects, fit_params, outer_folds, subject_inputs
 
@@ -99,11 +102,19 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
     params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+    pretrain = pretrain_settings(cfg.get("pretrain"))
     ctxnet_tag = tag_of([OmegaConf.to_container(cfg.networks.ctxnet, resolve=True),
                          OmegaConf.to_container(cfg.encoder, resolve=True),
-                         OmegaConf.to_container(cfg.trainer, resolve=True)])
+                         OmegaConf.to_container(cfg.trainer, resolve=True)]
+                        + ([] if pretrain is None else [pretrain]))  # earlier tags unchanged
     windows = instantiate(cfg.data, subjects=cfg.subjects).windows()
     extractors = {name: feature_config(name) for name in args.feature_sets}
+    factory = RecognizerFactory({"ctxnet": params})
+    # LOSO pretraining (--override pretrain=loso) on every other subject of the dataset,
+    # only for the subjects whose CtxNet cells are not in the cache yet.
+    loso = None if pretrain is None else LosoFactories(
+        factory, pretrain, instantiate(cfg.data, subjects=None),
+        instantiate(extractors[args.feature_sets[0]]), protocol.seed)
     nets, baselines = [], []  # (cache file, features label, SubjectCells)
     for subject in tqdm(windows.subjects, desc=f"{setting}: features", leave=False):
         part = windows.for_subject(subject)
@@ -118,11 +129,12 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
                                               RecognizerFactory(), subject, part.repetition))
                           for classifier in args.classifiers]
         # CtxNet reads its windows (or these features) from the first feature set's inputs.
-        nets.append((cache / setting / f"ctxnet_{ctxnet_tag}_{n}_{subject}.csv", "ctxnet",
+        file = cache / setting / f"ctxnet_{ctxnet_tag}_{n}_{subject}.csv"
+        nets.append((file, "ctxnet",
                      SubjectCells(structure, by_features[args.feature_sets[0]], part.y,
                                   [("ctxnet", "octx", f) for f in range(n)],
-                                  RecognizerFactory({"ctxnet": params}), subject,
-                                  part.repetition)))
+                                  factory if loso is None or file.exists() else loso(subject),
+                                  subject, part.repetition)))
     units = nets + baselines
     todo = [u for u in units if not u[0].exists()]
     bar = tqdm(total=sum(len(u[2].cells) for u in units), desc=setting, unit="cell",

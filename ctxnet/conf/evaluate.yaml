@@ -7,6 +7,7 @@ defaults:
   - encoder: mlp                    # CtxNet's encoder (conf/encoder/) (before model: a model option may override it)
   - model@networks.ctxnet: ctxnet   # CtxNet, used when `ctxnet` is in classifiers
   - trainer: default                # CtxNet's Lightning Trainer (conf/trainer/)
+  - pretrain: none                  # loso: CtxNet's encoder pretrained on the other subjects
   - protocol: default               # the paper's protocol (conf/protocol/default.yaml)
   - _self_
   - override hydra/help: evaluate           # --help: what it does, main options, its groups

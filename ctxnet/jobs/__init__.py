@@ -4,6 +4,7 @@
   (:class:`RecognizerFactory`, passed to :mod:`ctxnet.protocol`), CtxNet parameters from
   the config groups;
 - :mod:`~ctxnet.jobs.evaluate`: ``evaluate.py``'s comparison;
+- :mod:`~ctxnet.jobs.pretraining`: LOSO pretraining (``pretrain=loso``) for both jobs;
 - :mod:`~ctxnet.jobs.train`: ``train.py``'s per-subject split, pretraining, fit, scoring
   and persistence;
 - :mod:`~ctxnet.jobs.replay`: ``python -m ctxnet.jobs.replay`` (online replay);

@@ -14,6 +14,7 @@ from ctxnet.jobs.factory import (
     protocol_config,
     recorded_settings,
 )
+from ctxnet.jobs.pretraining import LosoFactories, check_pretrainable, pretrain_settings
 from ctxnet.protocol.experiment import describe_missing, report, run_experiment
 
 
@@ -33,9 +34,11 @@ def run_evaluation(cfg) -> pd.DataFrame:
 
     Networks named in ``classifiers`` (``ctxnet``: ``networks.ctxnet`` in the config, with
     the ``encoder`` and ``trainer`` groups) join the scikit-learn models in the same cells;
-    torch is imported only then. With ``report_only=true`` nothing is fitted: results.csv,
-    the tables and plots are built from the cells in ``out_dir`` (e.g. after a sweep over
-    subjects) and the cells still missing are listed.
+    torch is imported only then. ``pretrain=loso`` pretrains their encoders for every
+    subject on the other subjects (:mod:`ctxnet.jobs.pretraining`). With
+    ``report_only=true`` nothing is fitted: results.csv, the tables and plots are built
+    from the cells in ``out_dir`` (e.g. after a sweep over subjects) and the cells still
+    missing are listed.
     """
     classifiers, methods = name_list(cfg, "classifiers"), name_list(cfg, "methods")
     source = instantiate(cfg.data)
@@ -50,6 +53,13 @@ def run_evaluation(cfg) -> pd.DataFrame:
     params = {name: network_params(node, cfg.encoder, cfg.trainer)
               for name, node in networks.items()}
     check_network_methods(params, methods)
+    pretrain = pretrain_settings(cfg.get("pretrain"))
+    if pretrain is not None:
+        if not networks:
+            raise ValueError(f"pretrain=loso pretrains networks, but classifiers="
+                             f"{classifiers} names none; add ctxnet or use pretrain=none")
+        check_pretrainable(params)
+        settings["pretrain"] = pretrain  # recorded only when on: earlier runs resume as they were
     factory = RecognizerFactory(params)
     if networks:
         settings["networks"] = {
@@ -70,4 +80,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
         methods=methods, out_dir=cfg.out_dir, protocol=protocol,
         make_recognizer=factory, known_classifiers=factory.names, correction=cfg.correction,
         alpha=cfg.alpha, n_jobs=cfg.n_jobs, settings=settings,
+        # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
+        subject_recognizer=None if pretrain is None else LosoFactories(
+            factory, pretrain, instantiate(cfg.data, subjects=None), extractor, protocol.seed),
     )

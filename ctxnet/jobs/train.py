@@ -30,6 +30,7 @@ from ctxnet.jobs.factory import (
     recorded_settings,
     sklearn_recognizer,
 )
+from ctxnet.jobs.pretraining import check_pretrainable, pretrain_settings, pretraining_pool
 from ctxnet.protocol import (
     check_classes,
     check_method,
@@ -193,12 +194,7 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
     check_classes(windows, structure)
     pool = None
     if spec.pretrain is not None:
-        everyone = (pool_source or source).windows()
-        parts = [everyone.for_subject(s) for s in everyone.subjects]
-        inputs = [subject_inputs(extractor, p.X) for p in parts]
-        pool = ({kind: np.concatenate([i[kind] for i in inputs]) for kind in inputs[0]},
-                np.concatenate([p.y for p in parts]),
-                np.concatenate([p.subject for p in parts]).astype(str))
+        pool = pretraining_pool((pool_source or source).windows(), extractor)
     rows = []
     for subject in windows.subjects:
         part = windows.for_subject(subject)
@@ -221,16 +217,11 @@ def model_spec(cfg, choice: str = "ctxnet") -> ModelSpec:
     ``choice`` is the ``model`` group's option name (``ctxnet``, ``svl``...).
     """
     from hydra.utils import get_class
-    from omegaconf import OmegaConf
 
     if issubclass(get_class(cfg.model._target_), PlainRecognizer):
         return ModelSpec(cfg.model.base_estimator)
-    pretrain = OmegaConf.to_container(cfg.pretrain, resolve=True)
-    kind = pretrain.pop("name", "none")
-    if kind not in ("none", "loso"):
-        raise ValueError(f"unknown pretrain {kind!r}; choose none or loso")
     return ModelSpec(choice, network_params(cfg.model, cfg.encoder, cfg.trainer),
-                     pretrain if kind == "loso" else None)
+                     pretrain_settings(cfg.pretrain))
 
 
 RECORDED = ("data", "structure", "features", "model", "encoder", "trainer", "pretrain",
@@ -267,6 +258,8 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     if spec.network is not None:
         settings = check_network_methods({"model": spec.network}, [cfg.method],
                                          group="")["model"]
+        if spec.pretrain is not None:
+            check_pretrainable({"model": spec.network}, group="")
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")

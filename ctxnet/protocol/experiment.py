@@ -43,12 +43,16 @@ def planned_folds(protocol: ProtocolConfig, part) -> list[int]:
 def run_experiment(source, structure, extractor, *, classifiers, methods, out_dir,
                    protocol: ProtocolConfig, make_recognizer: Callable, known_classifiers,
                    correction="holm", alpha=0.05, n_jobs=1, settings: dict | None = None,
-                   progress=True) -> pd.DataFrame:
+                   progress=True, subject_recognizer: Callable | None = None) -> pd.DataFrame:
     """Run (or resume) the comparison and write every output; returns the results frame.
 
     ``make_recognizer`` gives the recognizer of a cell (see
     :func:`ctxnet.protocol.cells.evaluate_subject`); ``known_classifiers`` are the names it
-    answers for, checked with the methods before any work starts. Several processes may
+    answers for, checked with the methods before any work starts.
+    ``subject_recognizer(subject)``, where given, is the ``make_recognizer`` of one subject
+    instead (e.g. networks pretrained on the other subjects: ``evaluate.py
+    pretrain=loso``); it is asked only for subjects with
+    cells to run, in the main process, before the pool starts. Several processes may
     run disjoint subjects into one ``out_dir`` at once (cells and ``run.json`` are written
     atomically); :func:`report` then builds the outputs from every cell there.
     """
@@ -78,7 +82,10 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         # The first call compiles the feature kernels (seconds): the bar says what it waits on.
         bar.set_postfix_str(f"subject={subject}, computing features")
         X = subject_inputs(extractor, part.X, part.positions())
-        parts.append(SubjectCells(structure, X, np.asarray(part.y), todo, make_recognizer,
+        if subject_recognizer is not None:
+            bar.set_postfix_str(f"subject={subject}, preparing its recognizers")
+        make = make_recognizer if subject_recognizer is None else subject_recognizer(subject)
+        parts.append(SubjectCells(structure, X, np.asarray(part.y), todo, make,
                                   subject, np.asarray(part.repetition)))
 
     def persist(i, rows):

@@ -18,14 +18,16 @@ template: |-
   report_only=true            tables from out_dir's cells, no fitting
   out_dir=...                 resumes there (run.json guards it against other settings)
   networks.ctxnet.<key>=      CtxNet's settings (model@networks.ctxnet=ctxnet_ensemble)
+  pretrain=loso               CtxNet's encoder pretrained per subject on the other subjects
 
   == Config groups it uses (group=option) ==
   data: authors_csv, contraction_intensity, folder, signalset3, synthetic, synthetic_signalset1, synthetic_signalset2, threedc
   structure: signalset1, signalset2, signalset3, twelve_class
   features: dwt, dwt_td, td
-  model@networks.ctxnet: ctxnet, ctxnet_compact, ctxnet_dense, ctxnet_ensemble, ctxnet_inputs, ctxnet_inputs_mixup
+  model@networks.ctxnet: ctxnet, ctxnet_compact, ctxnet_dense, ctxnet_ensemble, ctxnet_inputs, ctxnet_inputs_mixup, ctxnet_td
   encoder: cnn1d, mlp, mlp_compact, tcn
   trainer: default, gpu
+  pretrain: loso, none
   protocol: default
 
   Errors are one line (HYDRA_FULL_ERROR=1: the traceback). The composed config: --cfg job.

@@ -1,0 +1,106 @@
+"""LOSO pretraining in the jobs: the pool of every subject, and each target's networks.
+
+``train.py`` and ``evaluate.py`` (and ``benchmarks/ctxnet.py``) share it: with
+``pretrain=loso`` (``conf/pretrain/loso.yaml``) every network's encoder is pretrained, for
+each target subject, on the windows of every *other* subject of the dataset (whatever
+``subjects`` selects) by :func:`ctxnet.models.loso_pretrain`, and every network the target's
+cells or training build starts from it. The pretraining depends on the target alone, not
+on its folds, so it runs once per subject, in the main process, before the subject's cells
+go to the worker pool; a target's own windows, least of all a test fold, are never seen by it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ctxnet.jobs.factory import RecognizerFactory
+from ctxnet.protocol import subject_inputs
+
+
+def pretrain_settings(node) -> dict | None:
+    """The ``pretrain`` group as settings: ``None`` for ``name: none``, else the
+    CtxNetClassifier parameters the pretraining run overrides (``name`` removed)."""
+    from omegaconf import OmegaConf
+
+    settings = dict(OmegaConf.to_container(node, resolve=True)) if node is not None else {}
+    kind = settings.pop("name", "none")
+    if kind not in ("none", "loso"):
+        raise ValueError(f"pretrain={kind!r} is unknown; choose pretrain=none or pretrain=loso")
+    return settings if kind == "loso" else None
+
+
+def check_pretrainable(networks: dict[str, dict], group: str = "networks.") -> None:
+    """Refuse LOSO pretraining for a network with candidate feature sets: one encoder is
+    pretrained per network, and the candidates' inputs differ in width."""
+    from ctxnet.models.inputs import feature_candidates
+
+    for name, params in networks.items():
+        candidates = feature_candidates(params.get("features"))
+        if candidates is not None:
+            raise ValueError(f"pretrain=loso pretrains one encoder per network, but "
+                             f"{group}{name}.features has candidate sets {list(candidates)}; "
+                             "give it one input set (e.g. the model option ctxnet_td) or "
+                             "use pretrain=none")
+
+
+def pretraining_pool(windows, extractor) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """``(inputs by kind, y, subject of every window)`` of every subject of ``windows``.
+
+    The inputs are :func:`ctxnet.protocol.subject_inputs`' (the extractor fitted on each
+    subject's own windows, as the cells do), concatenated over the subjects.
+    """
+    parts = [windows.for_subject(s) for s in windows.subjects]
+    inputs = [subject_inputs(extractor, p.X) for p in parts]
+    return ({kind: np.concatenate([i[kind] for i in inputs]) for kind in inputs[0]},
+            np.concatenate([p.y for p in parts]),
+            np.concatenate([p.subject for p in parts]).astype(str))
+
+
+class LosoFactories:
+    """The ``make_recognizer`` of each target subject: networks LOSO-pretrained for it.
+
+    Parameters
+    ----------
+    factory : RecognizerFactory
+        Every subject's factory without pretraining; its networks get
+        ``pretrained_encoder`` set per target (the scikit-learn models are unchanged).
+    pretrain : dict
+        :func:`pretrain_settings`: CtxNetClassifier parameters overriding a network's for
+        its pretraining run (``max_epochs``, ``patience``, ``batch_size``, ``lr``).
+    pool_source : source
+        All subjects of the dataset (read once, at the first target).
+    extractor
+        The job's feature extractor (for networks that read features, not raw windows).
+    seed : int
+        The pretraining's random state (the protocol's seed).
+    verbose : bool
+        One line per target subject.
+    """
+
+    def __init__(self, factory: RecognizerFactory, pretrain: dict, pool_source, extractor,
+                 seed: int = 0, verbose: bool = True):
+        check_pretrainable(factory.networks)
+        self.factory, self.pretrain, self.pool_source = factory, dict(pretrain), pool_source
+        self.extractor, self.seed, self.verbose = extractor, seed, verbose
+        self.pool_ = None
+
+    def encoder_state(self, params: dict, subject) -> dict:
+        """The encoder of one network (its CtxNetClassifier ``params``) pretrained on every
+        subject but ``subject``."""
+        from ctxnet.models import CtxNetClassifier, loso_pretrain
+
+        if self.pool_ is None:
+            self.pool_ = pretraining_pool(self.pool_source.windows(), self.extractor)
+        inputs, y, subjects = self.pool_
+        kind = CtxNetClassifier(**params).input_kind
+        if self.verbose:
+            others = len(set(subjects.tolist()) - {str(subject)})
+            print(f"{subject}: LOSO pretraining on {others} other subject(s)", flush=True)
+        return loso_pretrain(inputs[kind], y, subjects, subject,
+                             **{**params, "random_state": self.seed, **self.pretrain,
+                                "verbose": False}).encoder_state
+
+    def __call__(self, subject) -> RecognizerFactory:
+        return RecognizerFactory({
+            name: {**params, "pretrained_encoder": self.encoder_state(params, subject)}
+            for name, params in self.factory.networks.items()})

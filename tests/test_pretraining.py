@@ -1,0 +1,113 @@
+"""LOSO pretraining in the jobs (ctxnet.jobs.pretraining): evaluate.py pretrain=loso, its
+per-subject factories, what it never sees and what it refuses."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import TimeDomainFeatures
+from ctxnet.jobs import RecognizerFactory
+from ctxnet.jobs.evaluate import run_evaluation
+from ctxnet.jobs.pretraining import LosoFactories, pretrain_settings
+from tests.conftest import CONF
+
+NET = {"encoder": "mlp", "encoder_params": {"hidden": [8]}, "max_epochs": 1, "patience": None}
+PRETRAIN = {"max_epochs": 2, "patience": None, "batch_size": 32}
+SOURCE = {"n_subjects": 3, "n_trials": 2, "trial_seconds": 2}
+
+
+def composed(*overrides):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose("evaluate", list(overrides))
+
+
+def test_the_pretraining_never_sees_the_target_subject():
+    """A1's encoder is the same whether A1 is in the pool or not: its windows are dropped
+    before anything (features, standardisation, training) happens."""
+    states = []
+    for subjects in (None, ["A2", "A3"]):
+        factories = LosoFactories(RecognizerFactory({"ctxnet": NET}), PRETRAIN,
+                                  SyntheticEMG(**SOURCE, subjects=subjects), TimeDomainFeatures(),
+                                  seed=3, verbose=False)
+        states.append(factories("A1").networks["ctxnet"]["pretrained_encoder"])
+    assert states[0].keys() == states[1].keys()
+    assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
+    # Another target gets another encoder (it is trained on other subjects).
+    other = factories("A2").networks["ctxnet"]["pretrained_encoder"]
+    assert not all(torch.equal(states[0][k], other[k]) for k in other)
+
+
+def test_the_scikit_learn_models_are_left_as_they_are():
+    factory = RecognizerFactory({"ctxnet": NET})
+    made = LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
+                         verbose=False)("A3")
+    assert made.names == factory.names and "pretrained_encoder" not in factory.networks["ctxnet"]
+    assert {k: v for k, v in made.networks["ctxnet"].items() if k != "pretrained_encoder"} == NET
+
+
+@pytest.mark.parametrize("node, expected", [
+    ({"name": "none"}, None), ({"name": "loso", "max_epochs": 5}, {"max_epochs": 5})])
+def test_the_pretrain_group_becomes_settings(node, expected):
+    from omegaconf import OmegaConf
+
+    assert pretrain_settings(OmegaConf.create(node)) == expected
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["pretrain.name=lopo"], "pretrain='lopo' is unknown; choose pretrain=none or pretrain=loso"),
+    (["classifiers=[nb]"], "pretrain=loso pretrains networks, but classifiers=['nb'] names none"),
+    (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_inputs"],
+     "pretrain=loso pretrains one encoder per network, but networks.ctxnet.features has "
+     "candidate sets ['dwt_td', 'td']"),
+])
+def test_settings_it_cannot_use_are_refused_before_any_work(tmp_path, overrides, message):
+    cfg = composed("data.n_subjects=2", "pretrain=loso", "methods=[octx]",
+                   f"out_dir={tmp_path / 'out'}", *overrides)
+    with pytest.raises(ValueError, match="^" + message.replace("[", r"\[").replace("(", r"\(")):
+        run_evaluation(cfg)
+    assert not (tmp_path / "out").exists()
+
+
+def test_evaluate_pretrains_each_subject_once_records_it_and_resumes(tmp_path, monkeypatch):
+    calls = []
+    original = LosoFactories.encoder_state
+
+    def counted(self, params, subject):
+        calls.append(subject)
+        return original(self, params, subject)
+
+    monkeypatch.setattr(LosoFactories, "encoder_state", counted)
+    out = tmp_path / "run"
+    overrides = ["data.n_subjects=3", "data.n_trials=3", "data.trial_seconds=4",
+                 "subjects=[A1,A2]", "classifiers=[ctxnet]", "methods=[plain,rctx]",
+                 "model@networks.ctxnet=ctxnet_td", "networks.ctxnet.n_members=1",
+                 "networks.ctxnet.dense_step=null", "networks.ctxnet.final_epochs=2",
+                 "encoder.hidden=[8]", "trainer.max_epochs=2", "pretrain=loso",
+                 "pretrain.max_epochs=2", "protocol.n_folds=3", "protocol.n_repeats=5",
+                 f"out_dir={out}"]
+    results = run_evaluation(composed(*overrides))
+    assert calls == ["A1", "A2"]  # once per subject, not per fold or method
+    assert len(results) == 2 * 2 * 3 and results.sqcov.between(0, 1).all()
+    recorded = json.loads((out / "run.json").read_text())
+    assert recorded["pretrain"]["max_epochs"] == 2
+    again = run_evaluation(composed(*overrides))  # every cell done: nothing pretrained again
+    assert calls == ["A1", "A2"]
+    pd.testing.assert_frame_equal(again.drop(columns="fit_seconds"),
+                                  results.drop(columns="fit_seconds"))
+
+
+def test_train_py_refuses_pretraining_a_network_with_candidate_sets(tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("train", ["model=ctxnet_inputs", "pretrain=loso", "data.n_subjects=2"])
+    with pytest.raises(ValueError, match=r"^pretrain=loso pretrains one encoder per network, "
+                                         r"but model.features has candidate sets"):
+        run_training(cfg, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
