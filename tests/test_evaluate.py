@@ -59,6 +59,9 @@ def test_outputs_written(first_run):
     plain, rctx = (results[results.method == m].binding.tolist() for m in ("plain", "rctx"))
     assert plain == rctx
     assert (results[results.method == "octx"].n_evaluations == 160).all()
+    # OCtx's inner-validation estimate beside the outer fold's; none without a search.
+    assert results[results.method == "octx"].inner_sqcov.between(0, 1).all()
+    assert results[results.method != "octx"].inner_sqcov.isna().all()
     md = (first_run / "tables.md").read_text()
     assert "Average ranks over 2 subject(s)" in md and "± " in md
     assert "\\begin{tabular}" in (first_run / "tables.tex").read_text()

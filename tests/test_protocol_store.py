@@ -128,10 +128,11 @@ def test_a_resume_after_the_recordings_changed_is_refused_for_that_subject(tmp_p
         store.check_inputs("A1", "0" * 64, write=False)
 
 
-def test_a_cell_written_before_the_inputs_column_reads_as_no_choice(tmp_path):
+def test_a_cell_written_before_the_later_columns_reads_as_no_choice(tmp_path):
     row = {"dataset": "d", "subject": "A1", "classifier": "nb", "method": "octx", "fold": 0,
            "sqcov": 0.5, "zo": 0.0, "seed": 0, "binding": "1-2", "fit_seconds": 1.0,
            "n_evaluations": 160}
     (tmp_path / "A1").mkdir()
     (tmp_path / "A1" / "cell.json").write_text(json.dumps(row))
-    assert CellStore.read(tmp_path / "A1" / "cell.json") == {**row, "inputs": ""}
+    assert CellStore.read(tmp_path / "A1" / "cell.json") == {**row, "inputs": "",
+                                                              "inner_sqcov": None}

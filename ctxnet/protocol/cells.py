@@ -63,11 +63,14 @@ def subject_inputs(extractor, X: np.ndarray, positions=None) -> dict[str, np.nda
 
 def choice_columns(recognizer) -> dict:
     """What a fitted recognizer chose, as result columns: ``n_evaluations`` (OCtx's search;
-    0 without one) and ``inputs`` (the candidate feature set a CtxNet chose; "" without)."""
+    0 without one), ``inputs`` (the candidate feature set a CtxNet chose; "" without) and
+    ``inner_sqcov`` (the mean inner-validation SqCov of OCtx's binding, the estimate the
+    choice rests on, beside the outer fold's; None without a search)."""
     choice = getattr(recognizer, "choice_", None)
     inputs = getattr(recognizer, "input_choice_", None)
     return {"n_evaluations": choice.n_evaluations if choice is not None else 0,
-            "inputs": inputs.name if inputs is not None else ""}
+            "inputs": inputs.name if inputs is not None else "",
+            "inner_sqcov": float(choice.score) if choice is not None else None}
 
 
 def fit_params(recognizer, X, index, groups=None) -> dict:

@@ -29,10 +29,11 @@ from ctxnet import __version__
 from ctxnet.data import atomic_write
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
-           "binding", "fit_seconds", "n_evaluations", "inputs"]
+           "binding", "fit_seconds", "n_evaluations", "inputs", "inner_sqcov"]
 # Columns added since the first release, with the value of cells written before them
-# ("inputs": the candidate feature set a CtxNet with candidates chose; "" for all others).
-LATER_COLUMNS = {"inputs": ""}
+# ("inputs": the candidate feature set a CtxNet with candidates chose; "" for all others;
+# "inner_sqcov": OCtx's inner-validation SqCov of its binding, empty where none was scored).
+LATER_COLUMNS = {"inputs": "", "inner_sqcov": None}
 VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
 NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps", "verbose")
