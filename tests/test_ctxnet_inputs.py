@@ -195,3 +195,34 @@ def test_the_compact_option_is_ctxnet_inputs_with_a_narrow_mlp_and_batches_of_12
     assert network_params(named.networks.ctxnet, named.encoder)["encoder"].func.__name__ == (
         "CNN1DEncoder")
     assert trained.encoder.hidden == [128, 128] and trained.model.batch_size == 128
+
+
+def test_a_candidate_starts_from_its_own_encoder_and_fits_as_if_alone(windows):
+    """{features: td, pretrained_encoder: state}: that candidate's trainings start from
+    ``state``, the other's from random weights; the winner fits exactly as it would alone."""
+    donor = tiny(features=TimeDomainFeatures(), binding="plain").fit(windows.X, windows.y)
+    state = {k: v.clone() for k, v in donor.network_.encoder.state_dict().items()}
+    alone = {"td": tiny(features=TimeDomainFeatures()).fit(windows.X, windows.y),
+             "pre": tiny(features=TimeDomainFeatures(),
+                         pretrained_encoder=state).fit(windows.X, windows.y)}
+    both = tiny(features={"td": TimeDomainFeatures(),
+                          "pre": {"features": TimeDomainFeatures(), "pretrained_encoder": state}})
+    both.fit(windows.X, windows.y)
+    winner = both.input_choice_.name
+    assert both.input_choice_.scores[winner] == alone[winner].choice_.score
+    assert both.binding_ == alone[winner].binding_ and same_weights(both, alone[winner])
+    # Zero epochs: the candidate's network is its encoder as given.
+    kept = tiny(features={"pre": {"features": TimeDomainFeatures(), "pretrained_encoder": state}},
+                n_members=1, reuse_selection=False).set_params(max_epochs=0)
+    kept.fit(windows.X, windows.y)
+    encoder = kept.network_.encoder.state_dict()
+    assert all(torch.equal(encoder[k], state[k]) for k in state)
+
+
+def test_a_loso_candidate_outside_the_jobs_is_refused(windows):
+    clf = tiny(features={"td": TimeDomainFeatures(),
+                         "td_loso": {"features": TimeDomainFeatures(),
+                                     "pretrained_encoder": "loso"}})
+    with pytest.raises(ValueError, match=r"^features.td_loso: pretrained_encoder='loso' is "
+                                         r"filled in by LOSO pretraining"):
+        clf.fit(windows.X, windows.y)

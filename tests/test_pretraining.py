@@ -63,8 +63,8 @@ def test_the_pretrain_group_becomes_settings(node, expected):
     (["pretrain.name=lopo"], "pretrain='lopo' is unknown; choose pretrain=none or pretrain=loso"),
     (["classifiers=[nb]"], "pretrain=loso pretrains networks, but classifiers=['nb'] names none"),
     (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_inputs"],
-     "pretrain=loso pretrains one encoder per network, but networks.ctxnet.features has "
-     "candidate sets ['dwt_td', 'td']"),
+     "pretrain=loso pretrains one encoder per input set, but networks.ctxnet.features has "
+     "candidate sets ['dwt_td', 'td'] and none asks for it"),
 ])
 def test_settings_it_cannot_use_are_refused_before_any_work(tmp_path, overrides, message):
     cfg = composed("data.n_subjects=2", "pretrain=loso", "methods=[octx]",
@@ -107,7 +107,28 @@ def test_train_py_refuses_pretraining_a_network_with_candidate_sets(tmp_path):
 
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose("train", ["model=ctxnet_inputs", "pretrain=loso", "data.n_subjects=2"])
-    with pytest.raises(ValueError, match=r"^pretrain=loso pretrains one encoder per network, "
+    with pytest.raises(ValueError, match=r"^pretrain=loso in train.py pretrains one input set, "
                                          r"but model.features has candidate sets"):
         run_training(cfg, tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_only_the_candidates_that_ask_for_it_get_a_pretrained_encoder():
+    td = TimeDomainFeatures()
+    net = {**NET, "features": {"td": td, "td_loso": {"features": td, "mixup": 0.2,
+                                                     "pretrained_encoder": "loso"}}}
+    made = LosoFactories(RecognizerFactory({"ctxnet": net}), PRETRAIN, SyntheticEMG(**SOURCE),
+                         td, verbose=False)("A1").networks["ctxnet"]
+    assert made["features"]["td"] is td and "pretrained_encoder" not in made
+    loso = made["features"]["td_loso"]
+    assert loso["mixup"] == 0.2 and loso["features"] is td
+    assert all(isinstance(v, torch.Tensor) for v in loso["pretrained_encoder"].values())
+
+
+def test_a_loso_candidate_without_pretraining_is_refused_before_any_work(tmp_path):
+    cfg = composed("data.n_subjects=2", "classifiers=[ctxnet]", "methods=[octx]",
+                   "model@networks.ctxnet=ctxnet_loso", f"out_dir={tmp_path / 'out'}")
+    with pytest.raises(ValueError, match=r"^networks.ctxnet: features.td_loso: "
+                                         r"pretrained_encoder='loso' is filled in by LOSO"):
+        run_evaluation(cfg)
     assert not (tmp_path / "out").exists()

@@ -52,8 +52,8 @@ def run_evaluation(cfg) -> pd.DataFrame:
                 if name in classifiers}
     params = {name: network_params(node, cfg.encoder, cfg.trainer)
               for name, node in networks.items()}
-    check_network_methods(params, methods)
     pretrain = pretrain_settings(cfg.get("pretrain"))
+    check_network_methods(params, methods, pretraining=pretrain is not None)
     if pretrain is not None:
         if not networks:
             raise ValueError(f"pretrain=loso pretrains networks, but classifiers="

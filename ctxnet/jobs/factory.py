@@ -79,8 +79,8 @@ class RecognizerFactory:
         return sklearn_recognizer(classifier, method, structure, cfg, rctx_binding)
 
 
-def check_network_methods(networks: dict[str, dict], methods,
-                          group: str = "networks.") -> dict:
+def check_network_methods(networks: dict[str, dict], methods, group: str = "networks.",
+                          pretraining: bool = False) -> dict:
     """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx, and
     training settings (a candidate's too) that a fit would refuse; each network's validated
     :class:`ctxnet.models.training.TrainSettings` by name.
@@ -88,7 +88,8 @@ def check_network_methods(networks: dict[str, dict], methods,
     ``networks``: each network's CtxNetClassifier parameters by name; checked before any
     data is read, since only OCtx's inner validation can choose among the candidates.
     ``group`` is the config path above the names (``networks.`` in ``evaluate.py``; ``""``
-    in ``train.py``, whose network is the ``model`` group itself).
+    in ``train.py``, whose network is the ``model`` group itself); ``pretraining``: the
+    job's LOSO pretraining fills in candidates' ``pretrained_encoder: loso``.
     """
     from ctxnet.models import CtxNetClassifier
     from ctxnet.models.inputs import check_candidates, feature_candidates
@@ -102,7 +103,7 @@ def check_network_methods(networks: dict[str, dict], methods,
                              f"validation; use method(s) octx only, not {others}")
         try:
             checked[name] = CtxNetClassifier(**params).check_settings()
-            check_candidates(params.get("features"), "optimised", checked[name])
+            check_candidates(params.get("features"), "optimised", checked[name], pretraining)
         except ValueError as err:
             raise ValueError(f"{group}{name}: {err}" if group else str(err)) from None
     return checked

@@ -29,18 +29,27 @@ def pretrain_settings(node) -> dict | None:
     return settings if kind == "loso" else None
 
 
-def check_pretrainable(networks: dict[str, dict], group: str = "networks.") -> None:
-    """Refuse LOSO pretraining for a network with candidate feature sets: one encoder is
-    pretrained per network, and the candidates' inputs differ in width."""
-    from ctxnet.models.inputs import feature_candidates
+def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
+                       candidates_too: bool = True) -> None:
+    """Refuse LOSO pretraining for a network with candidate feature sets none of which asks
+    for it (``pretrained_encoder: loso``): the candidates' inputs differ in width, so each
+    pretrained one names itself. ``candidates_too=False`` (``train.py``, which pretrains one
+    input set) refuses candidate sets altogether."""
+    from ctxnet.models.inputs import feature_candidates, is_loso
 
     for name, params in networks.items():
         candidates = feature_candidates(params.get("features"))
-        if candidates is not None:
-            raise ValueError(f"pretrain=loso pretrains one encoder per network, but "
+        if candidates is not None and not candidates_too:
+            raise ValueError(f"pretrain=loso in train.py pretrains one input set, but "
                              f"{group}{name}.features has candidate sets {list(candidates)}; "
-                             "give it one input set (e.g. the model option ctxnet_td) or "
-                             "use pretrain=none")
+                             "give it one (model=ctxnet_td), or compare the candidates with "
+                             "evaluate.py pretrain=loso")
+        if candidates is not None and not any(map(is_loso, candidates.values())):
+            raise ValueError(f"pretrain=loso pretrains one encoder per input set, but "
+                             f"{group}{name}.features has candidate sets {list(candidates)} "
+                             "and none asks for it; mark one {features: ..., "
+                             "pretrained_encoder: loso} (model option ctxnet_loso), give one "
+                             "input set (ctxnet_td) or use pretrain=none")
 
 
 def pretraining_pool(windows, extractor) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
@@ -100,7 +109,22 @@ class LosoFactories:
                              **{**params, "random_state": self.seed, **self.pretrain,
                                 "verbose": False}).encoder_state
 
+    def pretrained(self, params: dict, subject) -> dict:
+        """One network's ``params`` for ``subject``: its ``pretrained_encoder`` set, or with
+        candidate input sets that of every candidate asking for it (``"loso"``)."""
+        from ctxnet.models.inputs import feature_candidates, is_loso
+
+        candidates = feature_candidates(params.get("features"))
+        if candidates is None:
+            return {**params, "pretrained_encoder": self.encoder_state(params, subject)}
+        features = dict(params["features"])
+        for name, candidate in candidates.items():
+            if is_loso(candidate):
+                own = {**params, **candidate.settings, "features": candidate.extractor}
+                features[name] = {**candidate.settings, "features": candidate.extractor,
+                                  "pretrained_encoder": self.encoder_state(own, subject)}
+        return {**params, "features": features}
+
     def __call__(self, subject) -> RecognizerFactory:
-        return RecognizerFactory({
-            name: {**params, "pretrained_encoder": self.encoder_state(params, subject)}
-            for name, params in self.factory.networks.items()})
+        return RecognizerFactory({name: self.pretrained(params, subject)
+                                  for name, params in self.factory.networks.items()})

@@ -256,10 +256,10 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
                          "of every class held out")
     spec = model_spec(cfg, model_choice)
     if spec.network is not None:
-        settings = check_network_methods({"model": spec.network}, [cfg.method],
-                                         group="")["model"]
+        settings = check_network_methods({"model": spec.network}, [cfg.method], group="",
+                                         pretraining=spec.pretrain is not None)["model"]
         if spec.pretrain is not None:
-            check_pretrainable({"model": spec.network}, group="")
+            check_pretrainable({"model": spec.network}, group="", candidates_too=False)
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")

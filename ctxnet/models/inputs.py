@@ -19,6 +19,12 @@ field but ``seed`` and ``log_dir``), its selection and, if it wins, its final ne
 regulariser that helps across recordings but blurs neighbouring windows is chosen where the
 inner folds say it helps: they follow the outer validation (repetition-wise inner folds
 under ``cv=repetitions``).
+
+A candidate may start from its own encoder weights: ``{"features": extractor,
+"pretrained_encoder": state_dict_or_path}`` (its width is the candidate's). The value
+``"loso"`` asks the jobs to fill them in (``pretrain=loso`` in ``evaluate.py`` and
+``train.py``: the encoder pretrained on the other subjects, :mod:`ctxnet.jobs.pretraining`),
+so that the inner validation chooses, fit by fit, whether the pretraining helps.
 """
 
 from __future__ import annotations
@@ -34,14 +40,18 @@ from ctxnet.models.training import TrainSettings, rng_states, set_rng_states
 #: folder belong to the fit).
 CANDIDATE_SETTINGS = tuple(f.name for f in fields(TrainSettings)
                            if f.name not in ("seed", "log_dir"))
+#: ``pretrained_encoder`` of a candidate the jobs' LOSO pretraining fills in.
+LOSO = "loso"
 
 
 @dataclass(frozen=True)
 class Candidate:
-    """One candidate input set: its feature extractor and the training settings it changes."""
+    """One candidate input set: its feature extractor, the training settings it changes and
+    the encoder weights it starts from (None: the estimator's ``pretrained_encoder``)."""
 
     extractor: object
     settings: dict = field(default_factory=dict)
+    pretrained_encoder: object = None
 
 
 @dataclass
@@ -84,19 +94,22 @@ def feature_candidates(features) -> dict[str, Candidate] | None:
 def _candidate(name, value) -> Candidate:
     if not isinstance(value, Mapping):
         return Candidate(value)
-    settings = {k: v for k, v in value.items() if k != "features"}
+    settings = {k: v for k, v in value.items() if k not in ("features", "pretrained_encoder")}
     unknown = sorted(set(settings) - set(CANDIDATE_SETTINGS))
     if "features" not in value or unknown:
+        known = [*CANDIDATE_SETTINGS, "pretrained_encoder"]
         raise ValueError(f"features.{name}: a candidate is an extractor or "
                          f"{{features: extractor, <setting>: value}}; "
-                         + (f"unknown setting(s) {unknown}, known: {list(CANDIDATE_SETTINGS)}"
+                         + (f"unknown setting(s) {unknown}, known: {known}"
                             if unknown else "its features key is missing"))
-    return Candidate(value["features"], settings)
+    return Candidate(value["features"], settings, value.get("pretrained_encoder"))
 
 
-def check_candidates(features, binding, settings: TrainSettings) -> dict | None:
+def check_candidates(features, binding, settings: TrainSettings,
+                     pretraining: bool = False) -> dict | None:
     """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them;
-    each candidate's settings checked over the fit's ``settings`` (the error names it)."""
+    each candidate's settings checked over the fit's ``settings`` (the error names it).
+    ``pretraining``: a job that fills in ``pretrained_encoder="loso"`` checks them."""
     candidates = feature_candidates(features)
     if candidates is not None and binding != "optimised":
         raise ValueError(f"features: candidates {list(candidates)} are chosen by OCtx's inner "
@@ -107,6 +120,10 @@ def check_candidates(features, binding, settings: TrainSettings) -> dict | None:
             replace(settings, **candidate.settings)
         except (TypeError, ValueError) as err:
             raise ValueError(f"features.{name}: {err}") from None
+        if not pretraining and is_loso(candidate):
+            raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} is filled in by LOSO "
+                             "pretraining (evaluate.py or train.py with pretrain=loso); to fit "
+                             "the estimator directly give an encoder state_dict or file")
     return candidates
 
 
@@ -122,6 +139,11 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
         raise ValueError(f"input_folds must be null or an integer from 1 to OCtx's {n_select} "
                          f"selection fold(s), not {input_folds!r}")
     return int(input_folds)
+
+
+def is_loso(candidate: Candidate) -> bool:
+    """Whether the jobs' LOSO pretraining is to fill in the candidate's encoder weights."""
+    return isinstance(candidate.pretrained_encoder, str) and candidate.pretrained_encoder == LOSO
 
 
 def choose_inputs(candidates: dict, select: Callable, seed: int):

@@ -26,7 +26,8 @@ class OCtxSelectionMixin:
         X, y, groups = inputs[:3]
 
         def select(name, candidate, to_beat):
-            self._prepare(inputs, candidate.extractor, name, candidate.settings)
+            self._prepare(inputs, candidate.extractor, name, candidate.settings,
+                          candidate.pretrained_encoder)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat)
             if choice is None:

@@ -252,8 +252,8 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         objects = data.objects[index]
         network = build_network(self.encoder, self.encoder_params, objects.shape[1:],
                                 head or self.head, masks)
-        if self.pretrained_encoder is not None:
-            load_encoder_weights(network.encoder, self.pretrained_encoder, self.encoder_name)
+        if self._encoder_init is not None:
+            load_encoder_weights(network.encoder, self._encoder_init, self.encoder_name)
         result = train_network(
             network, objects, data.y[index], weights, per_box_mean, settings, stage,
             None if data.groups is None else data.groups[index], data.expander(index, seed))
@@ -307,19 +307,22 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
         self.input_shape_ = tuple(int(s) for s in self._data.objects.shape[1:])
         del self._selection_networks, self._all_classes, self._data, self._log_group
-        vars(self).pop("_overrides", None)
+        for name in ("_overrides", "_encoder_init"):
+            vars(self).pop(name, None)
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
 
-    def _prepare(self, inputs, extractor, candidate=None, settings=None) -> None:
+    def _prepare(self, inputs, extractor, candidate=None, settings=None, encoder=None) -> None:
         """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given).
 
         ``candidate`` names a candidate input set: its trainings log under
         ``<log_dir>/<candidate>/`` (the candidates' selection stages share their names) and
-        use its training ``settings`` (``{name: value}``) over the estimator's.
+        use its training ``settings`` (``{name: value}``) over the estimator's, and its
+        ``encoder`` weights (None: ``pretrained_encoder``).
         """
         self._overrides = dict(settings or {})
+        self._encoder_init = self.pretrained_encoder if encoder is None else encoder
         X, y, groups, positions, augment = inputs
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
