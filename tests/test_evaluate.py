@@ -136,11 +136,28 @@ def test_n_jobs_does_not_change_results(tmp_path):
     (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_inputs", "methods=[plain,octx]"],
      "networks.ctxnet.features: candidate feature sets ['dwt_td', 'td'] are chosen by OCtx"),
 ])
-def test_clear_errors(tmp_path, overrides, message):
-    proc = evaluate(*SMALL, *overrides, f"out_dir={tmp_path / 'out'}", check=False)
-    assert proc.returncode == 2  # a user's mistake: one line, no traceback
-    assert "error: " in proc.stderr and message in proc.stderr
-    assert "Traceback" not in proc.stderr
+def test_clear_errors(tmp_path, overrides, message, capsys, monkeypatch):
+    """The job as ``evaluate.py`` runs it, in this process (the entry point itself: the
+    first case, and test_full_traceback_on_request)."""
+    from hydra import compose, initialize_config_dir
+
+    from ctxnet.jobs.errors import report_user_errors
+    from ctxnet.jobs.evaluate import run_evaluation
+
+    monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
+    arguments = [*SMALL, *overrides, f"out_dir={tmp_path / 'out'}"]
+    if overrides == ["structure=signalset2"]:
+        proc = evaluate(*arguments, check=False)
+        code, stderr = proc.returncode, proc.stderr
+    else:
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            cfg = compose("evaluate", arguments)
+        with pytest.raises(SystemExit) as stop:
+            report_user_errors(run_evaluation)(cfg)
+        code, stderr = stop.value.code, capsys.readouterr().err
+    assert code == 2  # a user's mistake: one line, no traceback
+    assert "error: " in stderr and message in stderr
+    assert "Traceback" not in stderr
     assert not (tmp_path / "out" / "results.csv").exists()
 
 
