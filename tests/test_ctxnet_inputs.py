@@ -197,7 +197,7 @@ def test_the_compact_option_is_ctxnet_inputs_with_a_narrow_mlp_and_batches_of_12
     assert trained.encoder.hidden == [128, 128] and trained.model.batch_size == 128
 
 
-def test_a_candidate_starts_from_its_own_encoder_and_fits_as_if_alone(windows):
+def test_a_candidate_starts_from_its_own_encoder_and_fits_as_if_alone(windows, tmp_path):
     """{features: td, pretrained_encoder: state}: that candidate's trainings start from
     ``state``, the other's from random weights; the winner fits exactly as it would alone."""
     donor = tiny(features=TimeDomainFeatures(), binding="plain").fit(windows.X, windows.y)
@@ -208,9 +208,14 @@ def test_a_candidate_starts_from_its_own_encoder_and_fits_as_if_alone(windows):
     both = tiny(features={"td": TimeDomainFeatures(),
                           "pre": {"features": TimeDomainFeatures(), "pretrained_encoder": state}})
     both.fit(windows.X, windows.y)
-    winner = both.input_choice_.name
-    assert both.input_choice_.scores[winner] == alone[winner].choice_.score
+    winner, choice = both.input_choice_.name, both.input_choice_
+    for name, score in choice.scores.items():  # each from its own start (or stopped)
+        assert (score == alone[name].choice_.score if name not in choice.stopped
+                else alone[name].choice_.score <= score)
     assert both.binding_ == alone[winner].binding_ and same_weights(both, alone[winner])
+    reloaded = CtxNetClassifier.load(both.save(tmp_path / "pre.ckpt"))  # weights in the file
+    assert reloaded.pretrained_encoder is None
+    assert np.array_equal(reloaded.box_proba(windows.X), both.box_proba(windows.X))
     # Zero epochs: the candidate's network is its encoder as given.
     kept = tiny(features={"pre": {"features": TimeDomainFeatures(), "pretrained_encoder": state}},
                 n_members=1, reuse_selection=False).set_params(max_epochs=0)

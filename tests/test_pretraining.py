@@ -10,11 +10,13 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory
 from ctxnet.jobs.evaluate import run_evaluation
 from ctxnet.jobs.pretraining import LosoFactories, pretrain_settings
+from ctxnet.protocol import ProtocolConfig
 from tests.conftest import CONF
 
 NET = {"encoder": "mlp", "encoder_params": {"hidden": [8]}, "max_epochs": 1, "patience": None}
@@ -45,10 +47,19 @@ def test_the_pretraining_never_sees_the_target_subject():
 
 def test_the_scikit_learn_models_are_left_as_they_are():
     factory = RecognizerFactory({"ctxnet": NET})
-    made = LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
-                         verbose=False)("A3")
-    assert made.names == factory.names and "pretrained_encoder" not in factory.networks["ctxnet"]
+    loso = LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
+                         verbose=False)
+    made = loso("A3")
+    assert "pretrained_encoder" not in factory.networks["ctxnet"]  # the template is kept
     assert {k: v for k, v in made.networks["ctxnet"].items() if k != "pretrained_encoder"} == NET
+    protocol = ProtocolConfig()
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    for method in ("plain", "octx"):
+        ours, theirs = (f("svl", method, structure, protocol, (0, 1, 2, 3, 4, 5))
+                        for f in (made, factory))
+        assert type(ours) is type(theirs) and ours.get_params() == theirs.get_params()
+    # Asked for scikit-learn cells only (a resume), nothing is pretrained.
+    assert "pretrained_encoder" not in loso("A3", ["svl"]).networks["ctxnet"]
 
 
 @pytest.mark.parametrize("node, expected", [
@@ -75,14 +86,23 @@ def test_settings_it_cannot_use_are_refused_before_any_work(tmp_path, overrides,
 
 
 def test_evaluate_pretrains_each_subject_once_records_it_and_resumes(tmp_path, monkeypatch):
-    calls = []
-    original = LosoFactories.encoder_state
+    import ctxnet.protocol.experiment as experiment
+
+    calls, given, seen = [], [], []
+    original, pool = LosoFactories.encoder_state, experiment.evaluate_subjects
 
     def counted(self, params, subject):
         calls.append(subject)
-        return original(self, params, subject)
+        given.append(original(self, params, subject))
+        return given[-1]
+
+    def evaluated(parts, *args, **kwargs):  # what encoder the cells of each subject get
+        seen.extend(p.make_recognizer.networks.get("ctxnet", {}).get("pretrained_encoder")
+                    for p in parts)
+        return pool(parts, *args, **kwargs)
 
     monkeypatch.setattr(LosoFactories, "encoder_state", counted)
+    monkeypatch.setattr(experiment, "evaluate_subjects", evaluated)
     out = tmp_path / "run"
     overrides = ["data.n_subjects=3", "data.n_trials=3", "data.trial_seconds=4",
                  "subjects=[A1,A2]", "classifiers=[ctxnet]", "methods=[plain,rctx]",
@@ -90,16 +110,23 @@ def test_evaluate_pretrains_each_subject_once_records_it_and_resumes(tmp_path, m
                  "networks.ctxnet.dense_step=null", "networks.ctxnet.final_epochs=2",
                  "encoder.hidden=[8]", "trainer.max_epochs=2", "pretrain=loso",
                  "pretrain.max_epochs=2", "protocol.n_folds=3", "protocol.n_repeats=5",
-                 f"out_dir={out}"]
+                 "n_jobs=2", f"out_dir={out}"]  # the encoders go to worker processes
     results = run_evaluation(composed(*overrides))
     assert calls == ["A1", "A2"]  # once per subject, not per fold or method
+    assert all(a is b for a, b in zip(seen, given, strict=True))  # the cells start from them
     assert len(results) == 2 * 2 * 3 and results.sqcov.between(0, 1).all()
     recorded = json.loads((out / "run.json").read_text())
-    assert recorded["pretrain"]["max_epochs"] == 2
+    assert recorded["networks"]["ctxnet"]["pretrain"]["max_epochs"] == 2
     again = run_evaluation(composed(*overrides))  # every cell done: nothing pretrained again
     assert calls == ["A1", "A2"]
     pd.testing.assert_frame_equal(again.drop(columns="fit_seconds"),
                                   results.drop(columns="fit_seconds"))
+    # The same network without pretraining is another setting; scikit-learn cells join.
+    plain = [o for o in overrides if not o.startswith("pretrain")]
+    with pytest.raises(ValueError, match="networks.ctxnet.pretrain"):
+        run_evaluation(composed(*plain))
+    run_evaluation(composed(*plain, "classifiers=[nb]"))
+    assert calls == ["A1", "A2"] and seen[2:] == [None, None]
 
 
 def test_train_py_refuses_pretraining_a_network_with_candidate_sets(tmp_path):
@@ -132,3 +159,15 @@ def test_a_loso_candidate_without_pretraining_is_refused_before_any_work(tmp_pat
                                          r"pretrained_encoder='loso' is filled in by LOSO"):
         run_evaluation(cfg)
     assert not (tmp_path / "out").exists()
+
+
+def test_settings_of_the_choice_stay_out_of_the_pretraining():
+    """input_folds (compare the candidates on k selection folds) belongs to the fit's input
+    choice: the one-network pretraining must not be refused for it."""
+    td = TimeDomainFeatures()
+    net = {**NET, "input_folds": 1,
+           "features": {"td": td, "td_loso": {"features": td, "pretrained_encoder": "loso"}}}
+    made = LosoFactories(RecognizerFactory({"ctxnet": net}), PRETRAIN, SyntheticEMG(**SOURCE),
+                         td, verbose=False)("A1").networks["ctxnet"]
+    assert made["input_folds"] == 1
+    assert isinstance(made["features"]["td_loso"]["pretrained_encoder"], dict)

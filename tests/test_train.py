@@ -282,3 +282,13 @@ def test_an_out_dir_of_another_training_is_refused_before_any_work(tmp_path):
     (out / "run.json").unlink()
     with pytest.raises(ValueError, match=r"holds a metrics\.csv but no run\.json"):
         run_training(composed(overrides=small), out, "nb")
+
+
+def test_pretraining_a_classical_model_is_refused(tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=["model=svl", "pretrain=loso", "data.n_subjects=2"])
+    with pytest.raises(ValueError, match=r"^pretrain=loso pretrains a network's encoder; "
+                                         r"model=svl has none"):
+        run_training(cfg, tmp_path / "out", model_choice="svl")
+    assert not (tmp_path / "out").exists()

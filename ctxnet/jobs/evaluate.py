@@ -57,14 +57,17 @@ def run_evaluation(cfg) -> pd.DataFrame:
     if pretrain is not None:
         if not networks:
             raise ValueError(f"pretrain=loso pretrains networks, but classifiers="
-                             f"{classifiers} names none; add ctxnet or use pretrain=none")
+                             f"{classifiers} names none; add ctxnet, or use pretrain=none "
+                             "(it changes nothing for scikit-learn cells)")
         check_pretrainable(params)
-        settings["pretrain"] = pretrain  # recorded only when on: earlier runs resume as they were
     factory = RecognizerFactory(params)
     if networks:
+        # Pretraining is a network's setting: recorded with it (only when on, so earlier
+        # runs resume as they were), and scikit-learn cells join its out_dir as before.
         settings["networks"] = {
             name: OmegaConf.to_container(OmegaConf.create(
-                {"model": node, "encoder": cfg.encoder, "trainer": cfg.trainer}), resolve=True)
+                {"model": node, "encoder": cfg.encoder, "trainer": cfg.trainer,
+                 **({} if pretrain is None else {"pretrain": pretrain})}), resolve=True)
             for name, node in networks.items()}
     if cfg.get("report_only", False):
         results, missing = report(source, structure, classifiers=classifiers,

@@ -4,7 +4,9 @@
 ``pretrain=loso`` (``conf/pretrain/loso.yaml``) every network's encoder is pretrained, for
 each target subject, on the windows of every *other* subject of the dataset (whatever
 ``subjects`` selects) by :func:`ctxnet.models.loso_pretrain`, and every network the target's
-cells or training build starts from it. The pretraining depends on the target alone, not
+cells or training build starts from it; a network with candidate input sets (evaluate.py
+and the benchmark only) gets one for each candidate marked ``pretrained_encoder: loso``,
+the others start from random weights. The pretraining depends on the target alone, not
 on its folds, so it runs once per subject, in the main process, before the subject's cells
 go to the worker pool; a target's own windows, least of all a test fold, are never seen by it.
 """
@@ -125,6 +127,10 @@ class LosoFactories:
                                   "pretrained_encoder": self.encoder_state(own, subject)}
         return {**params, "features": features}
 
-    def __call__(self, subject) -> RecognizerFactory:
-        return RecognizerFactory({name: self.pretrained(params, subject)
-                                  for name, params in self.factory.networks.items()})
+    def __call__(self, subject, classifiers=None) -> RecognizerFactory:
+        """``subject``'s factory; only the networks among ``classifiers`` (None: all) are
+        pretrained, so a resume that runs scikit-learn cells alone pretrains nothing."""
+        wanted = self.factory.networks if classifiers is None else set(classifiers)
+        return RecognizerFactory({
+            name: self.pretrained(params, subject) if name in wanted else params
+            for name, params in self.factory.networks.items()})

@@ -144,7 +144,8 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
             others = len(set(pool_subjects.tolist()) - {str(subject)})
             print(f"{tag}{subject}: LOSO pretraining on {others} other subject(s)", flush=True)
             pre = loso_pretrain(pool_inputs[kind], pool_y, pool_subjects, subject,
-                                **{**spec.network, **spec.pretrain,
+                                **{**spec.network, "random_state": protocol.seed,
+                                   **spec.pretrain,
                                    "log_dir": str(folder / "logs" / "pretrain"),
                                    "verbose": f"{tag}{subject} pretraining"})
             recognizer.set_params(pretrained_encoder=pre.encoder_state)
@@ -219,6 +220,9 @@ def model_spec(cfg, choice: str = "ctxnet") -> ModelSpec:
     from hydra.utils import get_class
 
     if issubclass(get_class(cfg.model._target_), PlainRecognizer):
+        if pretrain_settings(cfg.pretrain) is not None:
+            raise ValueError(f"pretrain=loso pretrains a network's encoder; model={choice} "
+                             "has none: use pretrain=none")
         return ModelSpec(cfg.model.base_estimator)
     return ModelSpec(choice, network_params(cfg.model, cfg.encoder, cfg.trainer),
                      pretrain_settings(cfg.pretrain))

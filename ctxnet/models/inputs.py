@@ -23,7 +23,8 @@ under ``cv=repetitions``).
 A candidate may start from its own encoder weights: ``{"features": extractor,
 "pretrained_encoder": state_dict_or_path}`` (its width is the candidate's). The value
 ``"loso"`` asks the jobs to fill them in (``pretrain=loso`` in ``evaluate.py`` and
-``train.py``: the encoder pretrained on the other subjects, :mod:`ctxnet.jobs.pretraining`),
+``benchmarks/ctxnet.py``: the encoder pretrained on the other subjects,
+:mod:`ctxnet.jobs.pretraining`),
 so that the inner validation chooses, fit by fit, whether the pretraining helps.
 """
 
@@ -122,8 +123,9 @@ def check_candidates(features, binding, settings: TrainSettings,
             raise ValueError(f"features.{name}: {err}") from None
         if not pretraining and is_loso(candidate):
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} is filled in by LOSO "
-                             "pretraining (evaluate.py or train.py with pretrain=loso); to fit "
-                             "the estimator directly give an encoder state_dict or file")
+                             "pretraining (evaluate.py or benchmarks/ctxnet.py with "
+                             "pretrain=loso); to fit the estimator directly give an encoder "
+                             "state_dict or file")
     return candidates
 
 

@@ -62,10 +62,10 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
         The subject that must not be seen.
     **params
         CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
-        one plain network is trained (``binding``, ``structure``, ``n_members`` and
-        ``reuse_selection`` are ignored). With ``features`` (``X`` then raw windows) the
-        pool's features are computed first; pretraining uses the windows as they are
-        (no dense windows, no augmented copies) and early stopping.
+        one plain network is trained (``binding``, ``structure``, ``n_members``,
+        ``reuse_selection`` and ``input_folds`` are ignored). With ``features`` (``X``
+        then raw windows) the pool's features are computed first; pretraining uses the
+        windows as they are (no dense windows, no augmented copies) and early stopping.
     """
     subjects = np.asarray(subjects).astype(str)
     keep = subjects != str(target)
@@ -74,7 +74,7 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     X_pool, y_pool, s_pool = np.asarray(X)[keep], np.asarray(y)[keep], subjects[keep]
     params = {k: v for k, v in params.items()
               if k not in ("structure", "binding", "n_members", "reuse_selection", "dense_step",
-                           "augment", "n_copies", "final_epochs")}
+                           "augment", "n_copies", "final_epochs", "input_folds")}
     features = params.pop("features", None)
     if features is not None:
         X_pool = clone(features).fit_transform(X_pool)

@@ -118,7 +118,8 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         (OCtx's inner folds; other modes run one early-stopped training to find it);
         an int: that many epochs on all training objects.
     pretrained_encoder : dict, path or None
-        Encoder weights to start from (e.g. :func:`ctxnet.models.pretrain.loso_pretrain`).
+        Encoder weights to start from (e.g. :func:`ctxnet.models.pretrain.loso_pretrain`);
+        a candidate input set may give its own (``features``, :mod:`ctxnet.models.inputs`).
     inner_folds : int or None
         OCtx selection: ``<= 1`` one validation split, ``k`` k-fold (k selection
         trainings); ``None``: the paper's 3 (the protocol passes its own).

@@ -49,10 +49,11 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     ``make_recognizer`` gives the recognizer of a cell (see
     :func:`ctxnet.protocol.cells.evaluate_subject`); ``known_classifiers`` are the names it
     answers for, checked with the methods before any work starts.
-    ``subject_recognizer(subject)``, where given, is the ``make_recognizer`` of one subject
-    instead (e.g. networks pretrained on the other subjects: ``evaluate.py
-    pretrain=loso``); it is asked only for subjects with
-    cells to run, in the main process, before the pool starts. Several processes may
+    ``subject_recognizer(subject, classifiers)``, where given, is the ``make_recognizer`` of
+    one subject's cells of those classifiers instead (e.g. networks pretrained on the other
+    subjects: ``evaluate.py pretrain=loso``); it is asked only for subjects with cells to
+    run, with the classifiers of those cells, in the main process, before the pool starts.
+    Several processes may
     run disjoint subjects into one ``out_dir`` at once (cells and ``run.json`` are written
     atomically); :func:`report` then builds the outputs from every cell there.
     """
@@ -84,7 +85,8 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         X = subject_inputs(extractor, part.X, part.positions())
         if subject_recognizer is not None:
             bar.set_postfix_str(f"subject={subject}, preparing its recognizers")
-        make = make_recognizer if subject_recognizer is None else subject_recognizer(subject)
+        make = (make_recognizer if subject_recognizer is None else
+                subject_recognizer(subject, sorted({c for c, _, _ in todo})))
         parts.append(SubjectCells(structure, X, np.asarray(part.y), todo, make,
                                   subject, np.asarray(part.repetition)))
 
