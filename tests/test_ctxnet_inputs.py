@@ -174,6 +174,12 @@ def test_the_protocol_records_the_chosen_input_set_of_every_cell(windows):
     alone = factory("ctxnet", "octx", structure, cfg, None).fit(windows.X[train],
                                                                   windows.y[train])
     assert [r["inputs"] for r in rows] == [alone.input_choice_.name, ""]
+    # Every candidate's inner score beside it, and OCtx's estimate of the winner.
+    scores = dict(part.split("=") for part in rows[0]["input_scores"].split(";"))
+    assert list(scores) == ["dwt", "td"] and rows[1]["input_scores"] == ""
+    assert float(scores[alone.input_choice_.name]) == pytest.approx(rows[0]["inner_sqcov"],
+                                                                    abs=1e-6)
+    assert rows[0]["inner_sqcov"] == alone.choice_.score
 
 
 def test_the_compact_option_is_ctxnet_inputs_with_a_narrow_mlp_and_batches_of_128():

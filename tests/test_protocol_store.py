@@ -135,4 +135,5 @@ def test_a_cell_written_before_the_later_columns_reads_as_no_choice(tmp_path):
     (tmp_path / "A1").mkdir()
     (tmp_path / "A1" / "cell.json").write_text(json.dumps(row))
     assert CellStore.read(tmp_path / "A1" / "cell.json") == {**row, "inputs": "",
-                                                              "inner_sqcov": None}
+                                                              "inner_sqcov": None,
+                                                              "input_scores": ""}

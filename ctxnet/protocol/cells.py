@@ -65,12 +65,16 @@ def choice_columns(recognizer) -> dict:
     """What a fitted recognizer chose, as result columns: ``n_evaluations`` (OCtx's search;
     0 without one), ``inputs`` (the candidate feature set a CtxNet chose; "" without) and
     ``inner_sqcov`` (the mean inner-validation SqCov of OCtx's binding, the estimate the
-    choice rests on, beside the outer fold's; None without a search)."""
+    choice rests on, beside the outer fold's; None without a search) and ``input_scores``
+    (every candidate's, ``"dwt_td=0.991234;td=0.993210"``, a stopped candidate's the score
+    it could not beat; "" without candidates)."""
     choice = getattr(recognizer, "choice_", None)
     inputs = getattr(recognizer, "input_choice_", None)
     return {"n_evaluations": choice.n_evaluations if choice is not None else 0,
             "inputs": inputs.name if inputs is not None else "",
-            "inner_sqcov": float(choice.score) if choice is not None else None}
+            "inner_sqcov": float(choice.score) if choice is not None else None,
+            "input_scores": "" if inputs is None else ";".join(
+                f"{name}={score:.6f}" for name, score in inputs.scores.items())}
 
 
 def fit_params(recognizer, X, index, groups=None) -> dict:

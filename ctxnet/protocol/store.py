@@ -29,11 +29,12 @@ from ctxnet import __version__
 from ctxnet.data import atomic_write
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
-           "binding", "fit_seconds", "n_evaluations", "inputs", "inner_sqcov"]
+           "binding", "fit_seconds", "n_evaluations", "inputs", "inner_sqcov", "input_scores"]
 # Columns added since the first release, with the value of cells written before them
 # ("inputs": the candidate feature set a CtxNet with candidates chose; "" for all others;
-# "inner_sqcov": OCtx's inner-validation SqCov of its binding, empty where none was scored).
-LATER_COLUMNS = {"inputs": "", "inner_sqcov": None}
+# "inner_sqcov": OCtx's inner-validation SqCov of its binding, empty where none was scored;
+# "input_scores": every candidate's, "name=score;...", "" without candidates).
+LATER_COLUMNS = {"inputs": "", "inner_sqcov": None, "input_scores": ""}
 VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
 NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps", "verbose")
