@@ -29,8 +29,11 @@ demo: $(STAMP)
 	@echo "tables: $(DEMO_OUT)/tables.md  (LaTeX $(DEMO_OUT)/tables.tex, plots $(DEMO_OUT)/*.png)"
 	@echo "train.py CtxNet (OCtx, MLP encoder): $(DEMO_OUT)/ctxnet/{metrics.csv,*/curve.png}"
 
+# Two pytest workers (pytest-xdist): the suite's processes fill both cores (session 16: 5.7
+# min against 8.1-8.9 min in one process, 2-core VM); TEST_WORKERS=0 runs it in one.
+TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
 
 # LibEMG pins numpy<2: its streaming test runs in a virtual environment of its own (numpy
 # 1.26), so the main one keeps numpy 2; the same file checks that features are bit-identical.
