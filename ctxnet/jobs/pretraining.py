@@ -54,17 +54,49 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
                              "input set (ctxnet_td) or use pretrain=none")
 
 
-def pretraining_pool(windows, extractor) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+def input_kinds(networks) -> set[str]:
+    """What the networks (CtxNetClassifier parameters) read: ``features`` and/or ``windows``."""
+    from ctxnet.models import CtxNetClassifier
+
+    return {CtxNetClassifier(**params).input_kind for params in networks}
+
+
+def pretraining_pool(windows, extractor, kinds=("features", "windows")
+                     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """``(inputs by kind, y, subject of every window)`` of every subject of ``windows``.
 
-    The inputs are :func:`ctxnet.protocol.subject_inputs`' (the extractor fitted on each
-    subject's own windows, as the cells do), concatenated over the subjects.
+    The raw windows, and where ``kinds`` asks for them the features of
+    :func:`ctxnet.protocol.subject_inputs` (the extractor fitted on each subject's own
+    windows, as the cells do; not computed for networks that read windows), concatenated
+    over the subjects.
     """
     parts = [windows.for_subject(s) for s in windows.subjects]
-    inputs = [subject_inputs(extractor, p.X) for p in parts]
-    return ({kind: np.concatenate([i[kind] for i in inputs]) for kind in inputs[0]},
-            np.concatenate([p.y for p in parts]),
+    inputs = {"windows": np.concatenate([p.X for p in parts])}
+    if "features" in kinds:
+        inputs["features"] = np.concatenate([subject_inputs(extractor, p.X)["features"]
+                                             for p in parts])
+    return (inputs, np.concatenate([p.y for p in parts]),
             np.concatenate([p.subject for p in parts]).astype(str))
+
+
+def pretrain_network(pool, subject, params: dict, pretrain: dict, seed: int, tag: str = "",
+                     announce: bool = True, **run):
+    """The LOSO pretraining of one network for ``subject``: a
+    :class:`ctxnet.models.pretrain.Pretrained`.
+
+    ``pool`` is :func:`pretraining_pool`'s; ``params`` the network's CtxNetClassifier
+    parameters, overridden by the ``pretrain`` settings and then by ``run`` (the
+    pretraining run's own ``log_dir``, ``verbose``); ``seed`` its random state (the
+    protocol's). ``announce``: one line, after ``tag``, saying on how many subjects.
+    """
+    from ctxnet.models import CtxNetClassifier, loso_pretrain
+
+    inputs, y, subjects = pool
+    if announce:
+        others = len(set(subjects.tolist()) - {str(subject)})
+        print(f"{tag}{subject}: LOSO pretraining on {others} other subject(s)", flush=True)
+    return loso_pretrain(inputs[CtxNetClassifier(**params).input_kind], y, subjects, subject,
+                         **{**params, "random_state": seed, **pretrain, **run})
 
 
 class LosoFactories:
@@ -98,18 +130,11 @@ class LosoFactories:
     def encoder_state(self, params: dict, subject) -> dict:
         """The encoder of one network (its CtxNetClassifier ``params``) pretrained on every
         subject but ``subject``."""
-        from ctxnet.models import CtxNetClassifier, loso_pretrain
-
         if self.pool_ is None:
-            self.pool_ = pretraining_pool(self.pool_source.windows(), self.extractor)
-        inputs, y, subjects = self.pool_
-        kind = CtxNetClassifier(**params).input_kind
-        if self.verbose:
-            others = len(set(subjects.tolist()) - {str(subject)})
-            print(f"{subject}: LOSO pretraining on {others} other subject(s)", flush=True)
-        return loso_pretrain(inputs[kind], y, subjects, subject,
-                             **{**params, "random_state": self.seed, **self.pretrain,
-                                "verbose": False}).encoder_state
+            self.pool_ = pretraining_pool(self.pool_source.windows(), self.extractor,
+                                          input_kinds(self.factory.networks.values()))
+        return pretrain_network(self.pool_, subject, params, self.pretrain, self.seed,
+                                announce=self.verbose, verbose=False).encoder_state
 
     def pretrained(self, params: dict, subject) -> dict:
         """One network's ``params`` for ``subject``: its ``pretrained_encoder`` set, or with

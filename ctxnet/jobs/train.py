@@ -30,7 +30,13 @@ from ctxnet.jobs.factory import (
     recorded_settings,
     sklearn_recognizer,
 )
-from ctxnet.jobs.pretraining import check_pretrainable, pretrain_settings, pretraining_pool
+from ctxnet.jobs.pretraining import (
+    check_pretrainable,
+    input_kinds,
+    pretrain_network,
+    pretrain_settings,
+    pretraining_pool,
+)
 from ctxnet.protocol import (
     check_classes,
     check_method,
@@ -133,21 +139,14 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
         recognizer = sklearn_recognizer(spec.name, method, structure, protocol, rctx_binding)
         kind = "features"
     else:
-        from ctxnet.models import loso_pretrain
-
         recognizer = ctxnet_recognizer(method, structure, protocol, rctx_binding, **spec.network)
         # One line per training stage, each naming the subject (no Lightning bars).
         recognizer.set_params(log_dir=str(folder / "logs"), verbose=f"{tag}{subject}")
         kind = recognizer.input_kind
         if spec.pretrain is not None:
-            pool_inputs, pool_y, pool_subjects = pool
-            others = len(set(pool_subjects.tolist()) - {str(subject)})
-            print(f"{tag}{subject}: LOSO pretraining on {others} other subject(s)", flush=True)
-            pre = loso_pretrain(pool_inputs[kind], pool_y, pool_subjects, subject,
-                                **{**spec.network, "random_state": protocol.seed,
-                                   **spec.pretrain,
-                                   "log_dir": str(folder / "logs" / "pretrain"),
-                                   "verbose": f"{tag}{subject} pretraining"})
+            pre = pretrain_network(pool, subject, spec.network, spec.pretrain, protocol.seed,
+                                   tag, log_dir=str(folder / "logs" / "pretrain"),
+                                   verbose=f"{tag}{subject} pretraining")
             recognizer.set_params(pretrained_encoder=pre.encoder_state)
     print(f"{tag}{subject}: training {spec.name} ({method}) on {len(train)} windows",
           flush=True)
@@ -195,7 +194,8 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
     check_classes(windows, structure)
     pool = None
     if spec.pretrain is not None:
-        pool = pretraining_pool((pool_source or source).windows(), extractor)
+        pool = pretraining_pool((pool_source or source).windows(), extractor,
+                                input_kinds([spec.network]))
     rows = []
     for subject in windows.subjects:
         part = windows.for_subject(subject)
