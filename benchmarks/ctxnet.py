@@ -5,7 +5,7 @@ Settings (``--settings``): contraction_intensity (10 subjects, the 6 active clas
 (``-windows``) and repetition-wise CV (``-reps``), all with ``structure=signalset3``; and
 the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of the five
 base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
-time-domain set, both side by side): the best (classifier, features) pair by its mean
+time-domain set, both side by side, and Khushaba's TD-PSD set): the best (classifier, features) pair by its mean
 SqCov over the setting's cells. CtxNet runs with a shipped configuration: ``--model``
 (default ``ctxnet_inputs``, ``conf/model/ctxnet_inputs.yaml``: CtxNet's input set, DWT +
 time-domain features or the time-domain set alone, chosen in every fit by OCtx's inner
@@ -215,7 +215,7 @@ def timing(args) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--settings", default=",".join(SETTINGS))
-    parser.add_argument("--feature-sets", default="dwt,td,dwt_td")
+    parser.add_argument("--feature-sets", default="dwt,td,dwt_td,tdpsd")
     parser.add_argument("--classifiers", default="svl,svr,nb,nn,rf")
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")

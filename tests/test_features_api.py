@@ -13,7 +13,7 @@ from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
-from ctxnet.features import FEATURES, DWTFeatures, TimeDomainFeatures, make_features
+from ctxnet.features import FEATURES, DWTFeatures, TDPSDFeatures, TimeDomainFeatures, make_features
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "features"
 
@@ -123,14 +123,14 @@ def test_float32_and_lists_are_accepted():
 
 
 def test_registry():
-    assert FEATURES == {"dwt": DWTFeatures, "td": TimeDomainFeatures}
+    assert FEATURES == {"dwt": DWTFeatures, "td": TimeDomainFeatures, "tdpsd": TDPSDFeatures}
     f = make_features("dwt", level=2)
     assert isinstance(f, DWTFeatures) and f.level == 2
     with pytest.raises(ValueError, match="features name must be one of"):
         make_features("wavelet packets")
 
 
-@pytest.mark.parametrize("name", ["dwt", "td"])
+@pytest.mark.parametrize("name", ["dwt", "td", "tdpsd"])
 def test_hydra_configs_build_the_defaults(name):
     instantiate = pytest.importorskip("hydra.utils").instantiate
     OmegaConf = pytest.importorskip("omegaconf").OmegaConf
@@ -152,13 +152,13 @@ def test_hydra_configs_build_the_defaults(name):
         (np.zeros(3, dtype=complex).reshape(1, 3, 1), "X must hold real numbers"),
     ],
 )
-@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures])
+@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures, TDPSDFeatures])
 def test_bad_arrays(cls, X, match):
     with pytest.raises(ValueError, match=match):
         cls().fit(X)
 
 
-@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures])
+@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures, TDPSDFeatures])
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
 def test_non_finite_values_are_located(cls, bad):
     X = windows(3)
@@ -173,11 +173,12 @@ def test_non_finite_values_are_located(cls, bad):
         cls().fit_transform(X)
 
 
-def test_overflow_is_reported():
+@pytest.mark.parametrize("cls", [DWTFeatures, TDPSDFeatures])
+def test_overflow_is_reported(cls):
     X = np.full((1, 500, 2), 1e300)
     X[0, ::2] *= -1
     with pytest.raises(ValueError, match="X has values too large"):
-        DWTFeatures().fit_transform(X)
+        cls().fit_transform(X)
 
 
 def test_window_too_short_for_level():
@@ -193,9 +194,11 @@ def test_window_too_short_for_ar_order():
         DWTFeatures(ar_order=12).fit(windows(n_samples=100))
 
 
-def test_td_window_too_short():
+@pytest.mark.parametrize("cls", [TimeDomainFeatures, TDPSDFeatures])
+def test_td_window_too_short(cls):
     with pytest.raises(ValueError, match="n_samples=2 is too short"):
-        TimeDomainFeatures().fit(windows(n_samples=2))
+        cls().fit(windows(n_samples=2))
+    assert cls().fit_transform(windows(n_samples=3)).shape[0] == 6
 
 
 @pytest.mark.parametrize(
@@ -224,7 +227,36 @@ def test_bad_threshold(threshold):
         TimeDomainFeatures(threshold=threshold).fit(windows())
 
 
-@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures])
+@pytest.mark.parametrize("power", [0, -0.1, np.nan, np.inf, "0.1", None, True])
+def test_bad_tdpsd_power(power):
+    with pytest.raises(ValueError, match="power must be a finite number > 0"):
+        TDPSDFeatures(power=power).fit(windows())
+
+
+def test_tdpsd_names_channel_major():
+    names = TDPSDFeatures().fit(windows(n_channels=2)).get_feature_names_out()
+    assert list(names[:7]) == ["ch1_m0", "ch1_m0_m2", "ch1_m0_m4", "ch1_sparseness",
+                               "ch1_irregularity", "ch1_wl_ratio", "ch2_m0"]
+    assert len(names) == 12
+
+
+def test_tdpsd_degenerate_channels_give_zero_not_nan():
+    """Flat (dead), constant and ramp channels: undefined descriptors are 0, the rest as usual."""
+    X = windows(3, 300, 3)
+    X[0, :, 1] = 0.0  # dead: m0 = 0
+    X[1, :, 2] = 0.25  # constant: zero differences
+    X[2, :, 0] = np.arange(300.0) - 150  # ramp: zero second difference, exactly
+    f = TDPSDFeatures().fit(X)
+    out = f.transform(X).reshape(3, 3, 6)
+    assert np.isfinite(out).all() and np.all(np.abs(out) <= 1)
+    np.testing.assert_array_equal(out[0, 1], 0.0)
+    assert np.all(out[1, 2, [3, 4, 5]] == 0.0)  # sparseness 0/0, irregularity 0/0, WL ratio 0/0
+    assert out[2, 0, 5] == 0.0  # WL ratio sum|d1| / 0
+    clean = f.transform(windows(3, 300, 3)).reshape(3, 3, 6)
+    np.testing.assert_array_equal(out[0, [0, 2]], clean[0, [0, 2]])  # other channels untouched
+
+
+@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures, TDPSDFeatures])
 def test_transform_checks_against_fit(cls):
     with pytest.raises(NotFittedError):
         cls().transform(windows())
@@ -238,7 +270,7 @@ def test_transform_checks_against_fit(cls):
 # --- determinism and degenerate input -------------------------------------------
 
 
-@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures])
+@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures, TDPSDFeatures])
 def test_same_seed_same_results_and_threads(cls):
     X = windows(300, seed=7)
     a = cls().fit_transform(X)
@@ -252,7 +284,7 @@ def test_rows_do_not_depend_on_the_batch():
     np.testing.assert_allclose(f.transform(X)[33:35], f.transform(X[33:35]), rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures])
+@pytest.mark.parametrize("cls", [DWTFeatures, TimeDomainFeatures, TDPSDFeatures])
 @pytest.mark.parametrize("n_channels", [3, 7, 8, 12])
 def test_rows_are_exactly_the_single_window_rows(cls, n_channels):
     """The kernels handle up to 64 series side by side, windows split across blocks."""

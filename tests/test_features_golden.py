@@ -17,6 +17,7 @@ elsewhere (``ssc_slack``).
 from __future__ import annotations
 
 import io
+import math
 import warnings
 from pathlib import Path
 
@@ -25,7 +26,7 @@ import pytest
 import pywt
 from statsmodels.tsa.ar_model import AutoReg
 
-from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.features import DWTFeatures, TDPSDFeatures, TimeDomainFeatures
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 TOL = dict(rtol=1e-8, atol=1e-12)
@@ -147,6 +148,34 @@ def reference_td(X, threshold):
     return np.array(rows)
 
 
+def reference_tdpsd_descriptors(s, power):
+    """Khushaba's six log-descriptors of one series, written out with Python floats."""
+    n = len(s)
+    d1 = [s[i + 1] - s[i] for i in range(n - 1)]
+    d2 = [d1[i + 1] - d1[i] for i in range(n - 2)]
+    m0 = math.sqrt(sum(v * v for v in s)) ** power / power
+    m2 = math.sqrt(sum(v * v for v in d1) / (n - 1)) ** power / power
+    m4 = math.sqrt(sum(v * v for v in d2) / (n - 1)) ** power / power
+    sparseness = m0 / math.sqrt(abs((m0 - m2) * (m0 - m4)))
+    irregularity = m2 / math.sqrt(m0 * m4)
+    wl_ratio = sum(abs(v) for v in d1) / sum(abs(v) for v in d2)
+    return [math.log(abs(v)) for v in (m0, m0 - m2, m0 - m4, sparseness, irregularity, wl_ratio)]
+
+
+def reference_tdpsd(X, power=0.1):
+    """The orientation of each descriptor between x and log(x**2 + eps), channel-major."""
+    rows = []
+    for window in X:
+        row = []
+        for ch in range(X.shape[2]):
+            x = [float(v) for v in window[:, ch]]
+            a = reference_tdpsd_descriptors(x, power)
+            b = reference_tdpsd_descriptors([math.log(v * v + 2.0**-52) for v in x], power)
+            row += [-2 * ai * bi / (ai * ai + bi * bi) for ai, bi in zip(a, b, strict=True)]
+        rows.append(row)
+    return np.array(rows)
+
+
 def test_dwt_features_match_reference_contraction(contraction_500):
     got = DWTFeatures().fit_transform(contraction_500)
     assert got.shape == (len(contraction_500), 192)
@@ -210,3 +239,24 @@ def test_td_features_match_reference(contraction_500, threshold):
 def test_td_features_match_reference_authors_sample(authors):
     got = TimeDomainFeatures(threshold=0.005).fit_transform(authors)
     np.testing.assert_allclose(got, reference_td(authors, 0.005), **TOL)
+
+
+@pytest.mark.parametrize("power", [0.1, 0.5])
+def test_tdpsd_features_match_reference(contraction_500, power):
+    X = contraction_500[[0, 1, -4, -1]]  # light and hard contractions, and rest
+    got = TDPSDFeatures(power=power).fit_transform(X)
+    np.testing.assert_allclose(got, reference_tdpsd(X, power), **TOL)
+    assert np.all(np.abs(got) <= 1)
+
+
+def test_tdpsd_features_match_reference_authors_sample(authors):
+    np.testing.assert_allclose(TDPSDFeatures().fit_transform(authors), reference_tdpsd(authors),
+                               **TOL)
+
+
+def test_tdpsd_features_match_reference_3dc_integers():
+    """3DC samples are integers with many exact zeros: log(0 + eps) is part of the recipe."""
+    path = _data_file("3dc", "Participant1", "train", "EMG", "3dc_EMG_gesture_0_2.txt")
+    raw = np.loadtxt(path, delimiter=",")[:1500].reshape(3, 500, 10)
+    assert (raw == 0).any()
+    np.testing.assert_allclose(TDPSDFeatures().fit_transform(raw), reference_tdpsd(raw), **TOL)

@@ -3,8 +3,10 @@
 - :class:`DWTFeatures`: the paper's features, MAV, SSC and AR coefficients of
   each DWT band (db6, 3 levels: 192 columns for 8 channels).
 - :class:`TimeDomainFeatures`: Hudgins' classical MAV, WL, ZC and SSC.
+- :class:`TDPSDFeatures`: Khushaba's time-domain power spectral descriptors
+  (TD-PSD), six per channel, designed for robustness to the force level.
 
-Both are scikit-learn transformers (``conf/features/dwt_td.yaml`` puts them side by side
+All are scikit-learn transformers (``conf/features/dwt_td.yaml`` puts them side by side
 in a :class:`sklearn.pipeline.FeatureUnion`) returning ``(n_windows, n_features)``
 float64 arrays, so they go first in a ``sklearn.pipeline.Pipeline``. Configs
 pick one by name through :data:`FEATURES` / :func:`make_features`, or by
@@ -14,8 +16,9 @@ pick one by name through :data:`FEATURES` / :func:`make_features`, or by
 from .dwt import DWTFeatures
 from .spec import features_from_spec, features_to_spec
 from .td import TimeDomainFeatures
+from .tdpsd import TDPSDFeatures
 
-FEATURES = {"dwt": DWTFeatures, "td": TimeDomainFeatures}
+FEATURES = {"dwt": DWTFeatures, "td": TimeDomainFeatures, "tdpsd": TDPSDFeatures}
 
 
 def make_features(name, **params):
@@ -24,13 +27,13 @@ def make_features(name, **params):
     Parameters
     ----------
     name : str
-        A key of :data:`FEATURES` (``"dwt"`` or ``"td"``).
+        A key of :data:`FEATURES` (``"dwt"``, ``"td"`` or ``"tdpsd"``).
     **params
         Constructor parameters of that extractor.
 
     Returns
     -------
-    DWTFeatures or TimeDomainFeatures
+    DWTFeatures, TimeDomainFeatures or TDPSDFeatures
 
     Raises
     ------
@@ -47,6 +50,7 @@ def make_features(name, **params):
 __all__ = [
     "DWTFeatures",
     "FEATURES",
+    "TDPSDFeatures",
     "TimeDomainFeatures",
     "features_from_spec",
     "features_to_spec",
