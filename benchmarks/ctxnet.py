@@ -5,8 +5,9 @@ Settings (``--settings``): contraction_intensity (10 subjects, the 6 active clas
 (``-windows``) and repetition-wise CV (``-reps``), all with ``structure=signalset3``; and
 the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of the five
 base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
-time-domain set, both side by side, and Khushaba's TD-PSD set): the best (classifier, features) pair by its mean
-SqCov over the setting's cells. CtxNet runs with a shipped configuration: ``--model``
+time-domain set, both side by side, and Khushaba's TD-PSD set): the best (classifier,
+features) pair by its mean SqCov over the setting's cells (``--baselines-only``: that
+ranking alone, no CtxNet cells). CtxNet runs with a shipped configuration: ``--model``
 (default ``ctxnet_inputs``, ``conf/model/ctxnet_inputs.yaml``: CtxNet's input set, DWT +
 time-domain features or the time-domain set alone, chosen in every fit by OCtx's inner
 validation, dense training windows, three fixed-schedule final networks averaged with the
@@ -135,7 +136,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
                                   [("ctxnet", "octx", f) for f in range(n)],
                                   factory if loso is None or file.exists() else loso(subject),
                                   subject, part.repetition)))
-    units = nets + baselines
+    units = baselines if args.baselines_only else nets + baselines
     todo = [u for u in units if not u[0].exists()]
     bar = tqdm(total=sum(len(u[2].cells) for u in units), desc=setting, unit="cell",
                initial=sum(len(u[2].cells) for u in units if u[0].exists()), leave=False)
@@ -170,6 +171,10 @@ def summarise(cells: pd.DataFrame) -> dict:
     means = base.groupby(["classifier", "features"])[["sqcov", "zo"]].mean()
     best = means.sqcov.idxmax()
     best_cells = base[(base.classifier == best[0]) & (base.features == best[1])]
+    if net.empty:  # --baselines-only
+        return {"ranking": means.sort_values("sqcov", ascending=False), "best": best,
+                "per_subject": best_cells.groupby("subject").sqcov.mean().rename(
+                    f"{best[0].upper()} ({best[1]})").to_frame()}
     errors = 1 - net.sqcov.mean(), 1 - best_cells.sqcov.mean()
     ratio = errors[0] / errors[1] if errors[1] > 0 else (np.inf if errors[0] > 0 else 1.0)
     per_subject = pd.DataFrame({
@@ -229,6 +234,8 @@ def main() -> None:
                         help="folder holding contraction_intensity/ and 3dc/")
     parser.add_argument("--cache", default=str(REPO / "outputs/benchmarks/ctxnet"))
     parser.add_argument("--skip-timing", action="store_true")
+    parser.add_argument("--baselines-only", action="store_true",
+                        help="rank the baselines alone, no CtxNet cells (e.g. a new feature set)")
     args = parser.parse_args()
     args.feature_sets = args.feature_sets.split(",")
     args.classifiers = args.classifiers.split(",")
@@ -246,7 +253,7 @@ def main() -> None:
         network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
     cache = Path(args.cache)
     print(f"load average at start: {os.getloadavg()[0]:.1f}", flush=True)
-    if not args.skip_timing:
+    if not args.skip_timing and not args.baselines_only:
         seconds = timing(args)
         print(f"(a) one MLP training, contraction_intensity S1 fold 0: {seconds:.1f} s "
               f"(<= 30 s: {'met' if seconds <= 30 else 'MISSED'})\n", flush=True)
@@ -261,6 +268,11 @@ def main() -> None:
               flush=True)
     pd.concat(all_cells, ignore_index=True).to_csv(cache / "cells.csv", index=False)
     print(f"load average at the end: {os.getloadavg()[0]:.1f}\n")
+    if args.baselines_only:
+        for setting, s, wall in rows:
+            print(f"{setting}: best baseline {s['best'][0].upper()} on {s['best'][1]}, "
+                  f"SqCov {s['ranking'].sqcov.iloc[0]:.4f}, {wall / 60:.1f} min")
+        return
     print("| setting | cells (subjects) | CtxNet OCtx SqCov / ZO | best scikit-learn OCtx | "
           "SqCov / ZO | error ratio (goal <= 0.7) | CtxNet fit s/cell | wall time |")
     print("|---|---|---|---|---|---|---|---|")

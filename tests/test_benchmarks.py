@@ -97,3 +97,17 @@ def test_the_ctxnet_benchmark_runs_every_subject_in_one_pool_and_resumes_from_it
     assert len(table) == 1 and table[0].split("|")[2].strip() == "2 (2)"
     again = [line for line in runs[1].stdout.splitlines() if line.startswith("| synthetic")]
     assert again[0].split("|")[3] == table[0].split("|")[3]  # the same CtxNet SqCov / ZO
+
+
+def test_the_ctxnet_benchmark_ranks_the_baselines_alone(tmp_path):
+    """--baselines-only (a new feature set, say): only scikit-learn cells, no CtxNet file."""
+    command = [sys.executable, "-m", "benchmarks.ctxnet", "--settings", "synthetic", "--folds",
+               "1", "--classifiers", "nb", "--feature-sets", "td,tdpsd", "--baselines-only",
+               "--n-jobs", "2", "--cache", str(tmp_path)]
+    proc = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    files = sorted(p.name for p in (tmp_path / "synthetic").glob("*.csv"))
+    assert files == [f"sklearn_{f}_nb_1_{s}.csv" for f in ("td", "tdpsd") for s in ("A1", "A9")]
+    assert "(a) one MLP training" not in proc.stdout and "CtxNet SqCov" not in proc.stdout
+    line = next(x for x in proc.stdout.splitlines() if x.startswith("synthetic: best baseline"))
+    assert line.split()[3] == "NB" and line.split()[5].rstrip(",") in {"td", "tdpsd"}
