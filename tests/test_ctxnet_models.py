@@ -338,6 +338,40 @@ def test_loso_pretraining_never_sees_the_target(data):
         loso_pretrain(X[~others], y[~others], subjects[~others], "A1", **params)
 
 
+def test_a_gentler_fine_tune_moves_the_encoder_less_and_zero_freezes_it(data):
+    """encoder_lr_scale: the encoder's own parameter group; 0 keeps the pretrained weights
+    exactly while the heads learn, 1 is the single group of before (same weights)."""
+    part = one_subject(data)
+    params = {"binding": "plain", "encoder_params": SMALL["mlp"], "max_epochs": 3,
+              "patience": None, "batch_size": 16}
+    start = CtxNetClassifier(**{**params, "max_epochs": 0}).fit(part["features"], part["y"])
+    state = {k: v.clone() for k, v in start.network_.encoder.state_dict().items()}
+    moved = {}
+    for scale in (0.0, 0.1, 1.0):
+        clf = CtxNetClassifier(**params, pretrained_encoder=state, encoder_lr_scale=scale)
+        clf.fit(part["features"], part["y"])
+        encoder = clf.network_.encoder.state_dict()
+        moved[scale] = sum(float((encoder[k] - v).abs().sum()) for k, v in state.items())
+        head = clf.network_.head.state_dict()
+        assert any(not torch.equal(head[k], v)
+                   for k, v in start.network_.head.state_dict().items())
+    assert moved[0.0] == 0.0 < moved[0.1] < moved[1.0]
+    same = CtxNetClassifier(**params, pretrained_encoder=state).fit(part["features"], part["y"])
+    for key, value in same.network_.encoder.state_dict().items():
+        assert torch.equal(value, clf.network_.encoder.state_dict()[key])
+    with pytest.raises(ValueError, match=r"model.encoder_lr_scale=-0.5: must be finite and >= 0"):
+        CtxNetClassifier(**params, encoder_lr_scale=-0.5).fit(part["features"], part["y"])
+
+
+def test_pretraining_ignores_the_fine_tunes_rate(data):
+    params = {"encoder": "mlp", "encoder_params": SMALL["mlp"], "max_epochs": 2}
+    X, y, subjects = data["features"], data["y"], data["subject"]
+    plain = loso_pretrain(X, y, subjects, "A1", **params)
+    gentle = loso_pretrain(X, y, subjects, "A1", **params, encoder_lr_scale=0.0)
+    for key, value in plain.encoder_state.items():
+        assert torch.equal(value, gentle.encoder_state[key])
+
+
 @pytest.mark.parametrize("monitor", ["val_loss", "val_acc"])
 def test_the_kept_epoch_is_the_best_by_the_monitor(data, monitor):
     part = one_subject(data)

@@ -6,12 +6,13 @@ Networks (:mod:`~ctxnet.models.encoders`, :mod:`~ctxnet.models.heads`,
 wrapper (:mod:`~ctxnet.models.wrapper`) puts CtxNet into the protocol beside the baselines.
 """
 
+from ctxnet.models.curves import plot_curve
 from ctxnet.models.encoders import ENCODERS, build_encoder, register_encoder
 from ctxnet.models.heads import HEADS, box_masks, mask_logits, masked_argmax
 from ctxnet.models.network import CtxNetwork, build_network
 from ctxnet.models.persistence import CheckpointError
 from ctxnet.models.pretrain import Pretrained, loso_pretrain
-from ctxnet.models.training import TrainSettings, plot_curve
+from ctxnet.models.training import TrainSettings
 from ctxnet.models.wrapper import CtxNetClassifier
 
 __all__ = [

@@ -66,6 +66,10 @@ class CtxNetModule(L.LightningModule):
     optimizer : callable
         ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default
         :data:`DEFAULT_OPTIMIZER`).
+    encoder_lr_scale : float
+        The encoder's parameters learn at ``lr * encoder_lr_scale`` (their own parameter
+        group; 0: frozen, AdamW's decoupled weight decay scales with the rate too); 1: one
+        group, as before the option existed.
     scheduler : callable or None
         ``scheduler(optimizer)``, stepped per epoch; ``None``: cosine over ``max_epochs``.
     validation : DataLoader of (objects, classes) batches, or None
@@ -94,7 +98,7 @@ class CtxNetModule(L.LightningModule):
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
                  scheduler=None, validation=None, publish_metrics: bool = True,
-                 mixup: float = 0.0):
+                 mixup: float = 0.0, encoder_lr_scale: float = 1.0):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
@@ -187,7 +191,13 @@ class CtxNetModule(L.LightningModule):
 
     def configure_optimizers(self):
         hp = self.hparams
-        optimizer = self.optimizer(self.parameters(), lr=hp.lr, weight_decay=hp.weight_decay)
+        parameters = self.parameters()
+        if hp.encoder_lr_scale != 1.0:
+            encoder = list(self.network.encoder.parameters())
+            ids = {id(p) for p in encoder}
+            parameters = [{"params": encoder, "lr": hp.lr * hp.encoder_lr_scale},
+                          {"params": [p for p in self.parameters() if id(p) not in ids]}]
+        optimizer = self.optimizer(parameters, lr=hp.lr, weight_decay=hp.weight_decay)
         if self.scheduler is None:
             schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer,
                                                                   T_max=max(1, hp.max_epochs))

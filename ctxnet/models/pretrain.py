@@ -63,9 +63,10 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     **params
         CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
         one plain network is trained (``binding``, ``structure``, ``n_members``,
-        ``reuse_selection`` and ``input_folds`` are ignored). With ``features`` (``X``
-        then raw windows) the pool's features are computed first; pretraining uses the
-        windows as they are (no dense windows, no augmented copies) and early stopping.
+        ``reuse_selection``, ``input_folds`` and ``encoder_lr_scale`` are ignored). With
+        ``features`` (``X`` then raw windows) the pool's features are computed first;
+        pretraining uses the windows as they are (no dense windows, no augmented copies)
+        and early stopping.
     """
     subjects = np.asarray(subjects).astype(str)
     keep = subjects != str(target)
@@ -74,7 +75,8 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     X_pool, y_pool, s_pool = np.asarray(X)[keep], np.asarray(y)[keep], subjects[keep]
     params = {k: v for k, v in params.items()
               if k not in ("structure", "binding", "n_members", "reuse_selection", "dense_step",
-                           "augment", "n_copies", "final_epochs", "input_folds")}
+                           "augment", "n_copies", "final_epochs", "input_folds",
+                           "encoder_lr_scale")}  # the fine-tune's rate, not pretraining's
     features = params.pop("features", None)
     if features is not None:
         X_pool = clone(features).fit_transform(X_pool)

@@ -1,4 +1,4 @@
-"""Running one CtxNet training with Lightning: seeding, quiet trainers, best weights, curves.
+"""Running one CtxNet training with Lightning: seeding, quiet trainers, best weights.
 
 :func:`train_network` is the single place a :class:`lightning.Trainer` is built. By default
 it is silent (no logger, no checkpoint files, no progress bar: the protocol has its own
@@ -196,6 +196,9 @@ class TrainSettings:
     monitor : {"val_loss", "val_acc"}
     noise, gain, mixup : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
+    encoder_lr_scale : float
+        The encoder's learning rate as a share of ``lr``: 1 the same, below 1 a gentler
+        fine-tune of a pretrained encoder, 0 a frozen one.
     log_scale : bool
         See :class:`ctxnet.models.datamodule.Standardizer`.
     optimizer : callable
@@ -224,6 +227,7 @@ class TrainSettings:
     noise: float = 0.0
     gain: float = 0.0
     mixup: float = 0.0
+    encoder_lr_scale: float = 1.0
     log_scale: bool = True
     optimizer: Callable = DEFAULT_OPTIMIZER
     scheduler: Callable | None = None
@@ -238,10 +242,12 @@ class TrainSettings:
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
                   "val_fraction": 0 <= self.val_fraction < 1,
                   "patience": self.patience is None or self.patience >= 1,
-                  "mixup": math.isfinite(self.mixup) and self.mixup >= 0}
+                  "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
+                  "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf}
         wanted = {"max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
-                  "patience": "null or >= 1", "mixup": ">= 0 (0: off)"}
+                  "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
+                  "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)"}
         for name, ok in checks.items():
             if not ok:
                 group = "trainer" if name == "max_epochs" else "model"
@@ -259,7 +265,7 @@ class TrainSettings:
                    weight_decay=float(e.weight_decay), val_fraction=float(e.val_fraction),
                    patience=e.patience, monitor=str(e.monitor), noise=float(e.noise),
                    gain=float(e.gain), mixup=float(e.mixup), log_scale=bool(e.log_scale),
-                   optimizer=e.optimizer,
+                   encoder_lr_scale=float(e.encoder_lr_scale), optimizer=e.optimizer,
                    scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
                    trainer_params=dict(e.trainer_params or {}), log_dir=e.log_dir)
 
@@ -336,7 +342,8 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                           settings.max_epochs, settings.noise, settings.gain,
                           settings.optimizer, settings.scheduler,
                           validation=data.val_dataloader() if data.has_validation else None,
-                          publish_metrics=listened, mixup=settings.mixup)
+                          publish_metrics=listened, mixup=settings.mixup,
+                          encoder_lr_scale=settings.encoder_lr_scale)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
@@ -362,41 +369,3 @@ def stage_line(stage: str, result: TrainResult, n_select: int, n_members: int,
         value = result.history[result.best_epoch][monitor]
         best = f" (best {monitor} {value:.3f} at epoch {result.best_epoch + 1})"
     return f" {label}: {len(result.history)} epoch(s){best}, {result.seconds:.1f} s"
-
-
-def plot_curve(history, path, title: str = "", best_epoch: int | None = None) -> Path:
-    """Training curves (loss and accuracy per epoch, train and validation) as a PNG.
-
-    ``history`` is one training's epochs (a list of dicts) or every stage of a fit by name
-    (``CtxNetClassifier.stage_histories_``: ``pretrain``, ``select0``..., ``final``), each
-    stage drawn in its own colour, training solid and validation dashed; ``best_epoch``
-    (the final network's kept weights) is marked by a dotted line. Epoch ticks are integers.
-    """
-    from matplotlib.figure import Figure
-    from matplotlib.ticker import MaxNLocator
-
-    stages = history if isinstance(history, dict) else {"final": history}
-    path = Path(path)
-    fig = Figure(figsize=(10, 3.6))  # no pyplot: no global backend, nothing to close
-    axes = fig.subplots(1, 2)
-    for ax, metric in zip(axes, ("loss", "acc"), strict=True):
-        for colour, (stage, rows) in enumerate(stages.items()):
-            epochs = [row["epoch"] for row in rows]
-            for split, style in (("train", "-"), ("val", "--")):
-                values = [row.get(f"{split}_{metric}", np.nan) for row in rows]
-                if np.isfinite(values).any():
-                    ax.plot(epochs, values, style, color=f"C{colour % 10}",
-                            label=f"{stage} {split}")
-        if best_epoch is not None:
-            ax.axvline(best_epoch, color="grey", linestyle=":", label="final: kept")
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.set_xlabel("epoch")
-        ax.set_ylabel(metric)
-        ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
-    fig.suptitle(f"{title}\nstages: {', '.join(stages)}" if title else
-                 f"stages: {', '.join(stages)}")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    return path

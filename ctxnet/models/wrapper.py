@@ -91,6 +91,8 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         Mixup of the standardised training inputs, ``Beta(mixup, mixup)`` shares, with
         blended targets inside every box (:class:`ctxnet.models.lightning.CtxNetModule`;
         0: off). Never at prediction.
+    encoder_lr_scale : float
+        The encoder's rate as a share of ``lr`` (0.1: a gentler fine-tune; 0: frozen).
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
@@ -172,9 +174,9 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
                  val_fraction=_DEFAULTS.val_fraction, patience=_DEFAULTS.patience,
                  monitor=_DEFAULTS.monitor, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
-                 mixup=_DEFAULTS.mixup, features=None, dense_step=None, augment=None, n_copies=0,
-                 input_folds=None, final_epochs=None, pretrained_encoder=None,
-                 inner_folds=None, n_repeats=20,
+                 mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
+                 features=None, dense_step=None, augment=None, n_copies=0, input_folds=None,
+                 final_epochs=None, pretrained_encoder=None, inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
                  verbose=False, random_state=0):
@@ -198,6 +200,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         self.noise = noise
         self.gain = gain
         self.mixup = mixup
+        self.encoder_lr_scale = encoder_lr_scale
         self.features = features
         self.dense_step = dense_step
         self.augment = augment
