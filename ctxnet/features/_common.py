@@ -102,6 +102,21 @@ def check_int(value, name, minimum):
     return int(value)
 
 
+def check_number(value, name, *, positive=False):
+    """Refuse anything but a finite real number >= 0 (> 0 with ``positive``), bools too."""
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not np.isfinite(value) or value < 0 or (positive and value == 0)):
+        raise ValueError(f"{name} must be a finite number {'> 0' if positive else '>= 0'}; "
+                         f"got {value!r}")
+
+
+def check_min_samples(n_samples, minimum, owner):
+    """Refuse windows shorter than ``minimum`` samples, naming the extractor."""
+    if n_samples < minimum:
+        raise ValueError(
+            f"n_samples={n_samples} is too short: {owner} needs at least {minimum} samples")
+
+
 def check_n_jobs(n_jobs):
     """Raise unless ``n_jobs`` is None or a non-zero integer (joblib's convention)."""
     if n_jobs is not None and (

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from . import _kernels
-from ._common import WindowFeatures, check_n_jobs, chunk_windows, run_chunks
+from ._common import (
+    WindowFeatures,
+    check_min_samples,
+    check_n_jobs,
+    check_number,
+    chunk_windows,
+    run_chunks,
+)
 
 
 class TimeDomainFeatures(WindowFeatures):
@@ -61,14 +66,9 @@ class TimeDomainFeatures(WindowFeatures):
         self.n_jobs = n_jobs
 
     def _validate_params(self, n_samples):
-        t = self.threshold
-        if isinstance(t, bool) or not isinstance(t, numbers.Real) or not t >= 0 or t == np.inf:
-            raise ValueError(f"threshold must be a finite number >= 0; got {t!r}")
+        check_number(self.threshold, "threshold")
         check_n_jobs(self.n_jobs)
-        if n_samples < 3:
-            raise ValueError(
-                f"n_samples={n_samples} is too short: TimeDomainFeatures needs at least 3 samples"
-            )
+        check_min_samples(n_samples, 3, type(self).__name__)
 
     def _stat_names(self):
         return ["mav", "wl", "zc", "ssc"]

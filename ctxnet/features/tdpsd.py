@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
-from ._common import WindowFeatures, check_finite_windows, check_n_jobs, chunk_windows, run_chunks
+from ._common import (
+    WindowFeatures,
+    check_finite_windows,
+    check_min_samples,
+    check_n_jobs,
+    check_number,
+    chunk_windows,
+    run_chunks,
+)
 
 # Added to x**2 before the logarithm, as the authors' code does (MATLAB's eps).
 _LOG_FLOOR = np.finfo(np.float64).eps
@@ -70,12 +76,8 @@ class TDPSDFeatures(WindowFeatures):
 
     Attributes
     ----------
-    n_samples_in_ : int
-        Window length seen in ``fit``.
-    n_channels_in_ : int
-        Number of channels seen in ``fit``.
-    n_features_in_ : int
-        Same as ``n_channels_in_`` (see :class:`DWTFeatures`).
+    n_samples_in_, n_channels_in_, n_features_in_ : int
+        Window length and channels seen in ``fit``, as :class:`TimeDomainFeatures`.
 
     Notes
     -----
@@ -99,14 +101,9 @@ class TDPSDFeatures(WindowFeatures):
         self.n_jobs = n_jobs
 
     def _validate_params(self, n_samples):
-        p = self.power
-        if isinstance(p, bool) or not isinstance(p, numbers.Real) or not 0 < p < np.inf:
-            raise ValueError(f"power must be a finite number > 0; got {p!r}")
+        check_number(self.power, "power", positive=True)
         check_n_jobs(self.n_jobs)
-        if n_samples < 3:
-            raise ValueError(
-                f"n_samples={n_samples} is too short: TDPSDFeatures needs at least 3 samples"
-            )
+        check_min_samples(n_samples, 3, type(self).__name__)  # a second difference
 
     def _stat_names(self):
         return ["m0", "m0_m2", "m0_m4", "sparseness", "irregularity", "wl_ratio"]
