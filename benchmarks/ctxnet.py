@@ -5,19 +5,19 @@ Settings (``--settings``): contraction_intensity (10 subjects, the 6 active clas
 (``-windows``) and repetition-wise CV (``-reps``), all with ``structure=signalset3``; and
 the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of the five
 base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
-time-domain set, both side by side, and Khushaba's TD-PSD set): the best (classifier,
-features) pair by its mean SqCov over the setting's cells (``--baselines-only``: that
-ranking alone, no CtxNet cells). CtxNet runs with a shipped configuration: ``--model``
-(default ``ctxnet_inputs``, ``conf/model/ctxnet_inputs.yaml``: CtxNet's input set, DWT +
-time-domain features or the time-domain set alone, chosen in every fit by OCtx's inner
-validation, dense training windows, three fixed-schedule final networks averaged with the
-selection networks; ``ctxnet_ensemble``: the fused set only, about 1.5x faster),
-``conf/encoder/mlp.yaml``,
-``conf/trainer/default.yaml``; ``--override`` takes Hydra overrides of
-``conf/evaluate.yaml``, e.g. ``networks.ctxnet.final_epochs=selected``, or
-``pretrain=loso`` (with one input set, ``--model ctxnet_td``: every subject's encoder
-pretrained on the other subjects, :mod:`ctxnet.jobs.pretraining`). Goal: mean
-(1 - SqCov) of CtxNet <= 0.7 x that of the best baseline.
+time-domain set, both side by side, Khushaba's TD-PSD set, alone and beside the time-domain
+set): the best (classifier, features) pair by its mean SqCov over the setting's cells
+(``--baselines-only``: that ranking alone, no CtxNet cells). CtxNet runs with a shipped
+configuration: ``--model`` (default ``ctxnet_inputs``, ``conf/model/ctxnet_inputs.yaml``:
+CtxNet's input set, DWT + time-domain features or the time-domain set alone, chosen in
+every fit by OCtx's inner validation, dense training windows, three fixed-schedule final
+networks averaged with the selection networks; ``ctxnet_ensemble``: the fused set only,
+about 1.5x faster), ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
+``--override`` takes Hydra overrides of ``conf/evaluate.yaml``, e.g.
+``networks.ctxnet.final_epochs=selected``, or ``pretrain=loso`` (with one input set,
+``--model ctxnet_td``: every subject's encoder pretrained on the other subjects,
+:mod:`ctxnet.jobs.pretraining`). Goal: mean (1 - SqCov) of CtxNet <= 0.7 x that of the best
+baseline.
 
 Part (a) times one MLP training on the first outer fold of contraction_intensity S1
 (target <= 30 s on 2 cores). Every finished (setting, subject, model) is cached under
@@ -220,7 +220,7 @@ def timing(args) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--settings", default=",".join(SETTINGS))
-    parser.add_argument("--feature-sets", default="dwt,td,dwt_td,tdpsd")
+    parser.add_argument("--feature-sets", default="dwt,td,dwt_td,tdpsd,td_tdpsd")
     parser.add_argument("--classifiers", default="svl,svr,nb,nn,rf")
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
