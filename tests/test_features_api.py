@@ -139,6 +139,17 @@ def test_hydra_configs_build_the_defaults(name):
     assert f.get_params() == FEATURES[name]().get_params()
 
 
+@pytest.mark.parametrize("name, parts", [("dwt_td", (DWTFeatures, TimeDomainFeatures)),
+                                          ("td_tdpsd", (TimeDomainFeatures, TDPSDFeatures))])
+def test_side_by_side_configs_are_their_parts_in_order(name, parts):
+    instantiate = pytest.importorskip("hydra.utils").instantiate
+    OmegaConf = pytest.importorskip("omegaconf").OmegaConf
+    union = instantiate(OmegaConf.load(CONF / f"{name}.yaml"))
+    X = windows(3)
+    expected = np.hstack([cls().fit_transform(X) for cls in parts])
+    np.testing.assert_array_equal(union.fit_transform(X), expected)
+
+
 # --- errors name the field at fault ---------------------------------------------
 
 
