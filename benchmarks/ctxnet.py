@@ -129,6 +129,8 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
                                               [(classifier, "octx", f) for f in range(n)],
                                               RecognizerFactory(), subject, part.repetition))
                           for classifier in args.classifiers]
+        if args.baselines_only:  # no CtxNet unit, so no pretraining either
+            continue
         # CtxNet reads its windows (or these features) from the first feature set's inputs.
         file = cache / setting / f"ctxnet_{ctxnet_tag}_{n}_{subject}.csv"
         nets.append((file, "ctxnet",
@@ -136,7 +138,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
                                   [("ctxnet", "octx", f) for f in range(n)],
                                   factory if loso is None or file.exists() else loso(subject),
                                   subject, part.repetition)))
-    units = baselines if args.baselines_only else nets + baselines
+    units = nets + baselines
     todo = [u for u in units if not u[0].exists()]
     bar = tqdm(total=sum(len(u[2].cells) for u in units), desc=setting, unit="cell",
                initial=sum(len(u[2].cells) for u in units if u[0].exists()), leave=False)
@@ -266,7 +268,9 @@ def main() -> None:
         print(f"\n{setting}: baselines by mean OCtx SqCov\n{s['ranking'].round(4).to_string()}")
         print(f"\nper-subject SqCov ({setting})\n{s['per_subject'].round(3).to_string()}\n",
               flush=True)
-    pd.concat(all_cells, ignore_index=True).to_csv(cache / "cells.csv", index=False)
+    # A baselines-only run keeps its own file: cells.csv stays the last full run's.
+    name = "baseline_cells.csv" if args.baselines_only else "cells.csv"
+    pd.concat(all_cells, ignore_index=True).to_csv(cache / name, index=False)
     print(f"load average at the end: {os.getloadavg()[0]:.1f}\n")
     if args.baselines_only:
         for setting, s, wall in rows:

@@ -25,6 +25,7 @@ from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, 
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
 from ctxnet.models.encoders import MLPEncoder
 from ctxnet.models.heads import mask_logits, masked_argmax
+from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import InputScaler, remask
 from ctxnet.models.octx import best_reachable, choose_binding_masked, inner_splits
 from ctxnet.models.pretrain import loso_pretrain
@@ -356,9 +357,15 @@ def test_a_gentler_fine_tune_moves_the_encoder_less_and_zero_freezes_it(data):
         assert any(not torch.equal(head[k], v)
                    for k, v in start.network_.head.state_dict().items())
     assert moved[0.0] == 0.0 < moved[0.1] < moved[1.0]
-    same = CtxNetClassifier(**params, pretrained_encoder=state).fit(part["features"], part["y"])
-    for key, value in same.network_.encoder.state_dict().items():
-        assert torch.equal(value, clf.network_.encoder.state_dict()[key])
+    network = clf.network_
+    for scale, rates in ((0.25, [0.002 * 0.25, 0.002]), (1.0, [0.002])):
+        module = CtxNetModule(network, torch.ones(len(network.masks)), lr=0.002,
+                              encoder_lr_scale=scale)
+        groups = module.configure_optimizers()["optimizer"].param_groups
+        assert [g["lr"] for g in groups] == pytest.approx(rates)
+        ids = [id(p) for g in groups for p in g["params"]]
+        assert sorted(ids) == sorted(id(p) for p in module.parameters())  # each once
+        assert {id(p) for p in groups[0]["params"]} >= {id(p) for p in network.encoder.parameters()}
     with pytest.raises(ValueError, match=r"model.encoder_lr_scale=-0.5: must be finite and >= 0"):
         CtxNetClassifier(**params, encoder_lr_scale=-0.5).fit(part["features"], part["y"])
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -244,6 +245,20 @@ def test_bad_tdpsd_power(power):
         TDPSDFeatures(power=power).fit(windows())
 
 
+@pytest.mark.parametrize("power", [5, 1.5, 1e-17])
+def test_tdpsd_power_outside_a_compression_is_refused(power):
+    with pytest.raises(ValueError, match=r"power must be in \[0.001, 1\]"):
+        TDPSDFeatures(power=power).fit(windows())
+
+
+def test_tdpsd_warns_at_a_scale_where_the_log_floor_dominates():
+    with pytest.warns(UserWarning, match="scale the recordings up"):
+        TDPSDFeatures().fit_transform(windows() * 1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        TDPSDFeatures().fit_transform(windows() * 1e-4)  # volts: fine
+
+
 def test_tdpsd_names_channel_major():
     names = TDPSDFeatures().fit(windows(n_channels=2)).get_feature_names_out()
     assert list(names[:7]) == ["ch1_m0", "ch1_m0_m2", "ch1_m0_m4", "ch1_sparseness",
@@ -261,8 +276,10 @@ def test_tdpsd_degenerate_channels_give_zero_not_nan():
     out = f.transform(X).reshape(3, 3, 6)
     assert np.isfinite(out).all() and np.all(np.abs(out) <= 1)
     np.testing.assert_array_equal(out[0, 1], 0.0)
-    assert np.all(out[1, 2, [3, 4, 5]] == 0.0)  # sparseness 0/0, irregularity 0/0, WL ratio 0/0
-    assert out[2, 0, 5] == 0.0  # WL ratio sum|d1| / 0
+    # constant: the signal side's m2 = m4 = 0 (irregularity 0/0, WL ratio 0/0) and its
+    # sparseness 1 (log 0 on both sides, an orientation of 0/0)
+    assert np.all(out[1, 2, [3, 4, 5]] == 0.0)
+    assert np.all(out[2, 0, [4, 5]] == 0.0)  # ramp: irregularity m2 / 0, WL ratio sum|d1| / 0
     clean = f.transform(windows(3, 300, 3)).reshape(3, 3, 6)
     np.testing.assert_array_equal(out[0, [0, 2]], clean[0, [0, 2]])  # other channels untouched
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ._common import (
@@ -70,7 +72,9 @@ class TDPSDFeatures(WindowFeatures):
     Parameters
     ----------
     power : float, default=0.1
-        Exponent ``λ`` of the moment compression ``m**λ / λ`` (the authors' 0.1).
+        Exponent ``λ`` of the moment compression ``m**λ / λ`` (the authors' 0.1), in
+        ``[0.001, 1]``: a compression, neither an expansion (which overflows) nor so
+        small that the moments round to one value.
     n_jobs : int or None, default=None
         Threads over chunks of windows, as in :class:`DWTFeatures`.
 
@@ -102,6 +106,8 @@ class TDPSDFeatures(WindowFeatures):
 
     def _validate_params(self, n_samples):
         check_number(self.power, "power", positive=True)
+        if not 1e-3 <= self.power <= 1:
+            raise ValueError(f"power must be in [0.001, 1] (the authors' 0.1); got {self.power!r}")
         check_n_jobs(self.n_jobs)
         check_min_samples(n_samples, 3, type(self).__name__)  # a second difference
 
@@ -117,6 +123,12 @@ class TDPSDFeatures(WindowFeatures):
             check_finite_windows(X)
         if np.abs(X).max() > np.sqrt(np.finfo(np.float64).max / (16 * n_samples)):
             raise ValueError("X has values too large: the TD-PSD moments overflow float64")
+        if np.mean(X * X) < 100 * _LOG_FLOOR:
+            # The recipe's eps is absolute: at this scale log(x**2 + eps) is nearly flat.
+            warnings.warn("TDPSDFeatures: the windows' mean square is below 100 x the float64 "
+                          "epsilon, so log(x**2 + eps) is nearly constant and many columns "
+                          "degenerate to 0: scale the recordings up (e.g. to millivolts)",
+                          stacklevel=3)
         power = float(self.power)
         out = np.empty((n_windows, n_channels, 6))
 

@@ -68,8 +68,11 @@ class CtxNetModule(L.LightningModule):
         :data:`DEFAULT_OPTIMIZER`).
     encoder_lr_scale : float
         The encoder's parameters learn at ``lr * encoder_lr_scale`` (their own parameter
-        group; 0: frozen, AdamW's decoupled weight decay scales with the rate too); 1: one
-        group, as before the option existed.
+        group; 0: weights frozen, AdamW's decoupled weight decay scales with the rate too,
+        while a BatchNorm's running statistics, cnn1d and tcn, still adapt to the
+        target); 1: one group, as before the option existed. The default cosine schedule
+        keeps the ratio; a user ``scheduler`` that sets absolute rates (OneCycleLR)
+        overrides it.
     scheduler : callable or None
         ``scheduler(optimizer)``, stepped per epoch; ``None``: cosine over ``max_epochs``.
     validation : DataLoader of (objects, classes) batches, or None

@@ -92,7 +92,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         blended targets inside every box (:class:`ctxnet.models.lightning.CtxNetModule`;
         0: off). Never at prediction.
     encoder_lr_scale : float
-        The encoder's rate as a share of ``lr`` (0.1: a gentler fine-tune; 0: frozen).
+        The encoder's rate as a share of ``lr`` (0.1: a gentler fine-tune; 0: weights frozen).
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
