@@ -12,6 +12,7 @@ from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory
 from ctxnet.models import CtxNetClassifier, wrapper
 from ctxnet.models.inputs import InputChoice, choose_inputs
+from ctxnet.models.network import batched_logits, remask
 from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds, subject_inputs
 from tests.test_ctxnet_training_data import STRUCTURE, composed_ctxnet, tiny
 
@@ -43,6 +44,36 @@ def test_the_candidate_with_the_best_inner_sqcov_wins_and_fits_as_if_alone(windo
     reloaded = CtxNetClassifier.load(both.save(tmp_path / "inputs.ckpt"))
     assert type(reloaded.features) is type(alone[winner].features)  # the chosen set loads
     assert np.array_equal(reloaded.box_proba(windows.X), both.box_proba(windows.X))
+
+
+def test_ensemble_inputs_adds_the_other_candidates_selection_networks(windows, tmp_path):
+    extractors = {"dwt": DWTFeatures(), "td": TimeDomainFeatures()}
+    alone = {name: tiny(features=e).fit(windows.X, windows.y) for name, e in extractors.items()}
+    joint = tiny(features=dict(extractors), ensemble_inputs=True).fit(windows.X, windows.y)
+    winner = joint.input_choice_.name
+    loser = next(name for name in extractors if name != winner)
+    won, lost = alone[winner], alone[loser]
+    n_won = len(won.member_heads_)
+    n_lost = len(joint.member_heads_) - n_won  # all selection folds, or those before a stop
+    assert joint.binding_ == won.binding_ and joint.member_heads_[:n_won] == won.member_heads_
+    assert 1 <= n_lost <= 2 and joint.member_heads_[n_won:] == ["shared"] * n_lost
+    width = {name: clf.input_shape_[0] for name, clf in alone.items()}
+    assert joint.member_columns_ == ([(0, width[winner])] * n_won
+                                     + [(width[winner], sum(width.values()))] * n_lost)
+    # the mean in probability of the winner's members and the loser's selection networks
+    # (those of its fit alone: every candidate starts from the same seed), re-masked
+    masks = joint.network_.masks
+    members = zip(lost.network_.members, lost.member_heads_, strict=True)
+    selection = [remask(m, masks) for m, head in members if head == "shared"][:n_lost]
+    objects = lost.features_.transform(windows.X).astype(np.float32)
+    lost_sum = sum(torch.softmax(batched_logits(net, objects), dim=-1) for net in selection)
+    expected = (won.box_proba(windows.X) * n_won + lost_sum.numpy()) / (n_won + n_lost)
+    proba = joint.box_proba(windows.X)
+    assert np.allclose(proba, expected, atol=1e-6)
+    assert not np.allclose(proba, won.box_proba(windows.X), atol=1e-3)
+    reloaded = CtxNetClassifier.load(joint.save(tmp_path / "joint.ckpt"))
+    assert reloaded.member_columns_ == joint.member_columns_ and not reloaded.ensemble_inputs
+    assert np.array_equal(reloaded.box_proba(windows.X), proba)
 
 
 def test_a_later_candidate_is_told_the_score_to_beat_and_may_stop():
@@ -112,6 +143,10 @@ def test_input_folds_1_works_with_one_validation_split(windows):
      r"features.mix: .*unknown setting\(s\) \['mixpu'\]"),
     ({"features": {"mix": {"features": TimeDomainFeatures(), "mixup": -1}}},
      r"features.mix: model.mixup=-1: must be >= 0"),
+    ({"features": TimeDomainFeatures(), "ensemble_inputs": True}, "set ensemble_inputs=false"),
+    ({"features": {"td": TimeDomainFeatures()}, "ensemble_inputs": "yes"}, "true or false"),
+    ({"features": {"a__b": TimeDomainFeatures()}, "ensemble_inputs": True}, "features.a__b: "),
+    ({"features": {"n_jobs": TimeDomainFeatures()}, "ensemble_inputs": True}, "features.n_jobs"),
 ])
 def test_bad_candidates_are_refused_before_training(windows, params, message):
     with pytest.raises(ValueError, match=message):

@@ -34,6 +34,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
 
 import lightning as L
+from sklearn.pipeline import FeatureUnion
 
 from ctxnet.models.training import TrainSettings, rng_states, set_rng_states
 
@@ -141,6 +142,23 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
         raise ValueError(f"input_folds must be null or an integer from 1 to OCtx's {n_select} "
                          f"selection fold(s), not {input_folds!r}")
     return int(input_folds)
+
+
+def check_ensemble_inputs(ensemble_inputs, candidates) -> None:
+    """``ensemble_inputs`` checked: a bool, True only with candidates whose names can name
+    the parts of the joint extractor (a :class:`sklearn.pipeline.FeatureUnion`)."""
+    if not isinstance(ensemble_inputs, bool):
+        raise ValueError(f"ensemble_inputs must be true or false, not {ensemble_inputs!r}")
+    if not ensemble_inputs:
+        return
+    if candidates is None:
+        raise ValueError("ensemble_inputs=true joins the candidate input sets' networks, but "
+                         "features is not a mapping of them: set ensemble_inputs=false")
+    reserved = set(FeatureUnion([]).get_params(deep=False))
+    for name in candidates:
+        if "__" in name or name in reserved:
+            raise ValueError(f"features.{name}: with ensemble_inputs=true a candidate name "
+                             f"names a FeatureUnion part: no '__', none of {sorted(reserved)}")
 
 
 def is_loso(candidate: Candidate) -> bool:

@@ -4,7 +4,8 @@
 fitted on the training split lives in the network, :class:`InputScaler`, so a saved
 network is self-contained); box ``b``'s prediction is the argmax of row ``b`` (always
 inside its class set, see :mod:`ctxnet.models.heads`). :class:`Ensemble` averages
-networks; :func:`remask` shows a shared head through other box masks without retraining.
+networks; :func:`remask` shows a shared head through other box masks without retraining;
+:class:`InputColumns` lets members that read different feature sets share one input.
 The weights of the joint loss per box are chosen here from the structure (:func:`box_weights`).
 """
 
@@ -119,14 +120,45 @@ class Ensemble(nn.Module):
         return torch.logsumexp(logp, dim=0) - math.log(len(self.members))
 
 
+class InputColumns(nn.Module):
+    """A network that reads the feature columns ``start:stop`` of its input.
+
+    The members of an ensemble across candidate input sets
+    (``CtxNetClassifier(ensemble_inputs=True)``) take one input, the candidates' features
+    side by side, each member its own block of it.
+    """
+
+    def __init__(self, network: nn.Module, start: int, stop: int):
+        super().__init__()
+        self.network, self.start, self.stop = network, int(start), int(stop)
+
+    @property
+    def masks(self) -> torch.Tensor:
+        return self.network.masks
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.network(x[:, self.start:self.stop])
+
+    def raw(self, x: torch.Tensor) -> torch.Tensor:
+        return self.network.raw(x[:, self.start:self.stop])
+
+
 def build_network(encoder: str, encoder_params: dict | None, input_shape: Sequence[int],
-                  head, masks: torch.Tensor) -> nn.Module:
+                  head, masks: torch.Tensor, columns=None) -> nn.Module:
     """Encoder from the registry plus a ``per_box`` or ``shared`` head over ``masks``.
 
-    ``head`` may be a list of head kinds: an :class:`Ensemble` of one network per entry.
+    ``head`` may be a list of head kinds: an :class:`Ensemble` of one network per entry;
+    ``columns``, one ``(start, stop)`` per entry, gives each its block of feature columns
+    (:class:`InputColumns`; None: all of ``input_shape``).
     """
     if not isinstance(head, str):
-        members = [build_network(encoder, encoder_params, input_shape, h, masks) for h in head]
+        if columns is None:
+            members = [build_network(encoder, encoder_params, input_shape, h, masks)
+                       for h in head]
+        else:
+            members = [InputColumns(build_network(encoder, encoder_params, (stop - start,),
+                                                  h, masks), start, stop)
+                       for h, (start, stop) in zip(head, columns, strict=True)]
         return members[0] if len(members) == 1 else Ensemble(members)
     enc = build_encoder(encoder, input_shape, encoder_params)
     return CtxNetwork(enc, build_head(head, enc.out_dim, masks), InputScaler(input_shape))

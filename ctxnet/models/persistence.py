@@ -88,6 +88,9 @@ def save_classifier(clf, path) -> Path:
     params.update({} if winner is None else winner.settings)
     params["optimizer"] = params["scheduler"] = params["callbacks"] = None
     params["features"] = features_to_spec(clf.features if winner is None else winner.extractor)
+    columns = getattr(clf, "member_columns_", None)
+    if columns is not None:  # ensemble_inputs: the candidates side by side is what loads
+        params["features"], params["ensemble_inputs"] = features_to_spec(clf.features_), False
     if isinstance(params["augment"], SignalAugment):
         params["augment"] = asdict(params["augment"])
     if isinstance(params["binding"], tuple):
@@ -103,6 +106,7 @@ def save_classifier(clf, path) -> Path:
                     "binding": None if clf.binding_ is None else list(clf.binding_),
                     "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
                     "member_heads": list(clf.member_heads_), "choice": choice,
+                    "member_columns": None if columns is None else [list(c) for c in columns],
                     "history": clf.history_, "best_epoch": clf.best_epoch_,
                     "stage_histories": clf.stage_histories_,
                     "final_epochs": clf.final_epochs_}, tmp)
@@ -169,8 +173,10 @@ def rebuild(cls, blob):
     if clf.features is not None:  # extractors learn only the window shape
         clf.features_ = clone(clf.features).fit(np.zeros((1, *clf.window_shape_)))
     clf.member_heads_ = list(blob["member_heads"])
+    columns = blob.get("member_columns")
+    clf.member_columns_ = None if columns is None else [tuple(c) for c in columns]
     clf.network_ = build_network(clf.encoder, clf.encoder_params, clf.input_shape_,
-                                  clf.member_heads_, masks)
+                                  clf.member_heads_, masks, clf.member_columns_)
     clf.network_.load_state_dict(blob["state_dict"])
     clf.network_.eval()
     choice = blob["choice"]

@@ -24,12 +24,14 @@ class OCtxSelectionMixin:
     def _choose_inputs(self, candidates, structure, inputs, seed, n_folds):
         """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
         X, y, groups = inputs[:3]
+        runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
 
         def select(name, candidate, to_beat):
             self._prepare(inputs, candidate.extractor, name, candidate.settings,
                           candidate.pretrained_encoder)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat)
+            runs[name] = (self.features_, self._selection_networks, self._data.objects.shape)
             if choice is None:
                 self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
                           f"training(s), it cannot beat {to_beat:.4f}")
@@ -39,6 +41,7 @@ class OCtxSelectionMixin:
         choice, state = choose_inputs(candidates, select, seed)
         vars(self).update(state)  # the winner's data and its selection trainings so far
         self.input_choice_ = choice
+        self._other_inputs = {name: run for name, run in runs.items() if name != choice.name}
         binding = self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
         self._log_group = None  # the final networks log at the top, as without candidates
         return binding
@@ -68,4 +71,3 @@ class OCtxSelectionMixin:
             network = self._selection_networks[fold]
             return batched_logits(network, self._data.objects[val], masked=False)[:, 0, :]
         return train_logits
-

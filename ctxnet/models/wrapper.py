@@ -29,8 +29,9 @@ from ctxnet.models.expansion import (
     network_objects,
 )
 from ctxnet.models.heads import box_masks
-from ctxnet.models.inputs import check_candidates, check_input_folds
-from ctxnet.models.network import Ensemble, batched_logits, box_weights, build_network, remask
+from ctxnet.models.inputs import check_candidates, check_ensemble_inputs, check_input_folds
+from ctxnet.models.members import FinalMembersMixin
+from ctxnet.models.network import batched_logits, box_weights, build_network
 from ctxnet.models.persistence import (
     load_classifier,
     load_encoder_weights,
@@ -39,7 +40,6 @@ from ctxnet.models.persistence import (
 from ctxnet.models.selection import OCtxSelectionMixin
 from ctxnet.models.training import (
     TrainSettings,
-    epochs_run,
     reproducible,
     stage_line,
     train_network,
@@ -49,7 +49,8 @@ from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
 
 
-class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
+class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin,
+                       ClassifierMixin, BaseEstimator):
     """Shared encoder with masked per-box heads, trained jointly (see ``ctxnet.models``).
 
     Parameters
@@ -104,6 +105,9 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
         selection is the one it has alone (1 of 3: 4 selection trainings, not 6).
+    ensemble_inputs : bool
+        With candidate ``features``: the other candidates' selection networks join the final
+        ensemble (re-masked, each reading its own features; no extra training).
     dense_step : int or None
         Training on dense windows (:func:`ctxnet.data.dense_windows`): a window starting
         every ``dense_step`` samples inside runs of touching training windows of one
@@ -153,6 +157,8 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         Takes raw objects (the standardisation fitted on the training split is inside).
     member_heads_ : list of str
         Head kind of every member (``per_box``/``shared``; selection members ``shared``).
+    member_columns_ : list of (int, int) or None
+        With ``ensemble_inputs``: every member's block of feature columns (None: all).
     history_ : list of dict, the final training's epochs (first member's)
     stage_histories_ : dict of str to list of dict
         Every training of the fit by stage (``select0``..., ``epochs``, ``final``...).
@@ -176,6 +182,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
                  mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
                  features=None, dense_step=None, augment=None, n_copies=0, input_folds=None,
+                 ensemble_inputs=False,
                  final_epochs=None, pretrained_encoder=None, inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
@@ -206,6 +213,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         self.augment = augment
         self.n_copies = n_copies
         self.input_folds = input_folds
+        self.ensemble_inputs = ensemble_inputs
         self.final_epochs = final_epochs
         self.pretrained_encoder = pretrained_encoder
         self.inner_folds = inner_folds
@@ -288,6 +296,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         candidates = check_candidates(self.features, self.binding, self.check_settings())
         input_folds = check_input_folds(self.input_folds, candidates,
                                         max(1, self._inner_folds()))
+        check_ensemble_inputs(self.ensemble_inputs, candidates)
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:
@@ -297,6 +306,7 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
         self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
         inputs, self.input_choice_ = (X, y, groups, positions, augment), None
+        self._other_inputs, self.member_columns_ = {}, None
         with reproducible(seed):  # Lightning's banners quiet: verbose prints our lines
             if candidates is None:
                 self._prepare(inputs, self.features)
@@ -309,8 +319,11 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
             self._fit_final(masks, weights, per_box_mean, seed)
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
-        self.input_shape_ = tuple(int(s) for s in self._data.objects.shape[1:])
+        self.input_shape_ = tuple(int(s) for s in (
+            self._data.objects.shape[1:] if self.member_columns_ is None
+            else (self.member_columns_[-1][1],)))
         del self._selection_networks, self._all_classes, self._data, self._log_group
+        del self._other_inputs
         for name in ("_overrides", "_encoder_init"):
             vars(self).pop(name, None)
         self.n_features_in_ = int(np.prod(self.window_shape_))
@@ -333,38 +346,6 @@ class CtxNetClassifier(OCtxSelectionMixin, BoxRecognizerMixin, ClassifierMixin, 
                                  augment, int(self.n_copies))
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_, self._log_group = {}, candidate
-
-    def _final_settings(self, masks, weights, per_box_mean, seed):
-        """Settings of final member seeds: early stopping, or a fixed schedule on all objects."""
-        if self.final_epochs is None:
-            self.final_epochs_ = None
-            return self._settings
-        epochs = self.final_epochs
-        if epochs == "selected":
-            counts = self._selection_epochs
-            if not counts:  # no OCtx selection: one early-stopped training tells the count
-                counts = [epochs_run(self._train(masks, weights, per_box_mean, "epochs",
-                                                  seed + 500))]
-            epochs = max(1, int(np.median(counts)))
-        self.final_epochs_ = int(epochs)
-        return lambda s: replace(self._settings(s), max_epochs=int(epochs), val_fraction=0.0,
-                                 patience=None)
-
-    def _fit_final(self, masks, weights, per_box_mean, seed) -> None:
-        """The final network(s), each with its own seed (and validation split, if any)."""
-        n = int(self.n_members)
-        settings = self._final_settings(masks, weights, per_box_mean, seed)
-        results = [self._train(masks, weights, per_box_mean, "final" if n == 1 else f"final{m}",
-                               seed + 1000 * m, settings=settings(seed + 1000 * m))
-                   for m in range(n)]
-        members = [r.network for r in results]
-        self.member_heads_ = [self.head] * n
-        if self.reuse_selection and self._selection_networks:
-            members += [remask(net, masks) for net in self._selection_networks]
-            self.member_heads_ += ["shared"] * len(self._selection_networks)
-        self.network_ = (members[0] if len(members) == 1 else Ensemble(members)).eval()
-        self.history_, self.best_epoch_ = results[0].history, results[0].best_epoch
-        self.fit_seconds_ = sum(r.seconds for r in results)
 
     # -- prediction ------------------------------------------------------------------------
     def box_logits(self, X) -> torch.Tensor:
