@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -10,10 +12,12 @@ from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory
-from ctxnet.models import CtxNetClassifier, wrapper
+from ctxnet.models import CtxNetClassifier, selection, wrapper
 from ctxnet.models.inputs import InputChoice, choose_inputs
 from ctxnet.models.network import batched_logits, remask
+from ctxnet.models.octx import choose_binding_masked
 from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds, subject_inputs
+from ctxnet.protocol.cells import choice_columns
 from tests.test_ctxnet_training_data import STRUCTURE, composed_ctxnet, tiny
 
 
@@ -74,6 +78,57 @@ def test_ensemble_inputs_adds_the_other_candidates_selection_networks(windows, t
     reloaded = CtxNetClassifier.load(joint.save(tmp_path / "joint.ckpt"))
     assert reloaded.member_columns_ == joint.member_columns_ and not reloaded.ensemble_inputs
     assert np.array_equal(reloaded.box_proba(windows.X), proba)
+
+
+def selection_logits(clf: CtxNetClassifier, X):
+    """``train_logits`` of a fit's selection networks (its shared members), all classes."""
+    members = zip(clf.network_.members, clf.member_heads_, strict=True)
+    networks = [m for m, head in members if head == "shared"]
+    objects = clf.features_.transform(X).astype(np.float32)
+    return lambda train, val, fold: torch.softmax(
+        batched_logits(networks[fold], objects[val], masked=False)[:, 0, :], dim=-1)
+
+
+def test_ensemble_inputs_inner_scores_the_joint_ensemble_on_the_inner_folds(windows):
+    extractors = {"dwt": DWTFeatures(), "td": TimeDomainFeatures()}
+    alone = {name: tiny(features=e).fit(windows.X, windows.y) for name, e in extractors.items()}
+    without = tiny(features=dict(extractors)).fit(windows.X, windows.y)
+    inner = tiny(features=dict(extractors), ensemble_inputs="inner").fit(windows.X, windows.y)
+    choice = inner.input_choice_
+    assert choice.joint == (choice.name, *(n for n in extractors if n != choice.name))
+    probs = [selection_logits(alone[name], windows.X) for name in choice.joint]
+    expected = choose_binding_masked(
+        inner.structure_, windows.y,
+        lambda *split: torch.log((probs[0](*split) + probs[1](*split)) / 2),
+        inner_folds=2, n_repeats=3, random_state=0)
+    assert choice.joint_score == pytest.approx(expected.score, abs=1e-12)
+    assert choice.joined == (expected.score > without.choice_.score)
+    if not choice.joined:  # the fit without the option, exactly
+        assert same_weights(inner, without) and inner.choice_ == without.choice_
+        assert choice_columns(inner)["inputs"] == choice.name
+    assert choice_columns(inner)["input_scores"].endswith(f"{'+'.join(choice.joint)}="
+                                                          f"{choice.joint_score:.6f}")
+
+
+def test_a_joint_ensemble_that_scores_higher_joins_with_its_binding(windows, monkeypatch):
+    search = selection.choose_binding_masked
+
+    def favour_the_joint(structure, y, train_logits, **kw):
+        found = search(structure, y, train_logits, **kw)
+        if train_logits.__name__ == "joint_logits":  # another feasible binding, perfect
+            other = next(b for b in structure.sample_bindings(10, seed=1) if b != found.binding)
+            chosen.append(other)
+            return replace(found, binding=other, score=1.0)
+        return found
+
+    chosen = []
+
+    monkeypatch.setattr(selection, "choose_binding_masked", favour_the_joint)
+    clf = tiny(features={"dwt": DWTFeatures(), "td": TimeDomainFeatures()},
+               ensemble_inputs="inner").fit(windows.X, windows.y)
+    assert clf.input_choice_.joined and clf.choice_.score == 1.0
+    assert clf.binding_ == clf.choice_.binding == chosen[0] and clf.member_columns_ is not None
+    assert choice_columns(clf)["inputs"] == "+".join(clf.input_choice_.joint)
 
 
 def test_a_later_candidate_is_told_the_score_to_beat_and_may_stop():
@@ -144,9 +199,11 @@ def test_input_folds_1_works_with_one_validation_split(windows):
     ({"features": {"mix": {"features": TimeDomainFeatures(), "mixup": -1}}},
      r"features.mix: model.mixup=-1: must be >= 0"),
     ({"features": TimeDomainFeatures(), "ensemble_inputs": True}, "set ensemble_inputs=false"),
-    ({"features": {"td": TimeDomainFeatures()}, "ensemble_inputs": "yes"}, "true or false"),
+    ({"features": {"td": TimeDomainFeatures()}, "ensemble_inputs": "yes"}, "true, false or 'inner'"),
     ({"features": {"a__b": TimeDomainFeatures()}, "ensemble_inputs": True}, "features.a__b: "),
     ({"features": {"n_jobs": TimeDomainFeatures()}, "ensemble_inputs": True}, "features.n_jobs"),
+    ({"features": {"td": TimeDomainFeatures()}, "ensemble_inputs": "inner", "input_folds": 1},
+     "set input_folds=null"),
 ])
 def test_bad_candidates_are_refused_before_training(windows, params, message):
     with pytest.raises(ValueError, match=message):

@@ -44,6 +44,9 @@ CANDIDATE_SETTINGS = tuple(f.name for f in fields(TrainSettings)
                            if f.name not in ("seed", "log_dir"))
 #: ``pretrained_encoder`` of a candidate the jobs' LOSO pretraining fills in.
 LOSO = "loso"
+#: ``ensemble_inputs`` that lets OCtx's inner validation decide whether the other
+#: candidates' selection networks join the winner's ensemble.
+INNER = "inner"
 
 
 @dataclass(frozen=True)
@@ -68,11 +71,21 @@ class InputChoice:
         stopped candidate the score it had to beat (it could not exceed it).
     stopped : tuple of str
         Candidates stopped before all their selection folds, as they could not win.
+    joint : tuple of str
+        ``ensemble_inputs``: the candidates whose selection networks form the joint
+        ensemble, the winner first (``()``: none).
+    joint_score : float or None
+        ``ensemble_inputs="inner"``: the joint ensemble's mean inner SqCov (best binding).
+    joined : bool
+        Whether the others' networks joined the winner's final ensemble.
     """
 
     name: str
     scores: dict[str, float]
     stopped: tuple[str, ...] = ()
+    joint: tuple[str, ...] = ()
+    joint_score: float | None = None
+    joined: bool = False
 
 
 def feature_candidates(features) -> dict[str, Candidate] | None:
@@ -144,16 +157,24 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
     return int(input_folds)
 
 
-def check_ensemble_inputs(ensemble_inputs, candidates) -> None:
-    """``ensemble_inputs`` checked: a bool, True only with candidates whose names can name
-    the parts of the joint extractor (a :class:`sklearn.pipeline.FeatureUnion`)."""
-    if not isinstance(ensemble_inputs, bool):
-        raise ValueError(f"ensemble_inputs must be true or false, not {ensemble_inputs!r}")
-    if not ensemble_inputs:
+def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None) -> None:
+    """``ensemble_inputs`` checked: false, true or :data:`INNER`; not false only with
+    candidates whose names can name the parts of the joint extractor (a
+    :class:`sklearn.pipeline.FeatureUnion`), :data:`INNER` only with every selection fold
+    compared (``input_folds=None``)."""
+    if not (isinstance(ensemble_inputs, bool) or ensemble_inputs == INNER):
+        raise ValueError(f"ensemble_inputs must be true, false or {INNER!r}, "
+                         f"not {ensemble_inputs!r}")
+    if ensemble_inputs is False:
         return
     if candidates is None:
-        raise ValueError("ensemble_inputs=true joins the candidate input sets' networks, but "
-                         "features is not a mapping of them: set ensemble_inputs=false")
+        raise ValueError(f"ensemble_inputs={ensemble_inputs} joins the candidate input sets' "
+                         "networks, but features is not a mapping of them: set "
+                         "ensemble_inputs=false")
+    if ensemble_inputs == INNER and input_folds is not None:
+        raise ValueError(f"ensemble_inputs={INNER!r} scores the joint ensemble on every "
+                         f"selection fold, which input_folds={input_folds} leaves untrained "
+                         "for the losing candidates: set input_folds=null")
     reserved = set(FeatureUnion([]).get_params(deep=False))
     for name in candidates:
         if "__" in name or name in reserved:

@@ -68,8 +68,8 @@ class FinalMembersMixin:
         columns = [(0, width)] * len(members)
         parts = [(self.input_choice_.name, self.features_)]
         joined = [InputColumns(m, 0, width) for m in members]
-        for name, (features, networks, shape) in self._other_inputs.items():
-            start, stop = width, width + shape[1]
+        for name, (features, networks, objects) in self._other_inputs.items():
+            start, stop = width, width + objects.shape[1]
             joined += [InputColumns(remask(net, masks), start, stop) for net in networks]
             columns += [(start, stop)] * len(networks)
             heads = [*heads, *["shared"] * len(networks)]

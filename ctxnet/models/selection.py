@@ -10,9 +10,11 @@ training set), ``_train`` (one training), ``_say`` (a verbose line) and ``_resol
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import torch
 
-from ctxnet.models.inputs import choose_inputs
+from ctxnet.models.inputs import INNER, choose_inputs
 from ctxnet.models.network import batched_logits
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.training import epochs_run
@@ -31,7 +33,7 @@ class OCtxSelectionMixin:
                           candidate.pretrained_encoder)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat)
-            runs[name] = (self.features_, self._selection_networks, self._data.objects.shape)
+            runs[name] = (self.features_, self._selection_networks, self._data.objects)
             if choice is None:
                 self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
                           f"training(s), it cannot beat {to_beat:.4f}")
@@ -44,7 +46,44 @@ class OCtxSelectionMixin:
         self._other_inputs = {name: run for name, run in runs.items() if name != choice.name}
         binding = self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
         self._log_group = None  # the final networks log at the top, as without candidates
+        if self.ensemble_inputs == INNER:
+            return self._choose_joint(structure, y, groups, binding)
+        if self.ensemble_inputs and self._other_inputs:
+            self.input_choice_ = replace(choice, joint=(choice.name, *self._other_inputs),
+                                         joined=True)
         return binding
+
+    def _choose_joint(self, structure, y, groups, binding):
+        """``ensemble_inputs="inner"``: the winner's selection networks and those of every
+        other candidate that trained all folds, averaged in probability, scored on the same
+        inner folds (their best binding, no training); they join only if strictly better."""
+        n_folds = max(1, self._inner_folds())
+        others = {name: run for name, run in self._other_inputs.items()
+                  if len(run[1]) == n_folds}  # a candidate stopped early lost clearly
+        self._other_inputs = {}
+        if not others:
+            return binding
+        members = [(self._data.objects, self._selection_networks),
+                   *((objects, networks) for _, networks, objects in others.values())]
+
+        def joint_logits(train, val, fold):
+            probs = torch.stack([torch.softmax(batched_logits(
+                networks[fold], objects[val], masked=False)[:, 0, :], dim=-1)
+                for objects, networks in members])
+            return torch.log(probs.mean(dim=0))
+
+        joint = choose_binding_masked(structure, y, joint_logits, **self._search(groups))
+        joined = joint.score > self.choice_.score
+        self.input_choice_ = replace(self.input_choice_, joint=(self.input_choice_.name,
+                                                                *others),
+                                     joint_score=float(joint.score), joined=joined)
+        self._say(f" joint {'+'.join(self.input_choice_.joint)}: inner SqCov "
+                  f"{joint.score:.4f} against {self.choice_.score:.4f}"
+                  + (", joins" if joined else ""))
+        if not joined:
+            return binding
+        self.choice_, self._other_inputs = joint, others
+        return joint.binding
 
     def _inner_folds(self) -> int:
         """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
@@ -53,11 +92,14 @@ class OCtxSelectionMixin:
     def _choose_binding(self, structure, X, y, groups=None, n_folds=None, stop_below=None):
         return choose_binding_masked(
             structure, y, self._selection_logits(int(self.random_state)),
-            inner_folds=self._inner_folds(),
-            val_fraction=float(self.val_fraction),
-            n_repeats=int(self.n_repeats), random_state=int(self.random_state),
-            max_exhaustive=int(self.max_exhaustive), search_params=self.search_params,
-            groups=groups, n_folds=n_folds, stop_below=stop_below)
+            n_folds=n_folds, stop_below=stop_below, **self._search(groups))
+
+    def _search(self, groups) -> dict:
+        """The inner folds and binding search settings of OCtx's selection."""
+        return {"inner_folds": self._inner_folds(), "val_fraction": float(self.val_fraction),
+                "n_repeats": int(self.n_repeats), "random_state": int(self.random_state),
+                "max_exhaustive": int(self.max_exhaustive),
+                "search_params": self.search_params, "groups": groups}
 
     def _selection_logits(self, seed):
         """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold,

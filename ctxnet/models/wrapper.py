@@ -105,9 +105,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
         selection is the one it has alone (1 of 3: 4 selection trainings, not 6).
-    ensemble_inputs : bool
+    ensemble_inputs : bool or "inner"
         With candidate ``features``: the other candidates' selection networks join the final
-        ensemble (re-masked, each reading its own features; no extra training).
+        ensemble (re-masked, each reading its own features; no extra training); ``"inner"``:
+        only if the joint ensemble's inner SqCov beats the winner's (then its binding).
     dense_step : int or None
         Training on dense windows (:func:`ctxnet.data.dense_windows`): a window starting
         every ``dense_step`` samples inside runs of touching training windows of one
@@ -296,7 +297,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         candidates = check_candidates(self.features, self.binding, self.check_settings())
         input_folds = check_input_folds(self.input_folds, candidates,
                                         max(1, self._inner_folds()))
-        check_ensemble_inputs(self.ensemble_inputs, candidates)
+        check_ensemble_inputs(self.ensemble_inputs, candidates, input_folds)
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:

@@ -67,14 +67,23 @@ def choice_columns(recognizer) -> dict:
     ``inner_sqcov`` (the mean inner-validation SqCov of OCtx's binding, the estimate the
     choice rests on, beside the outer fold's; None without a search) and ``input_scores``
     (every candidate's, ``"dwt_td=0.991234;td=0.993210"``, a stopped candidate's the score
-    it could not beat; "" without candidates)."""
+    it could not beat; "" without candidates; with ``ensemble_inputs`` the joint ensemble's
+    too, ``"td+dwt_td=..."``, and ``inputs`` names all its candidates when they joined)."""
     choice = getattr(recognizer, "choice_", None)
     inputs = getattr(recognizer, "input_choice_", None)
     return {"n_evaluations": choice.n_evaluations if choice is not None else 0,
-            "inputs": inputs.name if inputs is not None else "",
+            "inputs": "" if inputs is None else "+".join(
+                inputs.joint if inputs.joined else (inputs.name,)),
             "inner_sqcov": float(choice.score) if choice is not None else None,
             "input_scores": "" if inputs is None else ";".join(
-                f"{name}={score:.6f}" for name, score in inputs.scores.items())}
+                f"{name}={score:.6f}" for name, score in joint_scores(inputs))}
+
+
+def joint_scores(inputs):
+    """Every candidate's score, then the joint ensemble's (``"td+dwt_td"``) if scored."""
+    yield from inputs.scores.items()
+    if inputs.joint_score is not None:
+        yield "+".join(inputs.joint), inputs.joint_score
 
 
 def fit_params(recognizer, X, index, groups=None) -> dict:

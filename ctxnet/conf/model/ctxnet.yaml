@@ -41,7 +41,8 @@ n_copies: 0              # augmented copies per training window
 input_folds: null        # with candidate features ({name: extractor}, conf/model/ctxnet_inputs.yaml):
                          # compare them on the first k OCtx selection folds only; null: all
 ensemble_inputs: false   # with candidate features: the other candidates' selection networks
-                         # join the final ensemble, each reading its own features (no extra cost)
+                         # join the final ensemble, each reading its own features (no extra cost);
+                         # inner: only if the joint ensemble's inner SqCov is higher
 final_epochs: null       # null: the final network stops early on val_fraction; selected: all
                          # training windows, fixed cosine schedule, the median best epoch of the
                          # selection trainings; or an int: that many epochs on all windows
