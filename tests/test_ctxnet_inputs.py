@@ -10,7 +10,7 @@ import torch
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
-from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.features import DWTFeatures, TDPSDFeatures, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory
 from ctxnet.models import CtxNetClassifier, selection, wrapper
 from ctxnet.models.inputs import InputChoice, choose_inputs
@@ -244,6 +244,15 @@ def test_the_mixup_option_adds_a_third_candidate_that_trains_with_mixup():
     assert list(clf.features) == ["dwt_td", "td", "td_mixup"] and clf.mixup == 0.0
     assert type(clf.features["td_mixup"]["features"]) is TimeDomainFeatures
     assert clf.features["td_mixup"]["mixup"] == 0.2
+
+
+def test_the_joint_option_adds_td_tdpsd_and_lets_the_inner_folds_join_the_candidates():
+    node, clf = composed_ctxnet("ctxnet_joint")
+    inputs, _ = composed_ctxnet("ctxnet_inputs")
+    assert {k for k in node if node[k] != inputs[k]} == {"features", "ensemble_inputs"}
+    assert list(clf.features) == ["dwt_td", "td", "td_tdpsd"] and clf.ensemble_inputs == "inner"
+    assert [type(part) for _, part in clf.features["td_tdpsd"].transformer_list] == [
+        TimeDomainFeatures, TDPSDFeatures]
 
 
 def test_the_inputs_model_option_offers_two_candidate_sets():
