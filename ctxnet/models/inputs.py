@@ -178,8 +178,9 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None) -> None
     reserved = set(FeatureUnion([]).get_params(deep=False))
     for name in candidates:
         if "__" in name or name in reserved:
-            raise ValueError(f"features.{name}: with ensemble_inputs=true a candidate name "
-                             f"names a FeatureUnion part: no '__', none of {sorted(reserved)}")
+            raise ValueError(f"features.{name}: with ensemble_inputs={ensemble_inputs} a "
+                             "candidate name names a FeatureUnion part: no '__', none of "
+                             f"{sorted(reserved)}")
 
 
 def is_loso(candidate: Candidate) -> bool:

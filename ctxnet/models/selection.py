@@ -33,7 +33,8 @@ class OCtxSelectionMixin:
                           candidate.pretrained_encoder)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat)
-            runs[name] = (self.features_, self._selection_networks, self._data.objects)
+            if self.ensemble_inputs:  # else the losers' networks and objects are let go
+                runs[name] = (self.features_, self._selection_networks, self._data.objects)
             if choice is None:
                 self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
                           f"training(s), it cannot beat {to_beat:.4f}")
