@@ -103,7 +103,8 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
                              f"validation; use method(s) octx only, not {others}")
         try:
             checked[name] = CtxNetClassifier(**params).check_settings()
-            check_candidates(params.get("features"), "optimised", checked[name], pretraining)
+            check_candidates(params.get("features"), "optimised", checked[name], pretraining,
+                             params.get("encoder", "mlp"))
         except ValueError as err:
             raise ValueError(f"{group}{name}: {err}" if group else str(err)) from None
     return checked

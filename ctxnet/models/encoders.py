@@ -23,6 +23,7 @@ registered by name with :func:`register_encoder`.
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
@@ -105,6 +106,28 @@ def encoder_from_dict(spec: dict):
     if not (isinstance(cls, type) and issubclass(cls, nn.Module)):
         raise ValueError(f"encoder {spec['target']!r} is not an nn.Module class")
     return partial(cls, **spec["params"]), None
+
+
+def merged_encoder_params(params: dict | None, overrides: dict | None) -> dict | None:
+    """``overrides`` (a candidate's ``encoder_params``) over ``params`` (None: none at all)."""
+    if not overrides:
+        return params
+    return {**(params or {}), **overrides}
+
+
+def check_encoder_params(encoder, params: dict | None, where: str) -> None:
+    """Refuse keyword arguments ``encoder``'s class does not take, naming ``where`` they are."""
+    if not params:
+        return
+    taken = list(inspect.signature(_encoder_class(encoder_spec(encoder).build))
+                 .parameters.values())[1:]  # the first is the object shape
+    if any(p.kind is p.VAR_KEYWORD for p in taken):
+        return
+    known = sorted(p.name for p in taken)
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise ValueError(f"{where}: encoder {encoder_name(encoder)!r} takes no argument(s) "
+                         f"{unknown}; it takes {known}")
 
 
 def _encoder_class(encoder):

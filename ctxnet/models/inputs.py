@@ -26,6 +26,14 @@ A candidate may start from its own encoder weights: ``{"features": extractor,
 ``benchmarks/ctxnet.py``: the encoder pretrained on the other subjects,
 :mod:`ctxnet.jobs.pretraining`),
 so that the inner validation chooses, fit by fit, whether the pretraining helps.
+
+A candidate may change the encoder's architecture: ``{"features": extractor,
+"encoder_params": {"hidden": []}}`` trains its networks with those keyword arguments over
+the estimator's ``encoder_params`` (here no hidden layer: every box head is a linear model
+of the standardised features, the linear SVM's kind of model beside the MLPs). And
+``"prune": False`` trains all its selection folds even where it cannot win, so that
+``ensemble_inputs="inner"`` weighs its networks in the joint ensemble (a pruned candidate
+never joins it).
 """
 
 from __future__ import annotations
@@ -36,6 +44,7 @@ from dataclasses import dataclass, field, fields, replace
 import lightning as L
 from sklearn.pipeline import FeatureUnion
 
+from ctxnet.models.encoders import check_encoder_params
 from ctxnet.models.training import TrainSettings, rng_states, set_rng_states
 
 #: Training settings a candidate may change (TrainSettings fields; the seed and the log
@@ -49,14 +58,21 @@ LOSO = "loso"
 INNER = "inner"
 
 
+#: Keys of a candidate mapping beside its training settings.
+CANDIDATE_KEYS = ("features", "pretrained_encoder", "encoder_params", "prune")
+
+
 @dataclass(frozen=True)
 class Candidate:
-    """One candidate input set: its feature extractor, the training settings it changes and
-    the encoder weights it starts from (None: the estimator's ``pretrained_encoder``)."""
+    """One candidate input set: its feature extractor, the training settings it changes,
+    the encoder weights it starts from (None: the estimator's ``pretrained_encoder``), the
+    encoder arguments it changes and whether it may stop once it cannot win."""
 
     extractor: object
     settings: dict = field(default_factory=dict)
     pretrained_encoder: object = None
+    encoder_params: dict = field(default_factory=dict)
+    prune: bool = True
 
 
 @dataclass
@@ -109,21 +125,30 @@ def feature_candidates(features) -> dict[str, Candidate] | None:
 def _candidate(name, value) -> Candidate:
     if not isinstance(value, Mapping):
         return Candidate(value)
-    settings = {k: v for k, v in value.items() if k not in ("features", "pretrained_encoder")}
+    settings = {k: v for k, v in value.items() if k not in CANDIDATE_KEYS}
     unknown = sorted(set(settings) - set(CANDIDATE_SETTINGS))
     if "features" not in value or unknown:
-        known = [*CANDIDATE_SETTINGS, "pretrained_encoder"]
+        known = [*CANDIDATE_SETTINGS, *CANDIDATE_KEYS[1:]]
         raise ValueError(f"features.{name}: a candidate is an extractor or "
                          f"{{features: extractor, <setting>: value}}; "
                          + (f"unknown setting(s) {unknown}, known: {known}"
                             if unknown else "its features key is missing"))
-    return Candidate(value["features"], settings, value.get("pretrained_encoder"))
+    encoder_params = value.get("encoder_params") or {}
+    if not isinstance(encoder_params, Mapping):
+        raise ValueError(f"features.{name}.encoder_params must be a mapping of encoder "
+                         f"arguments (e.g. {{hidden: []}}), not {encoder_params!r}")
+    prune = value.get("prune", True)
+    if not isinstance(prune, bool):
+        raise ValueError(f"features.{name}.prune must be true or false, not {prune!r}")
+    return Candidate(value["features"], settings, value.get("pretrained_encoder"),
+                     dict(encoder_params), prune)
 
 
 def check_candidates(features, binding, settings: TrainSettings,
-                     pretraining: bool = False) -> dict | None:
+                     pretraining: bool = False, encoder=None) -> dict | None:
     """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them;
-    each candidate's settings checked over the fit's ``settings`` (the error names it).
+    each candidate's settings checked over the fit's ``settings`` (the error names it), its
+    ``encoder_params`` against ``encoder`` (if given).
     ``pretraining``: a job that fills in ``pretrained_encoder="loso"`` checks them."""
     candidates = feature_candidates(features)
     if candidates is not None and binding != "optimised":
@@ -135,6 +160,13 @@ def check_candidates(features, binding, settings: TrainSettings,
             replace(settings, **candidate.settings)
         except (TypeError, ValueError) as err:
             raise ValueError(f"features.{name}: {err}") from None
+        if encoder is not None:
+            check_encoder_params(encoder, candidate.encoder_params,
+                                 f"features.{name}.encoder_params")
+        if is_loso(candidate) and candidate.encoder_params:
+            raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} pretrains the "
+                             "estimator's encoder, which its encoder_params "
+                             f"{candidate.encoder_params} change: drop one of the two")
         if not pretraining and is_loso(candidate):
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} is filled in by LOSO "
                              "pretraining (evaluate.py or benchmarks/ctxnet.py with "

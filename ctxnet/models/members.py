@@ -5,7 +5,9 @@ stopped, or a fixed schedule on all training objects, ``final_epochs``), then, a
 training, OCtx's selection networks re-masked for the winning binding (``reuse_selection``)
 and the other candidate input sets' selection networks, each reading its own features
 (``ensemble_inputs``). It uses the wrapper's ``_train``, ``_settings`` and the fit's state
-(``_selection_networks``, ``_selection_epochs``, ``_other_inputs``, ``_data``).
+(``_selection_networks``, ``_selection_epochs``, ``_other_inputs``, ``_data``,
+``_encoder_overrides``). Members built with a candidate's own ``encoder_params`` are
+listed in ``member_encoder_params_`` (None: all the estimator's encoder), for the file.
 """
 
 from __future__ import annotations
@@ -50,9 +52,12 @@ class FinalMembersMixin:
         if self.reuse_selection and self._selection_networks:
             members += [remask(net, masks) for net in self._selection_networks]
             self.member_heads_ += ["shared"] * len(self._selection_networks)
+        self.member_encoder_params_ = [dict(self._encoder_overrides)] * len(members)
         if self.ensemble_inputs and self._other_inputs:
             members, self.member_heads_, self.member_columns_ = self._join_other_inputs(
                 members, self.member_heads_, masks)
+        if not any(self.member_encoder_params_):  # every member the estimator's encoder
+            self.member_encoder_params_ = None
         self.network_ = (members[0] if len(members) == 1 else Ensemble(members)).eval()
         self.history_, self.best_epoch_ = results[0].history, results[0].best_epoch
         self.fit_seconds_ = sum(r.seconds for r in results)
@@ -68,12 +73,13 @@ class FinalMembersMixin:
         columns = [(0, width)] * len(members)
         parts = [(self.input_choice_.name, self.features_)]
         joined = [InputColumns(m, 0, width) for m in members]
-        for name, (features, networks, objects) in self._other_inputs.items():
-            start, stop = width, width + objects.shape[1]
-            joined += [InputColumns(remask(net, masks), start, stop) for net in networks]
-            columns += [(start, stop)] * len(networks)
-            heads = [*heads, *["shared"] * len(networks)]
-            parts.append((name, features))
+        for name, run in self._other_inputs.items():
+            start, stop = width, width + run.objects.shape[1]
+            joined += [InputColumns(remask(net, masks), start, stop) for net in run.networks]
+            columns += [(start, stop)] * len(run.networks)
+            heads = [*heads, *["shared"] * len(run.networks)]
+            self.member_encoder_params_ += [dict(run.encoder_params)] * len(run.networks)
+            parts.append((name, run.features))
             width = stop
         self.features_ = FeatureUnion(parts)  # fitted parts: they learn only the window shape
         return joined, heads, columns

@@ -18,7 +18,7 @@ import torch
 from torch import nn
 
 from ctxnet.models.datamodule import Standardizer
-from ctxnet.models.encoders import build_encoder
+from ctxnet.models.encoders import build_encoder, merged_encoder_params
 from ctxnet.models.heads import SharedHead, build_head
 
 LOSS_WEIGHTINGS = ("box", "window", "steps")
@@ -144,21 +144,26 @@ class InputColumns(nn.Module):
 
 
 def build_network(encoder: str, encoder_params: dict | None, input_shape: Sequence[int],
-                  head, masks: torch.Tensor, columns=None) -> nn.Module:
+                  head, masks: torch.Tensor, columns=None, member_params=None) -> nn.Module:
     """Encoder from the registry plus a ``per_box`` or ``shared`` head over ``masks``.
 
     ``head`` may be a list of head kinds: an :class:`Ensemble` of one network per entry;
     ``columns``, one ``(start, stop)`` per entry, gives each its block of feature columns
-    (:class:`InputColumns`; None: all of ``input_shape``).
+    (:class:`InputColumns`; None: all of ``input_shape``); ``member_params``, one dict per
+    entry, the encoder arguments each changes over ``encoder_params`` (None: none).
     """
     if not isinstance(head, str):
-        if columns is None:
-            members = [build_network(encoder, encoder_params, input_shape, h, masks)
-                       for h in head]
-        else:
-            members = [InputColumns(build_network(encoder, encoder_params, (stop - start,),
-                                                  h, masks), start, stop)
-                       for h, (start, stop) in zip(head, columns, strict=True)]
+        overrides = member_params or [None] * len(head)
+        blocks = columns or [None] * len(head)
+        members = []
+        for h, block, extra in zip(head, blocks, overrides, strict=True):
+            params = merged_encoder_params(encoder_params, extra)
+            if block is None:
+                members.append(build_network(encoder, params, input_shape, h, masks))
+            else:
+                start, stop = block
+                members.append(InputColumns(build_network(
+                    encoder, params, (stop - start,), h, masks), start, stop))
         return members[0] if len(members) == 1 else Ensemble(members)
     enc = build_encoder(encoder, input_shape, encoder_params)
     return CtxNetwork(enc, build_head(head, enc.out_dim, masks), InputScaler(input_shape))

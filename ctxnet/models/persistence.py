@@ -107,6 +107,7 @@ def save_classifier(clf, path) -> Path:
                     "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
                     "member_heads": list(clf.member_heads_), "choice": choice,
                     "member_columns": None if columns is None else [list(c) for c in columns],
+                    "member_encoder_params": getattr(clf, "member_encoder_params_", None),
                     "history": clf.history_, "best_epoch": clf.best_epoch_,
                     "stage_histories": clf.stage_histories_,
                     "final_epochs": clf.final_epochs_}, tmp)
@@ -175,8 +176,10 @@ def rebuild(cls, blob):
     clf.member_heads_ = list(blob["member_heads"])
     columns = blob.get("member_columns")
     clf.member_columns_ = None if columns is None else [tuple(c) for c in columns]
+    clf.member_encoder_params_ = blob.get("member_encoder_params")
     clf.network_ = build_network(clf.encoder, clf.encoder_params, clf.input_shape_,
-                                  clf.member_heads_, masks, clf.member_columns_)
+                                  clf.member_heads_, masks, clf.member_columns_,
+                                  clf.member_encoder_params_)
     clf.network_.load_state_dict(blob["state_dict"])
     clf.network_.eval()
     choice = blob["choice"]

@@ -11,6 +11,7 @@ training set), ``_train`` (one training), ``_say`` (a verbose line) and ``_resol
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import NamedTuple
 
 import torch
 
@@ -18,6 +19,16 @@ from ctxnet.models.inputs import INNER, choose_inputs
 from ctxnet.models.network import batched_logits
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.models.training import epochs_run
+
+
+class InputRun(NamedTuple):
+    """A candidate input set's selection: its fitted extractor, selection networks (one per
+    trained fold), training objects and the ``encoder_params`` its networks were built with."""
+
+    features: object
+    networks: list
+    objects: torch.Tensor
+    encoder_params: dict
 
 
 class OCtxSelectionMixin:
@@ -29,12 +40,12 @@ class OCtxSelectionMixin:
         runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
 
         def select(name, candidate, to_beat):
-            self._prepare(inputs, candidate.extractor, name, candidate.settings,
-                          candidate.pretrained_encoder)
+            self._prepare(inputs, candidate.extractor, (name, candidate))
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
-                                          stop_below=to_beat)
+                                          stop_below=to_beat if candidate.prune else None)
             if self.ensemble_inputs:  # else the losers' networks and objects are let go
-                runs[name] = (self.features_, self._selection_networks, self._data.objects)
+                runs[name] = InputRun(self.features_, self._selection_networks,
+                                      self._data.objects, candidate.encoder_params)
             if choice is None:
                 self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
                           f"training(s), it cannot beat {to_beat:.4f}")
@@ -60,12 +71,12 @@ class OCtxSelectionMixin:
         inner folds (their best binding, no training); they join only if strictly better."""
         n_folds = max(1, self._inner_folds())
         others = {name: run for name, run in self._other_inputs.items()
-                  if len(run[1]) == n_folds}  # a candidate stopped early lost clearly
+                  if len(run.networks) == n_folds}  # a candidate stopped early lost clearly
         self._other_inputs = {}
         if not others:
             return binding
         members = [(self._data.objects, self._selection_networks),
-                   *((objects, networks) for _, networks, objects in others.values())]
+                   *((run.objects, run.networks) for run in others.values())]
 
         def joint_logits(train, val, fold):
             probs = torch.stack([torch.softmax(batched_logits(

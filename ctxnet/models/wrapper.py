@@ -20,7 +20,7 @@ import torch
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
-from ctxnet.models.encoders import encoder_name, encoder_spec
+from ctxnet.models.encoders import encoder_name, encoder_spec, merged_encoder_params
 from ctxnet.models.expansion import (
     TrainingSet,
     check_expansion,
@@ -29,7 +29,12 @@ from ctxnet.models.expansion import (
     network_objects,
 )
 from ctxnet.models.heads import box_masks
-from ctxnet.models.inputs import check_candidates, check_ensemble_inputs, check_input_folds
+from ctxnet.models.inputs import (
+    Candidate,
+    check_candidates,
+    check_ensemble_inputs,
+    check_input_folds,
+)
 from ctxnet.models.members import FinalMembersMixin
 from ctxnet.models.network import batched_logits, box_weights, build_network
 from ctxnet.models.persistence import (
@@ -100,7 +105,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         ``(n, T, C)``, which is what dense windows and signal augmentation need. A mapping
         ``{name: extractor}`` gives candidates that OCtx's inner validation chooses among
         (``binding="optimised"`` only; :mod:`ctxnet.models.inputs`); a candidate
-        ``{"features": extractor, "mixup": 0.2}`` also changes training settings.
+        ``{"features": extractor, "mixup": 0.2}`` also changes training settings,
+        ``{"features": extractor, "encoder_params": {"hidden": []}, "prune": False}`` the
+        encoder (here a linear model) and trains all its selection folds.
     input_folds : int or None
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
@@ -160,6 +167,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         Head kind of every member (``per_box``/``shared``; selection members ``shared``).
     member_columns_ : list of (int, int) or None
         With ``ensemble_inputs``: every member's block of feature columns (None: all).
+    member_encoder_params_ : list of dict or None
+        With a candidate's own ``encoder_params``: the encoder arguments each member
+        changes over ``encoder_params`` (None: every member the estimator's encoder).
     history_ : list of dict, the final training's epochs (first member's)
     stage_histories_ : dict of str to list of dict
         Every training of the fit by stage (``select0``..., ``epochs``, ``final``...).
@@ -263,7 +273,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         if self._log_group is not None and settings.log_dir is not None:  # one per candidate
             settings = replace(settings, log_dir=str(Path(settings.log_dir) / self._log_group))
         objects = data.objects[index]
-        network = build_network(self.encoder, self.encoder_params, objects.shape[1:],
+        network = build_network(self.encoder, merged_encoder_params(
+            self.encoder_params, self._encoder_overrides), objects.shape[1:],
                                 head or self.head, masks)
         if self._encoder_init is not None:
             load_encoder_weights(network.encoder, self._encoder_init, self.encoder_name)
@@ -294,7 +305,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         y = check_labels(X, y)
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
-        candidates = check_candidates(self.features, self.binding, self.check_settings())
+        candidates = check_candidates(self.features, self.binding, self.check_settings(),
+                                      encoder=self.encoder)
         input_folds = check_input_folds(self.input_folds, candidates,
                                         max(1, self._inner_folds()))
         check_ensemble_inputs(self.ensemble_inputs, candidates, input_folds)
@@ -325,28 +337,32 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
             else (self.member_columns_[-1][1],)))
         del self._selection_networks, self._all_classes, self._data, self._log_group
         del self._other_inputs
-        for name in ("_overrides", "_encoder_init"):
+        for name in ("_overrides", "_encoder_init", "_encoder_overrides"):
             vars(self).pop(name, None)
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
 
-    def _prepare(self, inputs, extractor, candidate=None, settings=None, encoder=None) -> None:
+    def _prepare(self, inputs, extractor, candidate=None) -> None:
         """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given).
 
-        ``candidate`` names a candidate input set: its trainings log under
-        ``<log_dir>/<candidate>/`` (the candidates' selection stages share their names) and
-        use its training ``settings`` (``{name: value}``) over the estimator's, and its
-        ``encoder`` weights (None: ``pretrained_encoder``).
+        ``candidate`` (name, :class:`ctxnet.models.inputs.Candidate`) is a candidate input
+        set: its trainings log under ``<log_dir>/<name>/`` (the candidates' selection stages
+        share their names) and use its training settings over the estimator's, its encoder
+        weights (None: ``pretrained_encoder``) and its ``encoder_params`` over the
+        estimator's.
         """
-        self._overrides = dict(settings or {})
-        self._encoder_init = self.pretrained_encoder if encoder is None else encoder
+        name, chosen = candidate or (None, Candidate(extractor))
+        self._overrides = dict(chosen.settings)
+        self._encoder_init = (self.pretrained_encoder if chosen.pretrained_encoder is None
+                              else chosen.pretrained_encoder)
+        self._encoder_overrides = dict(chosen.encoder_params)
         X, y, groups, positions, augment = inputs
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
         self._selection_networks, self._selection_epochs = [], []
-        self.stage_histories_, self._log_group = {}, candidate
+        self.stage_histories_, self._log_group = {}, name
 
     # -- prediction ------------------------------------------------------------------------
     def box_logits(self, X) -> torch.Tensor:
