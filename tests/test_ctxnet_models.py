@@ -392,6 +392,29 @@ def test_the_kept_epoch_is_the_best_by_the_monitor(data, monitor):
     assert clf.best_epoch_ == clf.history_[best[-1] if monitor == "val_acc" else best[0]]["epoch"]
 
 
+def test_the_auto_monitor_watches_accuracy_only_on_a_repetition_wise_split(data, capsys):
+    part = one_subject(data)
+    X, y = part["features"], part["y"]
+    groups = np.arange(len(y)) % 2  # two "repetitions": the split holds out whole groups
+
+    def fit(monitor, groups=None):
+        clf = CtxNetClassifier(encoder="mlp", encoder_params=SMALL["mlp"], max_epochs=20,
+                               batch_size=16, patience=None, binding="plain", lr=0.02,
+                               monitor=monitor, verbose=True)
+        return clf.fit(X, y, groups=groups)
+
+    def weights(clf):
+        return clf.network_.state_dict()
+
+    for groups_, watched in ((None, "val_loss"), (groups, "val_acc")):
+        auto, fixed = fit("auto", groups_), fit(watched, groups_)
+        assert all(torch.equal(w, weights(fixed)[k]) for k, w in weights(auto).items())
+        assert auto.best_epoch_ == fixed.best_epoch_ and auto.monitor == "auto"
+        assert f"(best {watched} " in capsys.readouterr().out.splitlines()[0]
+    other = fit("val_loss", groups)  # so the test can tell the two monitors apart
+    assert not all(torch.equal(w, weights(other)[k]) for k, w in weights(auto).items())
+
+
 def test_unknown_monitor_is_refused(data):
     part = one_subject(data)
     with pytest.raises(ValueError, match="monitor must be one of"):

@@ -290,6 +290,12 @@ def test_the_dense_model_option_builds_ctxnet_on_raw_windows():
     assert [name for name, _ in clf.features.transformer_list] == ["dwt", "td"]
 
 
+def test_the_auto_option_is_ctxnet_inputs_watching_accuracy_on_repetition_splits():
+    inputs, _ = composed_ctxnet("ctxnet_inputs")
+    node, clf = composed_ctxnet("ctxnet_auto")
+    assert {k for k in inputs if inputs[k] != node[k]} == {"monitor"} and clf.monitor == "auto"
+
+
 def test_the_ensemble_model_option_is_ctxnet_dense_with_fixed_schedule_members():
     dense, _ = composed_ctxnet("ctxnet_dense")
     node, clf = composed_ctxnet("ctxnet_ensemble")

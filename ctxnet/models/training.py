@@ -24,7 +24,7 @@ import time
 import warnings
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import lightning as L
@@ -103,6 +103,23 @@ class History(L.Callback):
 
 #: Metrics early stopping may watch, and whether lower is better.
 MONITORS = {"val_loss": "min", "val_acc": "max"}
+#: ``monitor`` that watches ``val_acc`` where the validation split is repetition-wise and
+#: ``val_loss`` where it is a split of windows (:func:`resolved_monitor`).
+AUTO_MONITOR = "auto"
+
+
+def resolved_monitor(monitor: str, groups) -> str:
+    """The metric one training watches: ``monitor``, or for :data:`AUTO_MONITOR` ``val_acc``
+    with ``groups`` (the split holds out whole repetitions) and ``val_loss`` without.
+
+    Why: on a held-out repetition the loss of a network that grows confident is lowest
+    after a few epochs (2-14 on contraction_intensity) while its accuracy still rises, so
+    ``val_loss`` stops the trainings, and the epoch count ``final_epochs="selected"`` takes
+    from them, far too early; on a split of neighbouring windows both agree.
+    """
+    if monitor != AUTO_MONITOR:
+        return monitor
+    return "val_loss" if groups is None else "val_acc"
 
 
 class BestWeights(L.Callback):
@@ -193,7 +210,8 @@ class TrainSettings:
         Stratified share of the training part held out for early stopping.
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
-    monitor : {"val_loss", "val_acc"}
+    monitor : {"val_loss", "val_acc", "auto"}
+        Early stopping and the kept epoch; ``"auto"``: :func:`resolved_monitor`.
     noise, gain, mixup : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
     encoder_lr_scale : float
@@ -257,8 +275,8 @@ class TrainSettings:
     @classmethod
     def of(cls, estimator, seed: int) -> TrainSettings:
         """The settings held by ``estimator``'s parameters of the same names, with ``seed``."""
-        if estimator.monitor not in MONITORS:
-            raise ValueError(f"monitor must be one of {sorted(MONITORS)}, not "
+        if estimator.monitor not in (*MONITORS, AUTO_MONITOR):
+            raise ValueError(f"monitor must be one of {[*MONITORS, AUTO_MONITOR]}, not "
                              f"{estimator.monitor!r}")
         e = estimator
         return cls(max_epochs=int(e.max_epochs), batch_size=int(e.batch_size), lr=float(e.lr),
@@ -278,6 +296,7 @@ class TrainResult:
     history: list[dict]
     best_epoch: int | None
     seconds: float
+    monitor: str = "val_loss"  # the metric the kept epoch is the best of
 
 
 def epochs_run(result: TrainResult) -> int:
@@ -328,6 +347,7 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     fitted on the training objects is copied into the network.
     """
     start = time.perf_counter()
+    settings = replace(settings, monitor=resolved_monitor(settings.monitor, groups))
     cuda_determinism(settings.trainer_params)
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
                             log_scale=settings.log_scale, groups=groups, expand=expand)
@@ -346,11 +366,11 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                           encoder_lr_scale=settings.encoder_lr_scale)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
-    return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start)
+    return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start,
+                       settings.monitor)
 
 
-def stage_line(stage: str, result: TrainResult, n_select: int, n_members: int,
-               monitor: str = "val_loss") -> str:
+def stage_line(stage: str, result: TrainResult, n_select: int, n_members: int) -> str:
     """One line on a finished training: `` selection 2/3: 41 epoch(s) (best val_loss ...)``.
 
     ``stage`` as the wrapper names it: ``select<i>`` (OCtx's selection trainings, of
@@ -365,7 +385,7 @@ def stage_line(stage: str, result: TrainResult, n_select: int, n_members: int,
         label = {"epochs": "epoch count"}.get(stage, stage)
     best = ""
     if (result.best_epoch is not None and result.best_epoch < len(result.history)
-            and monitor in result.history[result.best_epoch]):
-        value = result.history[result.best_epoch][monitor]
-        best = f" (best {monitor} {value:.3f} at epoch {result.best_epoch + 1})"
+            and result.monitor in result.history[result.best_epoch]):
+        value = result.history[result.best_epoch][result.monitor]
+        best = f" (best {result.monitor} {value:.3f} at epoch {result.best_epoch + 1})"
     return f" {label}: {len(result.history)} epoch(s){best}, {result.seconds:.1f} s"

@@ -84,8 +84,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         Stratified share of the training data held out for early stopping.
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
-    monitor : {"val_loss", "val_acc"}
-        What early stopping and the kept (best) epoch go by, on the validation split.
+    monitor : {"val_loss", "val_acc", "auto"}
+        What early stopping and the kept (best) epoch go by, on the validation split;
+        ``"auto"``: ``val_acc`` where the split holds out whole repetitions (``groups``
+        given), ``val_loss`` otherwise (:func:`ctxnet.models.training.resolved_monitor`).
     loss_weighting : "box", "window", "steps" or sequence of floats
         Weights of the boxes in the joint loss (:func:`ctxnet.models.network.box_weights`).
     log_scale : bool
@@ -282,8 +284,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
             network, objects, data.y[index], weights, per_box_mean, settings, stage,
             None if data.groups is None else data.groups[index], data.expander(index, seed))
         self.stage_histories_[stage] = result.history
-        self._say(stage_line(stage, result, max(1, self._inner_folds()), int(self.n_members),
-                             self.monitor))
+        self._say(stage_line(stage, result, max(1, self._inner_folds()), int(self.n_members)))
         return result
 
     def _say(self, line: str) -> None:

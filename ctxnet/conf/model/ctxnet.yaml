@@ -20,7 +20,8 @@ callbacks: null          # extra Lightning callbacks, each a partial (a fresh on
                          # _partial_: true, swa_lrs: 0.001}]
 val_fraction: 0.2        # inner validation split (stratified) for early stopping
 patience: 25             # epochs without a better monitor value; null: train max_epochs
-monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc (ties: later)
+monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc (ties: later) |
+                         # auto (val_acc where the split holds out repetitions, else val_loss)
 loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.models.network)
 log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs

@@ -1,0 +1,12 @@
+# ctxnet_inputs with monitor: auto (ctxnet.models.training.resolved_monitor). Under
+# repetition-wise validation every training's early-stopping split is a held-out repetition,
+# where the loss is lowest after a few epochs (2-14 on contraction_intensity) while the
+# accuracy still rises: val_loss stops the selection trainings early, and final_epochs:
+# selected then trains the final networks that few epochs. auto watches val_acc there and
+# val_loss where the split is one of windows, so under window CV every fit is exactly
+# ctxnet_inputs' (tested).
+#   python evaluate.py model@networks.ctxnet=ctxnet_auto 'classifiers=[ctxnet]' 'methods=[octx]' protocol.cv=repetitions ...
+defaults:
+  - ctxnet_inputs
+  - _self_
+monitor: auto
