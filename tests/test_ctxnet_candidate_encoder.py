@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from sklearn.base import clone
 from torch import nn
 
 from ctxnet.data import SyntheticEMG
@@ -49,6 +50,10 @@ def test_a_candidate_with_its_own_encoder_fits_as_the_estimator_with_those_argum
     assert chosen.member_encoder_params_ == [LINEAR] * len(members(chosen))
     reloaded = CtxNetClassifier.load(chosen.save(tmp_path / "linear.ckpt"))
     assert np.array_equal(reloaded.box_proba(windows.X), chosen.box_proba(windows.X))
+    # the file describes the winner's encoder: a clone of the loaded estimator fits it again
+    assert reloaded.encoder_params["hidden"] == [] and reloaded.member_encoder_params_ is None
+    refit = clone(reloaded).set_params(binding="optimised").fit(windows.X, windows.y)
+    assert all(n_linear_layers(net) == 0 for net in members(refit))
     mlp = tiny(features={"td": TimeDomainFeatures()}).fit(windows.X, windows.y)
     assert mlp.member_encoder_params_ is None and all(n_linear_layers(net) > 0
                                                       for net in members(mlp))
@@ -67,6 +72,16 @@ def test_joined_members_keep_their_own_encoders_through_save_and_load(windows, t
     reloaded = CtxNetClassifier.load(clf.save(tmp_path / "mixed.ckpt"))
     assert reloaded.member_encoder_params_ == params
     assert np.array_equal(reloaded.box_proba(windows.X), clf.box_proba(windows.X))
+
+
+def test_a_linear_candidate_before_a_winning_mlp_leaves_the_mlp_as_if_alone(windows):
+    first = {"features": TimeDomainFeatures(), "encoder_params": dict(LINEAR),
+             "lr": 1e-6}  # so that it cannot win
+    clf = tiny(features={"lin": first, "dwt": DWTFeatures()}).fit(windows.X, windows.y)
+    alone = tiny(features=DWTFeatures()).fit(windows.X, windows.y)
+    assert clf.input_choice_.name == "dwt" and clf.member_encoder_params_ is None
+    first_w, second_w = clf.network_.state_dict(), alone.network_.state_dict()
+    assert all(torch.equal(first_w[k], second_w[k]) for k in second_w)
 
 
 @pytest.mark.parametrize("prune", [True, False])
@@ -94,12 +109,22 @@ def test_an_unpruned_candidate_is_never_told_a_score_to_beat(windows, monkeypatc
     ({"prune": "no"}, r"features.lin.prune must be true or false, not 'no'"),
     ({"pretrained_encoder": "loso"}, r"features.lin: pretrained_encoder='loso' pretrains the "
                                      r"estimator's encoder"),
+    ({"monitor": "val_f1"}, r"features.lin: monitor must be one of"),
 ])
 def test_bad_candidate_encoder_settings_are_refused_before_training(windows, candidate,
                                                                     message):
     spec = {"features": TimeDomainFeatures(), "encoder_params": dict(LINEAR), **candidate}
     with pytest.raises(ValueError, match=message):
         tiny(features={"lin": spec}).fit(windows.X, windows.y)
+
+
+def test_a_changed_encoder_cannot_take_the_estimators_pretrained_weights(windows):
+    weights = tiny(features=TimeDomainFeatures()).fit(windows.X, windows.y)
+    state = members(weights)[0].encoder.state_dict()
+    with pytest.raises(ValueError, match=r"features.lin: its encoder_params \{'hidden': \[\]\} "
+                                         r"change the encoder .* its own pretrained_encoder"):
+        tiny(features={"lin": linear_candidate()}, pretrained_encoder=state).fit(windows.X,
+                                                                                windows.y)
 
 
 def test_the_jobs_refuse_an_unknown_encoder_argument_before_any_data_is_read():

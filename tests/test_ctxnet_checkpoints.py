@@ -72,12 +72,12 @@ def test_a_torch_file_of_another_kind_is_named(tmp_path, blob, match):
 def test_a_damaged_checkpoint_names_the_missing_key_or_the_misfit(fitted, tmp_path):
     blob = torch.load(fitted[1], weights_only=True)
     torch.save({k: v for k, v in blob.items() if k != "state_dict"}, tmp_path / "a.ckpt")
-    refused(tmp_path / "a.ckpt", r"damaged ctxnet-classifier/3 file, key 'state_dict' missing")
+    refused(tmp_path / "a.ckpt", r"damaged ctxnet-classifier/4 file, key 'state_dict' missing")
     state = dict(blob["state_dict"])
     name = next(k for k in state if k.endswith("weight"))
     state[name] = torch.zeros(3, 3)
     torch.save({**blob, "state_dict": state}, tmp_path / "b.ckpt")
-    refused(tmp_path / "b.ckpt", r"damaged ctxnet-classifier/3 file \(RuntimeError: ")
+    refused(tmp_path / "b.ckpt", r"damaged ctxnet-classifier/4 file \(RuntimeError: ")
 
 
 def test_a_checkpoint_gives_its_encoder_as_pretrained_weights(fitted):

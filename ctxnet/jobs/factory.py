@@ -104,7 +104,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
         try:
             checked[name] = CtxNetClassifier(**params).check_settings()
             check_candidates(params.get("features"), "optimised", checked[name], pretraining,
-                             params.get("encoder", "mlp"))
+                             params.get("encoder", "mlp"), params.get("pretrained_encoder"))
         except ValueError as err:
             raise ValueError(f"{group}{name}: {err}" if group else str(err)) from None
     return checked

@@ -148,7 +148,7 @@ class LosoFactories:
         for name, candidate in candidates.items():
             if is_loso(candidate):
                 own = {**params, **candidate.settings, "features": candidate.extractor}
-                features[name] = {**candidate.settings, "features": candidate.extractor,
+                features[name] = {**params["features"][name],
                                   "pretrained_encoder": self.encoder_state(own, subject)}
         return {**params, "features": features}
 

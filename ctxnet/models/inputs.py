@@ -145,10 +145,12 @@ def _candidate(name, value) -> Candidate:
 
 
 def check_candidates(features, binding, settings: TrainSettings,
-                     pretraining: bool = False, encoder=None) -> dict | None:
+                     pretraining: bool = False, encoder=None,
+                     pretrained_encoder=None) -> dict | None:
     """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them;
     each candidate's settings checked over the fit's ``settings`` (the error names it), its
-    ``encoder_params`` against ``encoder`` (if given).
+    ``encoder_params`` against ``encoder`` (if given) and against the estimator's
+    ``pretrained_encoder`` weights, which a changed encoder cannot take.
     ``pretraining``: a job that fills in ``pretrained_encoder="loso"`` checks them."""
     candidates = feature_candidates(features)
     if candidates is not None and binding != "optimised":
@@ -163,6 +165,11 @@ def check_candidates(features, binding, settings: TrainSettings,
         if encoder is not None:
             check_encoder_params(encoder, candidate.encoder_params,
                                  f"features.{name}.encoder_params")
+        if (candidate.encoder_params and candidate.pretrained_encoder is None
+                and pretrained_encoder is not None):
+            raise ValueError(f"features.{name}: its encoder_params {candidate.encoder_params} "
+                             "change the encoder that the estimator's pretrained_encoder "
+                             "weights are for: give the candidate its own pretrained_encoder")
         if is_loso(candidate) and candidate.encoder_params:
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} pretrains the "
                              "estimator's encoder, which its encoder_params "

@@ -23,16 +23,17 @@ from sklearn.base import clone
 from ctxnet.criteria import BindingChoice
 from ctxnet.data import SignalAugment, atomic_path
 from ctxnet.features import features_from_spec, features_to_spec
-from ctxnet.models.encoders import encoder_from_dict, encoder_to_dict
+from ctxnet.models.encoders import encoder_from_dict, encoder_to_dict, merged_encoder_params
 from ctxnet.models.heads import box_masks
 from ctxnet.models.inputs import feature_candidates
 from ctxnet.models.network import build_network
 from ctxnet.models.training import TrainSettings
 from ctxnet.recognizers import as_structure
 
-FORMAT = "ctxnet-classifier/3"
-#: Formats :func:`load_classifier` reads (/2: no feature extractor, window shape = input shape).
-READS = ("ctxnet-classifier/2", FORMAT)
+FORMAT = "ctxnet-classifier/4"
+#: Formats :func:`load_classifier` reads (/2: no feature extractor, window shape = input shape;
+#: /3: every member the estimator's encoder).
+READS = ("ctxnet-classifier/2", "ctxnet-classifier/3", FORMAT)
 
 
 class CheckpointError(ValueError):
@@ -86,6 +87,13 @@ def save_classifier(clf, path) -> Path:
     chosen = getattr(clf, "input_choice_", None)
     winner = None if chosen is None else feature_candidates(clf.features)[chosen.name]
     params.update({} if winner is None else winner.settings)
+    member_params = getattr(clf, "member_encoder_params_", None)
+    if winner is not None and winner.encoder_params and getattr(clf, "member_columns_",
+                                                                 None) is None:
+        # Every member is the winner's: its encoder is what loads (and what a clone fits).
+        params["encoder"] = encoder_to_dict(clf.encoder, merged_encoder_params(
+            clf.encoder_params, winner.encoder_params))
+        member_params = None
     params["optimizer"] = params["scheduler"] = params["callbacks"] = None
     params["features"] = features_to_spec(clf.features if winner is None else winner.extractor)
     columns = getattr(clf, "member_columns_", None)
@@ -107,7 +115,7 @@ def save_classifier(clf, path) -> Path:
                     "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
                     "member_heads": list(clf.member_heads_), "choice": choice,
                     "member_columns": None if columns is None else [list(c) for c in columns],
-                    "member_encoder_params": getattr(clf, "member_encoder_params_", None),
+                    "member_encoder_params": member_params,
                     "history": clf.history_, "best_epoch": clf.best_epoch_,
                     "stage_histories": clf.stage_histories_,
                     "final_epochs": clf.final_epochs_}, tmp)

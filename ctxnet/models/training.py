@@ -112,8 +112,8 @@ def resolved_monitor(monitor: str, groups) -> str:
     """The metric one training watches: ``monitor``, or for :data:`AUTO_MONITOR` ``val_acc``
     with ``groups`` (the split holds out whole repetitions) and ``val_loss`` without.
 
-    Why: on a held-out repetition the loss of a network that grows confident is lowest
-    after a few epochs (2-14 on contraction_intensity) while its accuracy still rises, so
+    Why: on a held-out repetition the loss of a network that grows confident can be lowest
+    after a few epochs (2-14 in a contraction_intensity fit) while its accuracy still rises, so
     ``val_loss`` stops the trainings, and the epoch count ``final_epochs="selected"`` takes
     from them, far too early; on a split of neighbouring windows both agree.
     """
@@ -255,6 +255,9 @@ class TrainSettings:
     log_dir: str | None = None
 
     def __post_init__(self):
+        if self.monitor not in (*MONITORS, AUTO_MONITOR):
+            raise ValueError(f"monitor must be one of {[*MONITORS, AUTO_MONITOR]}, not "
+                             f"{self.monitor!r}")
         # Name the config key (trainer.max_epochs, model.<others>): what the user changes.
         checks = {"max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
@@ -275,9 +278,6 @@ class TrainSettings:
     @classmethod
     def of(cls, estimator, seed: int) -> TrainSettings:
         """The settings held by ``estimator``'s parameters of the same names, with ``seed``."""
-        if estimator.monitor not in (*MONITORS, AUTO_MONITOR):
-            raise ValueError(f"monitor must be one of {[*MONITORS, AUTO_MONITOR]}, not "
-                             f"{estimator.monitor!r}")
         e = estimator
         return cls(max_epochs=int(e.max_epochs), batch_size=int(e.batch_size), lr=float(e.lr),
                    weight_decay=float(e.weight_decay), val_fraction=float(e.val_fraction),

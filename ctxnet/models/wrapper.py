@@ -37,18 +37,9 @@ from ctxnet.models.inputs import (
 )
 from ctxnet.models.members import FinalMembersMixin
 from ctxnet.models.network import batched_logits, box_weights, build_network
-from ctxnet.models.persistence import (
-    load_classifier,
-    load_encoder_weights,
-    save_classifier,
-)
+from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
 from ctxnet.models.selection import OCtxSelectionMixin
-from ctxnet.models.training import (
-    TrainSettings,
-    reproducible,
-    stage_line,
-    train_network,
-)
+from ctxnet.models.training import TrainSettings, reproducible, stage_line, train_network
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
@@ -307,7 +298,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
         candidates = check_candidates(self.features, self.binding, self.check_settings(),
-                                      encoder=self.encoder)
+                                      encoder=self.encoder,
+                                      pretrained_encoder=self.pretrained_encoder)
         input_folds = check_input_folds(self.input_folds, candidates,
                                         max(1, self._inner_folds()))
         check_ensemble_inputs(self.ensemble_inputs, candidates, input_folds)
@@ -347,11 +339,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
     def _prepare(self, inputs, extractor, candidate=None) -> None:
         """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given).
 
-        ``candidate`` (name, :class:`ctxnet.models.inputs.Candidate`) is a candidate input
-        set: its trainings log under ``<log_dir>/<name>/`` (the candidates' selection stages
-        share their names) and use its training settings over the estimator's, its encoder
-        weights (None: ``pretrained_encoder``) and its ``encoder_params`` over the
-        estimator's.
+        ``candidate``, ``(name, Candidate)``: its trainings log under ``<log_dir>/<name>/``
+        and use its settings, encoder weights and ``encoder_params`` over the estimator's.
         """
         name, chosen = candidate or (None, Candidate(extractor))
         self._overrides = dict(chosen.settings)
