@@ -87,16 +87,15 @@ def save_classifier(clf, path) -> Path:
     chosen = getattr(clf, "input_choice_", None)
     winner = None if chosen is None else feature_candidates(clf.features)[chosen.name]
     params.update({} if winner is None else winner.settings)
+    columns = getattr(clf, "member_columns_", None)
     member_params = getattr(clf, "member_encoder_params_", None)
-    if winner is not None and winner.encoder_params and getattr(clf, "member_columns_",
-                                                                 None) is None:
+    if winner is not None and winner.encoder_params and columns is None:
         # Every member is the winner's: its encoder is what loads (and what a clone fits).
         params["encoder"] = encoder_to_dict(clf.encoder, merged_encoder_params(
             clf.encoder_params, winner.encoder_params))
         member_params = None
     params["optimizer"] = params["scheduler"] = params["callbacks"] = None
     params["features"] = features_to_spec(clf.features if winner is None else winner.extractor)
-    columns = getattr(clf, "member_columns_", None)
     if columns is not None:  # ensemble_inputs: the candidates side by side is what loads
         params["features"], params["ensemble_inputs"] = features_to_spec(clf.features_), False
     if isinstance(params["augment"], SignalAugment):

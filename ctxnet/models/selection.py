@@ -40,7 +40,7 @@ class OCtxSelectionMixin:
         runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
 
         def select(name, candidate, to_beat):
-            self._prepare(inputs, candidate.extractor, (name, candidate))
+            self._prepare(inputs, candidate, name)
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
                                           stop_below=to_beat if candidate.prune else None)
             if self.ensemble_inputs:  # else the losers' networks and objects are let go

@@ -315,7 +315,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self._other_inputs, self.member_columns_ = {}, None
         with reproducible(seed):  # Lightning's banners quiet: verbose prints our lines
             if candidates is None:
-                self._prepare(inputs, self.features)
+                self._prepare(inputs, Candidate(self.features))
                 binding = self._resolve_binding(structure, X, y, groups=groups)
             else:
                 binding = self._choose_inputs(candidates, structure, inputs, seed, input_folds)
@@ -336,18 +336,18 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.reset()
         return self
 
-    def _prepare(self, inputs, extractor, candidate=None) -> None:
-        """The fit's :class:`TrainingSet` on ``extractor`` (fitted here; None: X as given).
+    def _prepare(self, inputs, candidate: Candidate, name=None) -> None:
+        """The fit's :class:`TrainingSet` on ``candidate``'s extractor (fitted here; None: X
+        as given), its settings, encoder weights and ``encoder_params`` over the estimator's.
 
-        ``candidate``, ``(name, Candidate)``: its trainings log under ``<log_dir>/<name>/``
-        and use its settings, encoder weights and ``encoder_params`` over the estimator's.
+        ``name`` names a candidate input set: its trainings log under ``<log_dir>/<name>/``.
         """
-        name, chosen = candidate or (None, Candidate(extractor))
-        self._overrides = dict(chosen.settings)
-        self._encoder_init = (self.pretrained_encoder if chosen.pretrained_encoder is None
-                              else chosen.pretrained_encoder)
-        self._encoder_overrides = dict(chosen.encoder_params)
+        self._overrides = dict(candidate.settings)
+        self._encoder_init = (self.pretrained_encoder if candidate.pretrained_encoder is None
+                              else candidate.pretrained_encoder)
+        self._encoder_overrides = dict(candidate.encoder_params)
         X, y, groups, positions, augment = inputs
+        extractor = candidate.extractor
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
