@@ -145,3 +145,27 @@ def test_the_linear_option_is_ctxnet_joint_with_an_unpruned_linear_candidate():
     assert linear["encoder_params"] == {"hidden": []} and linear["prune"] is False
     assert [type(part) for _, part in linear["features"].transformer_list] == [
         TimeDomainFeatures, TDPSDFeatures]
+
+
+def test_the_estimators_own_encoder_arguments_are_checked_before_training(windows, monkeypatch):
+    from functools import partial
+
+    from ctxnet.jobs.factory import check_network_methods
+    from ctxnet.models.encoders import MLPEncoder
+
+    def td(**params):
+        return tiny(features=TimeDomainFeatures()).set_params(**params)
+
+    trained = []
+    monkeypatch.setattr(selection.OCtxSelectionMixin, "_choose_binding",
+                        lambda *a, **k: trained.append(1))
+    with pytest.raises(ValueError, match=r"^encoder_params: encoder 'mlp' takes no "
+                                         r"argument\(s\) \['hiden'\]; it takes \["):
+        td(encoder_params={"hiden": [8]}).fit(windows.X, windows.y)
+    with pytest.raises(ValueError, match=r"^encoder: encoder .* \['widths'\]"):
+        td(encoder=partial(MLPEncoder, widths=[8]), encoder_params=None).fit(windows.X,
+                                                                            windows.y)
+    assert trained == []  # refused before any training
+    with pytest.raises(ValueError, match=r"^networks.ctxnet: encoder_params: .*\['hiden'\]"):
+        check_network_methods({"ctxnet": {"encoder_params": {"hiden": [8]}}}, ["octx"])
+    check_network_methods({"ctxnet": {"encoder_params": {"hidden": [8]}}}, ["octx"])

@@ -92,6 +92,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
     job's LOSO pretraining fills in candidates' ``pretrained_encoder: loso``.
     """
     from ctxnet.models import CtxNetClassifier
+    from ctxnet.models.encoders import check_encoder
     from ctxnet.models.inputs import check_candidates, feature_candidates
 
     others, checked = [m for m in methods if m != "octx"], {}
@@ -103,6 +104,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
                              f"validation; use method(s) octx only, not {others}")
         try:
             checked[name] = CtxNetClassifier(**params).check_settings()
+            check_encoder(params.get("encoder", "mlp"), params.get("encoder_params"))
             check_candidates(params.get("features"), "optimised", checked[name], pretraining,
                              params.get("encoder", "mlp"), params.get("pretrained_encoder"))
         except ValueError as err:

@@ -130,6 +130,14 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
                          f"{unknown}; it takes {known}")
 
 
+def check_encoder(encoder, params: dict | None) -> None:
+    """An estimator's encoder arguments checked before training: the keywords a partial
+    ``encoder`` binds (a Hydra ``_target_`` node's keys) and ``encoder_params``."""
+    if isinstance(encoder, partial):
+        check_encoder_params(encoder, encoder.keywords, "encoder")
+    check_encoder_params(encoder, params, "encoder_params")
+
+
 def _encoder_class(encoder):
     while isinstance(encoder, partial):
         encoder = encoder.func

@@ -34,6 +34,14 @@ of the standardised features, the linear SVM's kind of model beside the MLPs). A
 ``"prune": False`` trains all its selection folds even where it cannot win, so that
 ``ensemble_inputs="inner"`` weighs its networks in the joint ensemble (a pruned candidate
 never joins it).
+
+A candidate may be entered under one kind of validation only: ``"validation":
+"repetitions"`` enters it where the fit's splits hold out whole repetitions (``groups``
+given: OCtx's inner folds and every early-stopping split), ``"windows"`` where they are
+splits of windows, ``"any"`` (the default) in both. Why: where neighbouring windows of one
+recording sit on both sides of the inner folds, their SqCov cannot see what a regulariser
+such as mixup costs on the test fold (README, "A margin for the mixup candidate"); without
+it the fit is exactly the one of the other candidates alone (:func:`entered_candidates`).
 """
 
 from __future__ import annotations
@@ -59,20 +67,25 @@ INNER = "inner"
 
 
 #: Keys of a candidate mapping beside its training settings.
-CANDIDATE_KEYS = ("features", "pretrained_encoder", "encoder_params", "prune")
+CANDIDATE_KEYS = ("features", "pretrained_encoder", "encoder_params", "prune", "validation")
+#: ``validation`` of a candidate: entered in every fit, only where the splits hold out whole
+#: repetitions (``groups`` given), or only where they are splits of windows.
+VALIDATIONS = ("any", "repetitions", "windows")
 
 
 @dataclass(frozen=True)
 class Candidate:
     """One candidate input set: its feature extractor, the training settings it changes,
     the encoder weights it starts from (None: the estimator's ``pretrained_encoder``), the
-    encoder arguments it changes and whether it may stop once it cannot win."""
+    encoder arguments it changes, whether it may stop once it cannot win and the
+    validation it is entered under (one of :data:`VALIDATIONS`)."""
 
     extractor: object
     settings: dict = field(default_factory=dict)
     pretrained_encoder: object = None
     encoder_params: dict = field(default_factory=dict)
     prune: bool = True
+    validation: str = "any"
 
 
 @dataclass
@@ -140,8 +153,29 @@ def _candidate(name, value) -> Candidate:
     prune = value.get("prune", True)
     if not isinstance(prune, bool):
         raise ValueError(f"features.{name}.prune must be true or false, not {prune!r}")
+    validation = value.get("validation", "any")
+    if not isinstance(validation, str) or validation not in VALIDATIONS:
+        raise ValueError(f"features.{name}.validation must be one of {list(VALIDATIONS)}, "
+                         f"not {validation!r}")
     return Candidate(value["features"], settings, value.get("pretrained_encoder"),
-                     dict(encoder_params), prune)
+                     dict(encoder_params), prune, validation)
+
+
+def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict | None:
+    """The candidates entered in a fit with ``groups`` (None: splits of windows), in order.
+
+    Raises a ValueError naming the candidates if none is entered.
+    """
+    if candidates is None:
+        return None
+    kind = "windows" if groups is None else "repetitions"
+    entered = {name: c for name, c in candidates.items() if c.validation in ("any", kind)}
+    if not entered:
+        raise ValueError(f"features: no candidate is entered under {kind} validation (groups "
+                         f"{'not ' if groups is None else ''}given): "
+                         f"{ {n: c.validation for n, c in candidates.items()} }; give one "
+                         "candidate validation: any")
+    return entered
 
 
 def check_candidates(features, binding, settings: TrainSettings,

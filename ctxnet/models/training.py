@@ -6,8 +6,9 @@ progress bar); with ``log_dir`` it writes a CSV log and the best Lightning check
 the stage under ``<log_dir>/<stage>/``. Lightning runs the training loop only: the inner
 validation split is scored by :meth:`CtxNetModule.validate` after every epoch's last step
 (the same numbers as Lightning's validation loop, faster). Early stopping
-(:class:`Patience`) watches ``val_loss`` (or ``val_acc``, :data:`MONITORS`) on that split
-and the best epoch's weights are restored at the end (:class:`BestWeights`). These
+(:class:`ctxnet.models.callbacks.Patience`) watches ``val_loss`` (or ``val_acc``) on that
+split and the best epoch's weights are restored at the end
+(:class:`ctxnet.models.callbacks.BestWeights`). These
 callbacks read the module's own epoch metrics; the metrics go to Lightning's logging
 (``trainer.callback_metrics``, loggers, progress bar) only where something else listens,
 which saves about a sixth of a small network's training and changes no number.
@@ -15,7 +16,6 @@ which saves about a sixth of a small network's training and changes no number.
 
 from __future__ import annotations
 
-import copy
 import logging
 import math
 import os
@@ -32,10 +32,22 @@ import numpy as np
 import torch
 from lightning.pytorch.callbacks import ModelCheckpoint
 
+from ctxnet.models.callbacks import (
+    ACC_TIES,
+    AUTO_MONITOR,
+    MONITORS,
+    BestWeights,
+    History,
+    Patience,
+    resolved_monitor,
+)
 from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.lightning import DEFAULT_OPTIMIZER, CtxNetModule
 from ctxnet.models.network import CtxNetwork
 
+#: ``val_split``: where ``groups`` are given, the early-stopping split holds out whole
+#: repetitions, or a stratified share of windows all the same.
+VAL_SPLITS = ("repetitions", "windows")
 _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
 
 
@@ -87,101 +99,6 @@ def reproducible(seed: int, quiet: bool = True):
             logging.getLogger(name).setLevel(level)
 
 
-class History(L.Callback):
-    """Epoch-wise metrics (``epoch``, ``train_loss``, ``val_loss``, ...) kept in memory.
-
-    CtxNet's own callbacks read :attr:`CtxNetModule.epoch_metrics`, which hold the values
-    Lightning would log, whether or not they are published to Lightning's logging.
-    """
-
-    def __init__(self):
-        self.epochs: list[dict] = []
-
-    def on_train_epoch_end(self, trainer, pl_module):
-        self.epochs.append({"epoch": int(trainer.current_epoch), **pl_module.epoch_metrics})
-
-
-#: Metrics early stopping may watch, and whether lower is better.
-MONITORS = {"val_loss": "min", "val_acc": "max"}
-#: ``monitor`` that watches ``val_acc`` where the validation split is repetition-wise and
-#: ``val_loss`` where it is a split of windows (:func:`resolved_monitor`).
-AUTO_MONITOR = "auto"
-
-
-def resolved_monitor(monitor: str, groups) -> str:
-    """The metric one training watches: ``monitor``, or for :data:`AUTO_MONITOR` ``val_acc``
-    with ``groups`` (the split holds out whole repetitions) and ``val_loss`` without.
-
-    Why: on a held-out repetition the loss of a network that grows confident can be lowest
-    after a few epochs (2-14 in a contraction_intensity fit) while its accuracy still rises, so
-    ``val_loss`` stops the trainings, and the epoch count ``final_epochs="selected"`` takes
-    from them, far too early; on a split of neighbouring windows both agree.
-    """
-    if monitor != AUTO_MONITOR:
-        return monitor
-    return "val_loss" if groups is None else "val_acc"
-
-
-class BestWeights(L.Callback):
-    """Keep the network weights of the best epoch by ``monitor``; restore them at the end.
-
-    ``val_loss``: the lowest; ``val_acc``: the highest, ties going to the *later* epoch
-    (validation accuracy moves in steps of one window, and the later of two equally
-    accurate epochs has trained longer).
-    """
-
-    def __init__(self, monitor: str = "val_loss"):
-        self.monitor = monitor
-        self.sign = 1.0 if MONITORS[monitor] == "min" else -1.0
-        self.best_value = float("inf")
-        self.best_epoch: int | None = None
-        self.state: dict | None = None
-
-    def on_train_epoch_end(self, trainer, pl_module):
-        value = pl_module.epoch_metrics.get(self.monitor)
-        if value is None:
-            return
-        value = self.sign * value
-        if value < self.best_value or (self.sign < 0 and value == self.best_value):
-            self.best_value = value
-            self.best_epoch = int(trainer.current_epoch)
-            self.state = copy.deepcopy(pl_module.network.state_dict())
-
-    def on_fit_end(self, trainer, pl_module):
-        if self.state is not None:
-            pl_module.network.load_state_dict(self.state)
-
-
-class Patience(L.Callback):
-    """Early stopping: stop after ``patience`` epochs without a strict gain in ``monitor``.
-
-    The rule of Lightning's ``EarlyStopping(monitor, patience=patience, mode=...,
-    min_delta=0, check_finite=True, check_on_train_epoch_end=True)`` (a non-finite value
-    stops at once; tested against it), applied to :attr:`CtxNetModule.epoch_metrics`, so
-    that it needs no Lightning logging.
-    """
-
-    def __init__(self, monitor: str, patience: int):
-        self.monitor, self.patience = monitor, int(patience)
-        self.sign = 1.0 if MONITORS[monitor] == "min" else -1.0
-        self.best_value = float("inf")
-        self.wait = 0
-
-    def on_train_epoch_end(self, trainer, pl_module):
-        value = pl_module.epoch_metrics.get(self.monitor)
-        if value is None:
-            return
-        value = self.sign * value
-        if not math.isfinite(value):
-            trainer.should_stop = True
-        elif value < self.best_value:
-            self.best_value, self.wait = value, 0
-        else:
-            self.wait += 1
-            if self.wait >= self.patience:
-                trainer.should_stop = True
-
-
 #: Lightning Trainer arguments of a CtxNet training unless ``trainer_params`` says otherwise
 #: (``conf/trainer/default.yaml`` holds the same, tested).
 TRAINER_DEFAULTS = {"accelerator": "cpu", "devices": 1, "precision": "32-true",
@@ -208,10 +125,15 @@ class TrainSettings:
         Passed to ``optimizer``.
     val_fraction : float
         Stratified share of the training part held out for early stopping.
+    val_split : {"repetitions", "windows"}
+        Given the windows' repetitions (``groups``), the early-stopping split holds out whole
+        repetitions, or (``"windows"``) a stratified share of windows all the same.
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
         Early stopping and the kept epoch; ``"auto"``: :func:`resolved_monitor`.
+    acc_ties : {"later", "val_loss"}
+        Which of equally accurate epochs ``val_acc`` keeps (:class:`BestWeights`).
     noise, gain, mixup : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
     encoder_lr_scale : float
@@ -240,8 +162,10 @@ class TrainSettings:
     lr: float = 2e-3
     weight_decay: float = 1e-2
     val_fraction: float = 0.2
+    val_split: str = "repetitions"
     patience: int | None = 25
     monitor: str = "val_loss"
+    acc_ties: str = "later"
     noise: float = 0.0
     gain: float = 0.0
     mixup: float = 0.0
@@ -258,6 +182,11 @@ class TrainSettings:
         if self.monitor not in (*MONITORS, AUTO_MONITOR):
             raise ValueError(f"monitor must be one of {[*MONITORS, AUTO_MONITOR]}, not "
                              f"{self.monitor!r}")
+        if self.val_split not in VAL_SPLITS:
+            raise ValueError(f"val_split must be one of {list(VAL_SPLITS)}, not "
+                             f"{self.val_split!r}")
+        if self.acc_ties not in ACC_TIES:
+            raise ValueError(f"acc_ties must be one of {list(ACC_TIES)}, not {self.acc_ties!r}")
         # Name the config key (trainer.max_epochs, model.<others>): what the user changes.
         checks = {"max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
@@ -281,7 +210,9 @@ class TrainSettings:
         e = estimator
         return cls(max_epochs=int(e.max_epochs), batch_size=int(e.batch_size), lr=float(e.lr),
                    weight_decay=float(e.weight_decay), val_fraction=float(e.val_fraction),
-                   patience=e.patience, monitor=str(e.monitor), noise=float(e.noise),
+                   val_split=str(e.val_split),
+                   patience=e.patience, monitor=str(e.monitor),
+                   acc_ties=str(e.acc_ties), noise=float(e.noise),
                    gain=float(e.gain), mixup=float(e.mixup), log_scale=bool(e.log_scale),
                    encoder_lr_scale=float(e.encoder_lr_scale), optimizer=e.optimizer,
                    scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
@@ -347,12 +278,14 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     fitted on the training objects is copied into the network.
     """
     start = time.perf_counter()
+    if settings.val_split == "windows":
+        groups = None
     settings = replace(settings, monitor=resolved_monitor(settings.monitor, groups))
     cuda_determinism(settings.trainer_params)
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
                             log_scale=settings.log_scale, groups=groups, expand=expand)
     network.scaler.set(data.scaler)
-    history, best = History(), BestWeights(settings.monitor)
+    history, best = History(), BestWeights(settings.monitor, settings.acc_ties)
     trainer = _trainer(settings, data.has_validation, stage, [history, best])
     own = [history, best, *(cb for cb in trainer.callbacks if isinstance(cb, Patience))]
     # Published to Lightning's logging only where something listens: a logger, the progress

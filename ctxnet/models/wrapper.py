@@ -20,7 +20,7 @@ import torch
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
-from ctxnet.models.encoders import encoder_name, encoder_spec, merged_encoder_params
+from ctxnet.models.encoders import check_encoder, encoder_name, encoder_spec, merged_encoder_params
 from ctxnet.models.expansion import (
     TrainingSet,
     check_expansion,
@@ -34,6 +34,7 @@ from ctxnet.models.inputs import (
     check_candidates,
     check_ensemble_inputs,
     check_input_folds,
+    entered_candidates,
 )
 from ctxnet.models.members import FinalMembersMixin
 from ctxnet.models.network import batched_logits, box_weights, build_network
@@ -73,12 +74,18 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         ``max_epochs``, no extra Lightning callbacks).
     val_fraction : float
         Stratified share of the training data held out for early stopping.
+    val_split : {"repetitions", "windows"}
+        With ``groups``: the early-stopping split holds out whole repetitions, or a share
+        of windows all the same (OCtx's inner folds stay repetition-wise).
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
         What early stopping and the kept (best) epoch go by, on the validation split;
         ``"auto"``: ``val_acc`` where the split holds out whole repetitions (``groups``
-        given), ``val_loss`` otherwise (:func:`ctxnet.models.training.resolved_monitor`).
+        given), ``val_loss`` otherwise (:func:`ctxnet.models.callbacks.resolved_monitor`).
+    acc_ties : {"later", "val_loss"}
+        Which of equally accurate epochs ``val_acc`` keeps: the later, or the one of lower
+        ``val_loss`` (:class:`ctxnet.models.callbacks.BestWeights`).
     loss_weighting : "box", "window", "steps" or sequence of floats
         Weights of the boxes in the joint loss (:func:`ctxnet.models.network.box_weights`).
     log_scale : bool
@@ -100,7 +107,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         (``binding="optimised"`` only; :mod:`ctxnet.models.inputs`); a candidate
         ``{"features": extractor, "mixup": 0.2}`` also changes training settings,
         ``{"features": extractor, "encoder_params": {"hidden": []}, "prune": False}`` the
-        encoder (here a linear model) and trains all its selection folds.
+        encoder (here a linear model) and trains all its selection folds;
+        ``"validation": "repetitions"`` enters a candidate only where ``groups`` are given.
     input_folds : int or None
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
@@ -181,13 +189,14 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
                  batch_size=_DEFAULTS.batch_size, lr=_DEFAULTS.lr,
                  weight_decay=_DEFAULTS.weight_decay, optimizer=_DEFAULTS.optimizer,
                  scheduler=_DEFAULTS.scheduler, callbacks=_DEFAULTS.callbacks,
-                 val_fraction=_DEFAULTS.val_fraction, patience=_DEFAULTS.patience,
-                 monitor=_DEFAULTS.monitor, loss_weighting="box",
+                 val_fraction=_DEFAULTS.val_fraction, val_split=_DEFAULTS.val_split,
+                 patience=_DEFAULTS.patience, monitor=_DEFAULTS.monitor,
+                 acc_ties=_DEFAULTS.acc_ties, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
                  mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
                  features=None, dense_step=None, augment=None, n_copies=0, input_folds=None,
-                 ensemble_inputs=False,
-                 final_epochs=None, pretrained_encoder=None, inner_folds=None, n_repeats=20,
+                 ensemble_inputs=False, final_epochs=None, pretrained_encoder=None,
+                 inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
                  verbose=False, random_state=0):
@@ -204,8 +213,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.scheduler = scheduler
         self.callbacks = callbacks
         self.val_fraction = val_fraction
+        self.val_split = val_split
         self.patience = patience
         self.monitor = monitor
+        self.acc_ties = acc_ties
         self.loss_weighting = loss_weighting
         self.log_scale = log_scale
         self.noise = noise
@@ -297,9 +308,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         y = check_labels(X, y)
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
-        candidates = check_candidates(self.features, self.binding, self.check_settings(),
-                                      encoder=self.encoder,
-                                      pretrained_encoder=self.pretrained_encoder)
+        check_encoder(self.encoder, self.encoder_params)
+        candidates = entered_candidates(check_candidates(
+            self.features, self.binding, self.check_settings(), encoder=self.encoder,
+            pretrained_encoder=self.pretrained_encoder), groups)
         input_folds = check_input_folds(self.input_folds, candidates,
                                         max(1, self._inner_folds()))
         check_ensemble_inputs(self.ensemble_inputs, candidates, input_folds)

@@ -19,9 +19,11 @@ callbacks: null          # extra Lightning callbacks, each a partial (a fresh on
                          # e.g. [{_target_: lightning.pytorch.callbacks.StochasticWeightAveraging,
                          # _partial_: true, swa_lrs: 0.001}]
 val_fraction: 0.2        # inner validation split (stratified) for early stopping
+val_split: repetitions   # with groups (cv=repetitions) hold out whole repetitions | windows
 patience: 25             # epochs without a better monitor value; null: train max_epochs
-monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc (ties: later) |
+monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc |
                          # auto (val_acc where the split holds out repetitions, else val_loss)
+acc_ties: later          # which of equally accurate epochs val_acc keeps: later | val_loss
 loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.models.network)
 log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs

@@ -1,4 +1,4 @@
-# ctxnet_inputs with monitor: auto (ctxnet.models.training.resolved_monitor). Under
+# ctxnet_inputs with monitor: auto (ctxnet.models.callbacks.resolved_monitor). Under
 # repetition-wise validation every training's early-stopping split is a held-out
 # repetition, where the loss can be lowest after a few epochs (2-14 in a
 # contraction_intensity fit) while the accuracy still rises: val_loss stops the selection

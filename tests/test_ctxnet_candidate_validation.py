@@ -1,0 +1,79 @@
+"""A candidate input set entered under one kind of validation only (ctxnet.models.inputs:
+``validation``): the fit without it is exactly the fit of the other candidates alone."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ctxnet.data import SyntheticEMG
+from ctxnet.features import DWTFeatures, TimeDomainFeatures
+from ctxnet.models.inputs import VALIDATIONS, Candidate, entered_candidates
+from tests.test_ctxnet_inputs import same_weights
+from tests.test_ctxnet_training_data import composed_ctxnet, tiny
+
+
+@pytest.fixture(scope="module")
+def windows():
+    w = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=2, seed=5).windows()
+    return w.subset(w.y < 6)
+
+
+def candidates(validation: str) -> dict:
+    return {"dwt": DWTFeatures(),
+            "mix": {"features": TimeDomainFeatures(), "mixup": 0.4, "validation": validation}}
+
+
+def fit(features, windows, groups=None):
+    return tiny(features=features).fit(windows.X, windows.y, groups=groups)
+
+
+@pytest.mark.parametrize("validation, entered_with_groups", [
+    ("repetitions", True), ("windows", False)])
+def test_a_candidate_left_out_by_its_validation_leaves_the_fit_of_the_others(
+        windows, validation, entered_with_groups):
+    groups = windows.repetition
+    for given_groups in (None, groups):
+        entered = (given_groups is not None) == entered_with_groups
+        chosen = fit(candidates(validation), windows, given_groups)
+        reference = fit(candidates("any") if entered else {"dwt": DWTFeatures()},
+                        windows, given_groups)
+        assert set(chosen.input_choice_.scores) == ({"dwt", "mix"} if entered else {"dwt"})
+        assert chosen.input_choice_ == reference.input_choice_
+        assert same_weights(chosen, reference) and chosen.binding_ == reference.binding_
+    # the candidate matters where it is entered (so the test can tell the fits apart)
+    assert fit(candidates("any"), windows, groups).input_choice_.scores.keys() == {"dwt", "mix"}
+
+
+def test_a_bad_validation_and_no_entered_candidate_are_refused_before_training(windows):
+    with pytest.raises(ValueError, match=r"features.mix.validation must be one of "
+                                         r"\['any', 'repetitions', 'windows'\], not 'reps'"):
+        fit(candidates("reps"), windows)
+    only = {"mix": candidates("repetitions")["mix"]}
+    with pytest.raises(ValueError, match=r"no candidate is entered under windows validation "
+                                         r"\(groups not given\).*'mix': 'repetitions'"):
+        fit(only, windows)
+
+
+@given(st.lists(st.sampled_from(VALIDATIONS), min_size=1, max_size=6), st.booleans())
+def test_entered_candidates_keep_their_order_and_match_the_split(validations, grouped):
+    pool = {f"c{i}": Candidate(None, validation=v) for i, v in enumerate(validations)}
+    kind = "repetitions" if grouped else "windows"
+    expected = [name for name, c in pool.items() if c.validation in ("any", kind)]
+    if not expected:
+        with pytest.raises(ValueError, match=f"under {kind} validation"):
+            entered_candidates(pool, [0] if grouped else None)
+        return
+    assert list(entered_candidates(pool, [0] if grouped else None)) == expected
+    assert entered_candidates(None, None) is None
+
+
+def test_the_auto_mixup_option_is_the_mixup_option_with_auto_and_mixup_under_repetitions():
+    mixup, _ = composed_ctxnet("ctxnet_inputs_mixup")
+    node, clf = composed_ctxnet("ctxnet_auto_mixup")
+    assert {k for k in node if node[k] != mixup[k]} == {"monitor", "features"}
+    assert clf.monitor == "auto" and list(clf.features) == ["dwt_td", "td", "td_mixup"]
+    assert {**clf.features["td_mixup"], "features": None} == {
+        "features": None, "mixup": 0.2, "validation": "repetitions"}
+    assert node.features.dwt_td == mixup.features.dwt_td and node.features.td == mixup.features.td
