@@ -56,7 +56,7 @@ from ctxnet.data import atomic_write
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
 from ctxnet.jobs.errors import report_user_errors
 from ctxnet.jobs.pretraining import LosoFactories, pretrain_settings
-from ctxnet.models.inputs import feature_candidates
+from ctxnet.models.inputs import entered_candidates, feature_candidates
 from ctxnet.protocol import SubjectCells, evaluate_subjects, fit_params, outer_folds, subject_inputs
 
 REPO = Path(__file__).resolve().parents[1]
@@ -193,8 +193,9 @@ def summarise(cells: pd.DataFrame) -> dict:
 
 def timed_params(params: dict) -> dict:
     """The CtxNet parameters of (a): with candidate input sets (``ctxnet_inputs``), which
-    only OCtx's inner validation chooses among, the first candidate (one MLP training)."""
-    candidates = feature_candidates(params.get("features"))
+    only OCtx's inner validation chooses among, the first candidate a window CV enters
+    (one MLP training)."""
+    candidates = entered_candidates(feature_candidates(params.get("features")), None)
     if candidates is None:
         return params
     first = next(iter(candidates.values()))

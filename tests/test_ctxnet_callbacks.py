@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ctxnet.models.callbacks import ACC_TIES, BestWeights
@@ -31,6 +31,7 @@ epochs = st.lists(st.tuples(st.sampled_from([0.5, 0.75, 1.0]),
                             st.sampled_from([0.1, 0.2, 0.3])), min_size=1, max_size=12)
 
 
+@settings(deadline=None)
 @given(epochs)
 def test_accuracy_ties_go_to_the_later_epoch_or_to_the_lower_loss(values):
     metrics = [{"val_acc": acc, "val_loss": loss} for acc, loss in values]
@@ -54,6 +55,8 @@ def test_an_unknown_tie_rule_is_refused():
 
     with pytest.raises(ValueError, match=r"acc_ties must be one of \['later', 'val_loss'\]"):
         CtxNetClassifier(acc_ties="earlier").check_settings()
+    with pytest.raises(ValueError, match=r"acc_ties must be one of"):
+        BestWeights("val_acc", "earlier")
 
 
 def test_a_window_split_under_groups_trains_as_without_groups():

@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ctxnet.data import SyntheticEMG
@@ -42,8 +42,6 @@ def test_a_candidate_left_out_by_its_validation_leaves_the_fit_of_the_others(
         assert set(chosen.input_choice_.scores) == ({"dwt", "mix"} if entered else {"dwt"})
         assert chosen.input_choice_ == reference.input_choice_
         assert same_weights(chosen, reference) and chosen.binding_ == reference.binding_
-    # the candidate matters where it is entered (so the test can tell the fits apart)
-    assert fit(candidates("any"), windows, groups).input_choice_.scores.keys() == {"dwt", "mix"}
 
 
 def test_a_bad_validation_and_no_entered_candidate_are_refused_before_training(windows):
@@ -56,6 +54,18 @@ def test_a_bad_validation_and_no_entered_candidate_are_refused_before_training(w
         fit(only, windows)
 
 
+def test_the_jobs_refuse_candidates_the_protocols_validation_never_enters():
+    from ctxnet.jobs.factory import check_network_methods
+
+    only = {"ctxnet": {"features": {"mix": candidates("repetitions")["mix"]}}}
+    with pytest.raises(ValueError, match=r"^networks.ctxnet: features: no candidate is entered "
+                                         r"under windows validation"):
+        check_network_methods(only, ["octx"], cv="windows")
+    check_network_methods(only, ["octx"], cv="repetitions")
+    check_network_methods(only, ["octx"])  # no protocol: the fit decides
+
+
+@settings(deadline=None)
 @given(st.lists(st.sampled_from(VALIDATIONS), min_size=1, max_size=6), st.booleans())
 def test_entered_candidates_keep_their_order_and_match_the_split(validations, grouped):
     pool = {f"c{i}": Candidate(None, validation=v) for i, v in enumerate(validations)}

@@ -53,7 +53,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
     params = {name: network_params(node, cfg.encoder, cfg.trainer)
               for name, node in networks.items()}
     pretrain = pretrain_settings(cfg.get("pretrain"))
-    check_network_methods(params, methods, pretraining=pretrain is not None)
+    check_network_methods(params, methods, pretraining=pretrain is not None, cv=protocol.cv)
     if pretrain is not None:
         if not networks:
             raise ValueError(f"pretrain=loso pretrains networks, but classifiers="

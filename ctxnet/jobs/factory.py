@@ -80,10 +80,11 @@ class RecognizerFactory:
 
 
 def check_network_methods(networks: dict[str, dict], methods, group: str = "networks.",
-                          pretraining: bool = False) -> dict:
-    """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx, and
-    training settings (a candidate's too) that a fit would refuse; each network's validated
-    :class:`ctxnet.models.training.TrainSettings` by name.
+                          pretraining: bool = False, cv: str | None = None) -> dict:
+    """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx,
+    training settings (a candidate's too) and encoder arguments that a fit would refuse,
+    and with ``cv`` (``protocol.cv``) candidates none of which that validation enters;
+    each network's validated :class:`ctxnet.models.training.TrainSettings` by name.
 
     ``networks``: each network's CtxNetClassifier parameters by name; checked before any
     data is read, since only OCtx's inner validation can choose among the candidates.
@@ -93,7 +94,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
     """
     from ctxnet.models import CtxNetClassifier
     from ctxnet.models.encoders import check_encoder
-    from ctxnet.models.inputs import check_candidates, feature_candidates
+    from ctxnet.models.inputs import check_candidates, entered_candidates, feature_candidates
 
     others, checked = [m for m in methods if m != "octx"], {}
     for name, params in networks.items():
@@ -105,6 +106,8 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
         try:
             checked[name] = CtxNetClassifier(**params).check_settings()
             check_encoder(params.get("encoder", "mlp"), params.get("encoder_params"))
+            if cv is not None:
+                entered_candidates(candidates, [0] if cv == "repetitions" else None)
             check_candidates(params.get("features"), "optimised", checked[name], pretraining,
                              params.get("encoder", "mlp"), params.get("pretrained_encoder"))
         except ValueError as err:

@@ -261,7 +261,8 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     spec = model_spec(cfg, model_choice)
     if spec.network is not None:
         settings = check_network_methods({"model": spec.network}, [cfg.method], group="",
-                                         pretraining=spec.pretrain is not None)["model"]
+                                         pretraining=spec.pretrain is not None,
+                                         cv=cfg.protocol.get("cv"))["model"]
         if spec.pretrain is not None:
             check_pretrainable({"model": spec.network}, group="", candidates_too=False)
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)

@@ -62,6 +62,8 @@ class BestWeights(L.Callback):
     """
 
     def __init__(self, monitor: str = "val_loss", ties: str = "later"):
+        if ties not in ACC_TIES:
+            raise ValueError(f"acc_ties must be one of {list(ACC_TIES)}, not {ties!r}")
         self.monitor, self.ties = monitor, ties
         self.sign = 1.0 if MONITORS[monitor] == "min" else -1.0
         self.best_value = self.best_loss = float("inf")

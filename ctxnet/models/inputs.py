@@ -37,11 +37,12 @@ never joins it).
 
 A candidate may be entered under one kind of validation only: ``"validation":
 "repetitions"`` enters it where the fit's splits hold out whole repetitions (``groups``
-given: OCtx's inner folds and every early-stopping split), ``"windows"`` where they are
-splits of windows, ``"any"`` (the default) in both. Why: where neighbouring windows of one
-recording sit on both sides of the inner folds, their SqCov cannot see what a regulariser
-such as mixup costs on the test fold (README, "A margin for the mixup candidate"); without
-it the fit is exactly the one of the other candidates alone (:func:`entered_candidates`).
+given: OCtx's inner folds, and the early-stopping splits unless ``val_split="windows"``),
+``"windows"`` where they are splits of windows, ``"any"`` (the default) in both. Why:
+where neighbouring windows of one recording sit on both sides of the inner folds, their
+SqCov cannot see what a regulariser such as mixup costs on the test fold (README, "A
+margin for the mixup candidate"); without it the fit is exactly the one of the other
+candidates alone (:func:`entered_candidates`).
 """
 
 from __future__ import annotations
@@ -254,6 +255,27 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None) -> None
             raise ValueError(f"features.{name}: with ensemble_inputs={ensemble_inputs} a "
                              "candidate name names a FeatureUnion part: no '__', none of "
                              f"{sorted(reserved)}")
+
+
+def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
+    """A fit's input settings checked before training: its candidate ``features``
+    (:func:`check_candidates`), ``input_folds`` and ``ensemble_inputs`` over all of them,
+    then the candidates entered under the fit's validation (:func:`entered_candidates`).
+
+    ``estimator`` is the :class:`ctxnet.models.CtxNetClassifier` (its parameters are read),
+    ``settings`` its validated training settings, ``n_select`` OCtx's selection folds.
+
+    Returns
+    -------
+    (dict of str to Candidate or None, int or None)
+        The entered candidates and ``input_folds``.
+    """
+    candidates = check_candidates(estimator.features, estimator.binding, settings,
+                                  encoder=estimator.encoder,
+                                  pretrained_encoder=estimator.pretrained_encoder)
+    input_folds = check_input_folds(estimator.input_folds, candidates, n_select)
+    check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds)
+    return entered_candidates(candidates, groups), input_folds
 
 
 def is_loso(candidate: Candidate) -> bool:

@@ -131,9 +131,11 @@ class TrainSettings:
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
-        Early stopping and the kept epoch; ``"auto"``: :func:`resolved_monitor`.
+        Early stopping and the kept epoch; ``"auto"``:
+        :func:`ctxnet.models.callbacks.resolved_monitor`.
     acc_ties : {"later", "val_loss"}
-        Which of equally accurate epochs ``val_acc`` keeps (:class:`BestWeights`).
+        Which of equally accurate epochs ``val_acc`` keeps
+        (:class:`ctxnet.models.callbacks.BestWeights`).
     noise, gain, mixup : float
         Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
     encoder_lr_scale : float

@@ -29,13 +29,7 @@ from ctxnet.models.expansion import (
     network_objects,
 )
 from ctxnet.models.heads import box_masks
-from ctxnet.models.inputs import (
-    Candidate,
-    check_candidates,
-    check_ensemble_inputs,
-    check_input_folds,
-    entered_candidates,
-)
+from ctxnet.models.inputs import Candidate, checked_inputs
 from ctxnet.models.members import FinalMembersMixin
 from ctxnet.models.network import batched_logits, box_weights, build_network
 from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
@@ -82,7 +76,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
     monitor : {"val_loss", "val_acc", "auto"}
         What early stopping and the kept (best) epoch go by, on the validation split;
         ``"auto"``: ``val_acc`` where the split holds out whole repetitions (``groups``
-        given), ``val_loss`` otherwise (:func:`ctxnet.models.callbacks.resolved_monitor`).
+        given, ``val_split="repetitions"``), ``val_loss`` otherwise
+        (:func:`ctxnet.models.callbacks.resolved_monitor`).
     acc_ties : {"later", "val_loss"}
         Which of equally accurate epochs ``val_acc`` keeps: the later, or the one of lower
         ``val_loss`` (:class:`ctxnet.models.callbacks.BestWeights`).
@@ -299,7 +294,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``.
 
         ``groups`` (each window's repetition) makes every split of the fit repetition-wise:
-        OCtx's inner folds and the early-stopping validation split of every training.
+        OCtx's inner folds and (with ``val_split="repetitions"``) the early-stopping
+        validation split of every training.
         ``positions`` (``(n, 2)``: recording and first sample of each window,
         :meth:`ctxnet.data.Windows.positions`) is needed with ``dense_step``.
         """
@@ -309,12 +305,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
         check_encoder(self.encoder, self.encoder_params)
-        candidates = entered_candidates(check_candidates(
-            self.features, self.binding, self.check_settings(), encoder=self.encoder,
-            pretrained_encoder=self.pretrained_encoder), groups)
-        input_folds = check_input_folds(self.input_folds, candidates,
-                                        max(1, self._inner_folds()))
-        check_ensemble_inputs(self.ensemble_inputs, candidates, input_folds)
+        candidates, input_folds = checked_inputs(self, self.check_settings(),
+                                                 max(1, self._inner_folds()), groups)
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:
@@ -340,10 +332,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.input_shape_ = tuple(int(s) for s in (
             self._data.objects.shape[1:] if self.member_columns_ is None
             else (self.member_columns_[-1][1],)))
-        del self._selection_networks, self._all_classes, self._data, self._log_group
-        del self._other_inputs
-        for name in ("_overrides", "_encoder_init", "_encoder_overrides"):
-            vars(self).pop(name, None)
+        for name in ("_selection_networks", "_all_classes", "_data", "_log_group",
+                     "_other_inputs", "_overrides", "_encoder_init", "_encoder_overrides"):
+            vars(self).pop(name, None)  # the fit's scaffolding (some set only on some paths)
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self

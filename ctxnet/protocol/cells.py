@@ -66,7 +66,7 @@ def choice_columns(recognizer) -> dict:
     0 without one), ``inputs`` (the candidate feature set a CtxNet chose; "" without) and
     ``inner_sqcov`` (the mean inner-validation SqCov of OCtx's binding, the estimate the
     choice rests on, beside the outer fold's; None without a search) and ``input_scores``
-    (every candidate's, ``"dwt_td=0.991234;td=0.993210"``, a stopped candidate's the score
+    (every entered candidate's, ``"dwt_td=0.991234;td=0.993210"``, a stopped one's the score
     it could not beat; "" without candidates; with ``ensemble_inputs`` the joint ensemble's
     too, ``"td+dwt_td=..."``, and ``inputs`` names all its candidates when they joined)."""
     choice = getattr(recognizer, "choice_", None)
