@@ -3,9 +3,11 @@
 :func:`train_network` is the single place a :class:`lightning.Trainer` is built. By default
 it is silent (no logger, no checkpoint files, no progress bar: the protocol has its own
 progress bar); with ``log_dir`` it writes a CSV log and the best Lightning checkpoint of
-the stage under ``<log_dir>/<stage>/``. Lightning runs the training loop only: the inner
-validation split is scored by :meth:`CtxNetModule.validate` after every epoch's last step
-(the same numbers as Lightning's validation loop, faster). Early stopping
+the stage under ``<log_dir>/<stage>/`` (Lightning's rule: of tied ``val_acc`` epochs the
+first, where the network returned keeps the one ``acc_ties`` says). Lightning runs the
+training loop only: the inner validation split is scored by
+:meth:`CtxNetModule.validate` after every epoch's last step (the same numbers as
+Lightning's validation loop, faster). Early stopping
 (:class:`ctxnet.models.callbacks.Patience`) watches ``val_loss`` (or ``val_acc``) on that
 split and the best epoch's weights are restored at the end
 (:class:`ctxnet.models.callbacks.BestWeights`). These
