@@ -104,12 +104,13 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
                              f"{list(candidates)} are chosen by OCtx's inner "
                              f"validation; use method(s) octx only, not {others}")
         try:
-            checked[name] = CtxNetClassifier(**params).check_settings()
-            check_encoder(params.get("encoder", "mlp"), params.get("encoder_params"))
+            clf = CtxNetClassifier(**params)  # its defaults for the keys params leaves out
+            checked[name] = clf.check_settings()
+            check_encoder(clf.encoder, clf.encoder_params)
+            check_candidates(clf.features, "optimised", checked[name], pretraining,
+                             clf.encoder, clf.pretrained_encoder)
             if cv is not None:
                 entered_candidates(candidates, [0] if cv == "repetitions" else None)
-            check_candidates(params.get("features"), "optimised", checked[name], pretraining,
-                             params.get("encoder", "mlp"), params.get("pretrained_encoder"))
         except ValueError as err:
             raise ValueError(f"{group}{name}: {err}" if group else str(err)) from None
     return checked

@@ -155,7 +155,7 @@ def _candidate(name, value) -> Candidate:
     if not isinstance(prune, bool):
         raise ValueError(f"features.{name}.prune must be true or false, not {prune!r}")
     validation = value.get("validation", "any")
-    if not isinstance(validation, str) or validation not in VALIDATIONS:
+    if validation not in VALIDATIONS:
         raise ValueError(f"features.{name}.validation must be one of {list(VALIDATIONS)}, "
                          f"not {validation!r}")
     return Candidate(value["features"], settings, value.get("pretrained_encoder"),

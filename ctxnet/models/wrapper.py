@@ -334,7 +334,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
             else (self.member_columns_[-1][1],)))
         for name in ("_selection_networks", "_all_classes", "_data", "_log_group",
                      "_other_inputs", "_overrides", "_encoder_init", "_encoder_overrides"):
-            vars(self).pop(name, None)  # the fit's scaffolding (some set only on some paths)
+            vars(self).pop(name, None)  # the fit's scaffolding, not fitted state
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
