@@ -82,3 +82,58 @@ def test_a_window_split_under_groups_trains_as_without_groups():
     assert not all(torch.equal(w, weights(held_out)[k]) for k, w in weights(windows).items())
     with pytest.raises(ValueError, match=r"val_split must be one of \['repetitions', "):
         CtxNetClassifier(val_split="groups").check_settings()
+
+
+@settings(max_examples=60, deadline=None)
+@given(labels=st.lists(st.integers(0, 5), min_size=1, max_size=30),
+       val_split=st.sampled_from(["repetitions", "windows", "auto"]))
+def test_the_early_stopping_split_holds_out_repetitions_only_where_enough_are_held(
+        labels, val_split):
+    from ctxnet.models.training import MIN_SPLIT_REPETITIONS, early_stopping_groups
+
+    groups = np.asarray(labels)
+    held = early_stopping_groups(val_split, groups)
+    enough = np.unique(groups).size >= MIN_SPLIT_REPETITIONS
+    if val_split == "repetitions" or (val_split == "auto" and enough):
+        assert held is groups
+    else:
+        assert held is None
+    assert early_stopping_groups(val_split, None) is None
+
+
+def test_auto_split_trains_as_a_window_split_on_two_repetitions_and_keeps_val_acc():
+    from ctxnet.data import SyntheticEMG
+    from ctxnet.features import TimeDomainFeatures
+    from ctxnet.models import CtxNetClassifier
+
+    w = SyntheticEMG(n_subjects=1, n_trials=3, trial_seconds=2, seed=2).windows()
+    X, y, groups = TimeDomainFeatures().fit_transform(w.X), w.y, w.repetition
+    assert np.unique(groups).size == 3
+
+    def fit(X, y, groups, **params):
+        clf = CtxNetClassifier(encoder_params={"hidden": [16]}, max_epochs=12, batch_size=16,
+                               binding="plain", **params)
+        return clf.fit(X, y, groups=groups).network_.state_dict()
+
+    def same(a, b):
+        return all(torch.equal(v, b[k]) for k, v in a.items())
+
+    # Three repetitions: auto holds one out, as "repetitions" does.
+    assert same(fit(X, y, groups, monitor="auto", val_split="auto"),
+                fit(X, y, groups, monitor="auto", val_split="repetitions"))
+    # Two: a window split, watching val_acc (the fit is repetition-wise); "windows" with
+    # monitor auto would watch val_loss, so this can fail.
+    two = groups != np.unique(groups)[-1]
+    X2, y2, g2 = X[two], y[two], groups[two]
+    auto = fit(X2, y2, g2, monitor="auto", val_split="auto")
+    assert same(auto, fit(X2, y2, None, monitor="val_acc"))
+    assert not same(auto, fit(X2, y2, g2, monitor="auto", val_split="repetitions"))
+
+
+def test_the_auto_split_option_is_ctxnet_auto_with_val_split_auto():
+    from tests.test_ctxnet_training_data import composed_ctxnet
+
+    auto, _ = composed_ctxnet("ctxnet_auto")
+    node, clf = composed_ctxnet("ctxnet_auto_split")
+    assert {k for k in node if node[k] != auto[k]} == {"val_split"}
+    assert clf.val_split == "auto" and clf.monitor == "auto"

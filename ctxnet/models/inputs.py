@@ -37,12 +37,12 @@ never joins it).
 
 A candidate may be entered under one kind of validation only: ``"validation":
 "repetitions"`` enters it where the fit's splits hold out whole repetitions (``groups``
-given: OCtx's inner folds, and the early-stopping splits unless ``val_split="windows"``),
-``"windows"`` where they are splits of windows, ``"any"`` (the default) in both. Why:
-where neighbouring windows of one recording sit on both sides of the inner folds, their
-SqCov cannot see what a regulariser such as mixup costs on the test fold (README, "A
-margin for the mixup candidate"); without it the fit is exactly the one of the other
-candidates alone (:func:`entered_candidates`).
+given: OCtx's inner folds, and the early-stopping splits unless ``val_split`` makes them
+splits of windows), ``"windows"`` where they are splits of windows, ``"any"`` (the
+default) in both. Why: where neighbouring windows of one recording sit on both sides of
+the inner folds, their SqCov cannot see what a regulariser such as mixup costs on the test
+fold (README, "A margin for the mixup candidate"); without it the fit is exactly the one
+of the other candidates alone (:func:`entered_candidates`).
 """
 
 from __future__ import annotations

@@ -48,8 +48,12 @@ from ctxnet.models.lightning import DEFAULT_OPTIMIZER, CtxNetModule
 from ctxnet.models.network import CtxNetwork
 
 #: ``val_split``: where ``groups`` are given, the early-stopping split holds out whole
-#: repetitions, or a stratified share of windows all the same.
-VAL_SPLITS = ("repetitions", "windows")
+#: repetitions, a stratified share of windows all the same, or (``auto``) repetitions only
+#: where the training part holds :data:`MIN_SPLIT_REPETITIONS` (:func:`early_stopping_groups`).
+VAL_SPLITS = ("repetitions", "windows", "auto")
+#: ``val_split="auto"`` holds out a repetition only where at least this many are there, so
+#: that at least two remain to train on: with two, a held-out repetition halves the data.
+MIN_SPLIT_REPETITIONS = 3
 _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
 
 
@@ -127,9 +131,12 @@ class TrainSettings:
         Passed to ``optimizer``.
     val_fraction : float
         Stratified share of the training part held out for early stopping.
-    val_split : {"repetitions", "windows"}
+    val_split : {"repetitions", "windows", "auto"}
         Given the windows' repetitions (``groups``), the early-stopping split holds out whole
-        repetitions, or (``"windows"``) a stratified share of windows all the same.
+        repetitions, or (``"windows"``) a stratified share of windows all the same, or
+        (``"auto"``) repetitions where the training part holds at least
+        :data:`MIN_SPLIT_REPETITIONS` of them, windows where it holds fewer
+        (:func:`early_stopping_groups`).
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
@@ -271,6 +278,21 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
     return L.Trainer(callbacks=callbacks, **kwargs)
 
 
+def early_stopping_groups(val_split: str, groups):
+    """The repetitions the early-stopping split holds out whole, or ``None`` for a window split.
+
+    ``val_split="repetitions"``: ``groups`` as given; ``"windows"``: ``None``; ``"auto"``:
+    ``groups`` where they name at least :data:`MIN_SPLIT_REPETITIONS` repetitions, else
+    ``None`` (contraction_intensity's inner training parts under repetition-wise CV hold
+    two, 3DC's four or five).
+    """
+    if groups is None or val_split == "windows":
+        return None
+    if val_split == "auto" and np.unique(np.asarray(groups)).size < MIN_SPLIT_REPETITIONS:
+        return None
+    return groups
+
+
 def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
                   settings: TrainSettings, stage: str = "final", groups=None,
                   expand=None) -> TrainResult:
@@ -282,9 +304,12 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     fitted on the training objects is copied into the network.
     """
     start = time.perf_counter()
-    if settings.val_split == "windows":
-        groups = None
-    settings = replace(settings, monitor=resolved_monitor(settings.monitor, groups))
+    split_groups = early_stopping_groups(settings.val_split, groups)
+    # "auto" keeps the metric of the fit's validation: val_acc on a window split where too
+    # few repetitions are held (session 20, G2); "windows" resolves it by the split.
+    monitor_groups = groups if settings.val_split == "auto" else split_groups
+    settings = replace(settings, monitor=resolved_monitor(settings.monitor, monitor_groups))
+    groups = split_groups
     cuda_determinism(settings.trainer_params)
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
                             log_scale=settings.log_scale, groups=groups, expand=expand)

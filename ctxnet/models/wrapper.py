@@ -68,15 +68,19 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         ``max_epochs``, no extra Lightning callbacks).
     val_fraction : float
         Stratified share of the training data held out for early stopping.
-    val_split : {"repetitions", "windows"}
+    val_split : {"repetitions", "windows", "auto"}
         With ``groups``: the early-stopping split holds out whole repetitions, or a share
-        of windows all the same (OCtx's inner folds stay repetition-wise).
+        of windows all the same, or (``"auto"``) repetitions where the training part holds
+        at least three, windows where it holds fewer
+        (:func:`ctxnet.models.training.early_stopping_groups`); OCtx's inner folds stay
+        repetition-wise.
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
         What early stopping and the kept (best) epoch go by, on the validation split;
         ``"auto"``: ``val_acc`` where the split holds out whole repetitions (``groups``
-        given, ``val_split="repetitions"``), ``val_loss`` otherwise
+        given, ``val_split="repetitions"``) and with ``groups`` and ``val_split="auto"``
+        on either split, ``val_loss`` otherwise
         (:func:`ctxnet.models.callbacks.resolved_monitor`).
     acc_ties : {"later", "val_loss"}
         Which of equally accurate epochs ``val_acc`` keeps: the later, or the one of lower
@@ -294,8 +298,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``.
 
         ``groups`` (each window's repetition) makes every split of the fit repetition-wise:
-        OCtx's inner folds and (with ``val_split="repetitions"``) the early-stopping
-        validation split of every training.
+        OCtx's inner folds and (with ``val_split="repetitions"``, or ``"auto"`` where a
+        training part holds three or more) the early-stopping validation split of every
+        training.
         ``positions`` (``(n, 2)``: recording and first sample of each window,
         :meth:`ctxnet.data.Windows.positions`) is needed with ``dense_step``.
         """

@@ -19,7 +19,8 @@ callbacks: null          # extra Lightning callbacks, each a partial (a fresh on
                          # e.g. [{_target_: lightning.pytorch.callbacks.StochasticWeightAveraging,
                          # _partial_: true, swa_lrs: 0.001}]
 val_fraction: 0.2        # inner validation split (stratified) for early stopping
-val_split: repetitions   # with groups (cv=repetitions) hold out whole repetitions | windows
+val_split: repetitions   # with groups (cv=repetitions) hold out whole repetitions | windows |
+                         # auto (repetitions where a training part holds >= 3, else windows)
 patience: 25             # epochs without a better monitor value; null: train max_epochs
 monitor: val_loss        # early stopping and the kept epoch: val_loss | val_acc |
                          # auto (val_acc where the split holds out repetitions, else val_loss)
