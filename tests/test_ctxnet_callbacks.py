@@ -84,24 +84,26 @@ def test_a_window_split_under_groups_trains_as_without_groups():
         CtxNetClassifier(val_split="groups").check_settings()
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=80, deadline=None)
 @given(labels=st.lists(st.integers(0, 5), min_size=1, max_size=30),
-       val_split=st.sampled_from(["repetitions", "windows", "auto"]))
+       val_split=st.sampled_from(["repetitions", "windows", "auto"]),
+       monitor=st.sampled_from(["val_loss", "val_acc", "auto"]), grouped=st.booleans())
 def test_the_early_stopping_split_holds_out_repetitions_only_where_enough_are_held(
-        labels, val_split):
-    from ctxnet.models.training import MIN_SPLIT_REPETITIONS, early_stopping_groups
+        labels, val_split, monitor, grouped):
+    from ctxnet.models.training import early_stopping_split
 
-    groups = np.asarray(labels)
-    held = early_stopping_groups(val_split, groups)
-    enough = np.unique(groups).size >= MIN_SPLIT_REPETITIONS
-    if val_split == "repetitions" or (val_split == "auto" and enough):
-        assert held is groups
-    else:
-        assert held is None
-    assert early_stopping_groups(val_split, None) is None
+    groups = np.asarray(labels) if grouped else None
+    split, watched = early_stopping_split(val_split, monitor, groups)
+    n_repetitions = len(set(labels)) if grouped else 0
+    # The rule written out: auto holds repetitions out from three on; its metric then goes
+    # by the fit (val_acc with groups), the other splits' by the split itself.
+    held = grouped and (val_split == "repetitions" or (val_split == "auto" and n_repetitions >= 3))
+    assert (split is groups) if held else (split is None)
+    by_fit = {"repetitions": held, "windows": False, "auto": grouped}[val_split]
+    assert watched == (monitor if monitor != "auto" else ("val_acc" if by_fit else "val_loss"))
 
 
-def test_auto_split_trains_as_a_window_split_on_two_repetitions_and_keeps_val_acc():
+def test_auto_split_trains_as_a_window_split_on_two_repetitions_and_keeps_val_acc(capsys):
     from ctxnet.data import SyntheticEMG
     from ctxnet.features import TimeDomainFeatures
     from ctxnet.models import CtxNetClassifier
@@ -112,7 +114,7 @@ def test_auto_split_trains_as_a_window_split_on_two_repetitions_and_keeps_val_ac
 
     def fit(X, y, groups, **params):
         clf = CtxNetClassifier(encoder_params={"hidden": [16]}, max_epochs=12, batch_size=16,
-                               binding="plain", **params)
+                               binding="plain", verbose=True, **params)
         return clf.fit(X, y, groups=groups).network_.state_dict()
 
     def same(a, b):
@@ -121,11 +123,15 @@ def test_auto_split_trains_as_a_window_split_on_two_repetitions_and_keeps_val_ac
     # Three repetitions: auto holds one out, as "repetitions" does.
     assert same(fit(X, y, groups, monitor="auto", val_split="auto"),
                 fit(X, y, groups, monitor="auto", val_split="repetitions"))
-    # Two: a window split, watching val_acc (the fit is repetition-wise); "windows" with
-    # monitor auto would watch val_loss, so this can fail.
+    # Two: a window split (the weights of a fit without groups), watching val_acc since the
+    # fit is repetition-wise ("windows" with monitor auto watches val_loss).
     two = groups != np.unique(groups)[-1]
     X2, y2, g2 = X[two], y[two], groups[two]
+    capsys.readouterr()
     auto = fit(X2, y2, g2, monitor="auto", val_split="auto")
+    assert "best val_acc" in capsys.readouterr().out
+    fit(X2, y2, g2, monitor="auto", val_split="windows")
+    assert "best val_loss" in capsys.readouterr().out
     assert same(auto, fit(X2, y2, None, monitor="val_acc"))
     assert not same(auto, fit(X2, y2, g2, monitor="auto", val_split="repetitions"))
 

@@ -31,7 +31,9 @@ class History(L.Callback):
 #: Metrics early stopping may watch, and whether lower is better.
 MONITORS = {"val_loss": "min", "val_acc": "max"}
 #: ``monitor`` that watches ``val_acc`` where the validation split is repetition-wise and
-#: ``val_loss`` where it is a split of windows (:func:`resolved_monitor`).
+#: ``val_loss`` where it is a split of windows (:func:`resolved_monitor`; with
+#: ``val_split="auto"`` ``val_acc`` wherever the fit is repetition-wise:
+#: :func:`ctxnet.models.training.early_stopping_split`).
 AUTO_MONITOR = "auto"
 #: How :class:`BestWeights` breaks ties in ``val_acc``: the later epoch, or the epoch of the
 #: lower ``val_loss`` (of equally accurate epochs, the less over-confident one).
@@ -40,7 +42,8 @@ ACC_TIES = ("later", "val_loss")
 
 def resolved_monitor(monitor: str, groups) -> str:
     """The metric one training watches: ``monitor``, or for :data:`AUTO_MONITOR` ``val_acc``
-    with ``groups`` (the split holds out whole repetitions) and ``val_loss`` without.
+    with ``groups`` (the split holds out whole repetitions; with ``val_split="auto"``, the
+    fit is repetition-wise) and ``val_loss`` without.
 
     Why: on a held-out repetition the loss of a network that grows confident can be lowest
     after a few epochs (2-14 in a contraction_intensity fit) while its accuracy still rises, so

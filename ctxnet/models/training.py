@@ -49,10 +49,11 @@ from ctxnet.models.network import CtxNetwork
 
 #: ``val_split``: where ``groups`` are given, the early-stopping split holds out whole
 #: repetitions, a stratified share of windows all the same, or (``auto``) repetitions only
-#: where the training part holds :data:`MIN_SPLIT_REPETITIONS` (:func:`early_stopping_groups`).
+#: where the training part holds :data:`MIN_SPLIT_REPETITIONS` (:func:`early_stopping_split`).
 VAL_SPLITS = ("repetitions", "windows", "auto")
-#: ``val_split="auto"`` holds out a repetition only where at least this many are there, so
-#: that at least two remain to train on: with two, a held-out repetition halves the data.
+#: ``val_split="auto"`` holds out repetitions only where at least this many are there: with
+#: the default ``val_fraction`` (0.2) one of three, so that two remain to train on; with
+#: two, a held-out repetition halves the data.
 MIN_SPLIT_REPETITIONS = 3
 _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
 
@@ -136,12 +137,13 @@ class TrainSettings:
         repetitions, or (``"windows"``) a stratified share of windows all the same, or
         (``"auto"``) repetitions where the training part holds at least
         :data:`MIN_SPLIT_REPETITIONS` of them, windows where it holds fewer
-        (:func:`early_stopping_groups`).
+        (:func:`early_stopping_split`).
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
         Early stopping and the kept epoch; ``"auto"``:
-        :func:`ctxnet.models.callbacks.resolved_monitor`.
+        :func:`ctxnet.models.callbacks.resolved_monitor` (with ``val_split="auto"``:
+        :func:`early_stopping_split`).
     acc_ties : {"later", "val_loss"}
         Which of equally accurate epochs ``val_acc`` keeps
         (:class:`ctxnet.models.callbacks.BestWeights`).
@@ -278,19 +280,37 @@ def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list
     return L.Trainer(callbacks=callbacks, **kwargs)
 
 
-def early_stopping_groups(val_split: str, groups):
-    """The repetitions the early-stopping split holds out whole, or ``None`` for a window split.
+def early_stopping_split(val_split: str, monitor: str, groups) -> tuple:
+    """Where one training's early-stopping split comes from, and the metric it watches.
 
-    ``val_split="repetitions"``: ``groups`` as given; ``"windows"``: ``None``; ``"auto"``:
-    ``groups`` where they name at least :data:`MIN_SPLIT_REPETITIONS` repetitions, else
-    ``None`` (contraction_intensity's inner training parts under repetition-wise CV hold
-    two, 3DC's four or five).
+    Parameters
+    ----------
+    val_split : {"repetitions", "windows", "auto"}
+    monitor : {"val_loss", "val_acc", "auto"}
+    groups : array-like or None
+        The repetition of each window of the training part (``None``: window CV).
+
+    Returns
+    -------
+    split_groups : array-like or None
+        ``groups`` where the split holds out whole repetitions, ``None`` for a stratified
+        split of windows: ``"repetitions"`` keeps ``groups``, ``"windows"`` drops them,
+        ``"auto"`` keeps them where they name at least :data:`MIN_SPLIT_REPETITIONS`
+        repetitions (contraction_intensity's inner training parts under repetition-wise
+        CV hold two, 3DC's four or five).
+    monitor : {"val_loss", "val_acc"}
+        :func:`ctxnet.models.callbacks.resolved_monitor` of the split, except that with
+        ``"auto"`` it goes by the fit's ``groups``: ``val_acc`` on a window split drawn
+        because too few repetitions are there (session 20 found it better than
+        ``val_loss`` there), as on a held-out repetition.
     """
-    if groups is None or val_split == "windows":
-        return None
-    if val_split == "auto" and np.unique(np.asarray(groups)).size < MIN_SPLIT_REPETITIONS:
-        return None
-    return groups
+    split_groups = groups
+    if groups is None or val_split == "windows" or (
+            val_split == "auto"
+            and np.unique(np.asarray(groups)).size < MIN_SPLIT_REPETITIONS):
+        split_groups = None
+    return split_groups, resolved_monitor(monitor, groups if val_split == "auto"
+                                          else split_groups)
 
 
 def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
@@ -304,12 +324,8 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     fitted on the training objects is copied into the network.
     """
     start = time.perf_counter()
-    split_groups = early_stopping_groups(settings.val_split, groups)
-    # "auto" keeps the metric of the fit's validation: val_acc on a window split where too
-    # few repetitions are held (session 20, G2); "windows" resolves it by the split.
-    monitor_groups = groups if settings.val_split == "auto" else split_groups
-    settings = replace(settings, monitor=resolved_monitor(settings.monitor, monitor_groups))
-    groups = split_groups
+    groups, monitor = early_stopping_split(settings.val_split, settings.monitor, groups)
+    settings = replace(settings, monitor=monitor)
     cuda_determinism(settings.trainer_params)
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
                             log_scale=settings.log_scale, groups=groups, expand=expand)

@@ -72,7 +72,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         With ``groups``: the early-stopping split holds out whole repetitions, or a share
         of windows all the same, or (``"auto"``) repetitions where the training part holds
         at least three, windows where it holds fewer
-        (:func:`ctxnet.models.training.early_stopping_groups`); OCtx's inner folds stay
+        (:func:`ctxnet.models.training.early_stopping_split`); OCtx's inner folds stay
         repetition-wise.
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).

@@ -1,6 +1,6 @@
-# ctxnet_auto with val_split: auto (ctxnet.models.training.early_stopping_groups): under
+# ctxnet_auto with val_split: auto (ctxnet.models.training.early_stopping_split): under
 # repetition-wise validation an early-stopping split holds out a whole repetition only
-# where the training part holds at least three, so that two remain to train on; with
+# where the training part holds at least three (one of them held out, two to train on); with
 # fewer (contraction_intensity's inner training parts hold two of its four repetitions)
 # it is a stratified split of windows, still watching val_acc. Session 20 found the
 # window split better there and the held-out repetition better on 3DC (4-5 per inner
