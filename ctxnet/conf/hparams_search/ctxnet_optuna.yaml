@@ -31,3 +31,6 @@ hydra:
       encoder.input_dropout: interval(0.0, 0.3)
       model.n_members: choice(1, 3)
       trainer.max_epochs: choice(60, 100, 150)
+      # Tuning for repetition-wise use (protocol.cv=repetitions), add the early-stopping
+      # split and metric, which act only there: model.val_split: choice(repetitions, auto)
+      # and model.monitor: choice(val_loss, auto) (README, "Session 21").
