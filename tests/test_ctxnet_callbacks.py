@@ -1,4 +1,5 @@
-"""The kept epoch of one training (ctxnet.models.callbacks.BestWeights): its tie rules."""
+"""One training's kept epoch (ctxnet.models.callbacks.BestWeights: its tie rules) and its
+early-stopping split and metric (val_split, ctxnet.models.training.early_stopping_split)."""
 
 from __future__ import annotations
 
