@@ -41,8 +41,8 @@ given: OCtx's inner folds, and the early-stopping splits unless ``val_split`` ma
 splits of windows), ``"windows"`` where they are splits of windows, ``"any"`` (the
 default) in both. Why: where neighbouring windows of one recording sit on both sides of
 the inner folds, their SqCov cannot see what a regulariser such as mixup costs on the test
-fold (README, "A margin for the mixup candidate"); without it the fit is exactly the one
-of the other candidates alone (:func:`entered_candidates`).
+fold (docs/ctxnet-benchmark.md, "A margin for the mixup candidate"); without it the fit is
+exactly the one of the other candidates alone (:func:`entered_candidates`).
 """
 
 from __future__ import annotations

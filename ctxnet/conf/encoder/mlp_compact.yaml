@@ -1,6 +1,6 @@
 # The MLP of conf/encoder/mlp.yaml at half the width: (B, F) -> (B, 128); the encoder of
 # model=ctxnet_compact (conf/model/ctxnet_compact.yaml), tried there on the development
-# subjects (README, "CtxNet against the best scikit-learn recognizer").
+# subjects (docs/ctxnet-benchmark.md, "A compact CtxNet for the budget").
 defaults:
   - mlp
   - _self_

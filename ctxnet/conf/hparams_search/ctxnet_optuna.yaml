@@ -33,4 +33,4 @@ hydra:
       trainer.max_epochs: choice(60, 100, 150)
       # Tuning for repetition-wise use (protocol.cv=repetitions), add the early-stopping
       # split and metric, which act only there: model.val_split: choice(repetitions, auto)
-      # and model.monitor: choice(val_loss, auto) (README, "Session 21").
+      # and model.monitor: choice(val_loss, auto) (docs/ctxnet-benchmark.md, "Session 21").
