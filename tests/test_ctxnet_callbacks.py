@@ -54,7 +54,8 @@ def test_the_tie_rule_changes_the_kept_epoch_where_a_later_tie_is_more_confident
 def test_an_unknown_tie_rule_is_refused():
     from ctxnet.models import CtxNetClassifier
 
-    with pytest.raises(ValueError, match=r"acc_ties must be one of \['later', 'val_loss'\]"):
+    with pytest.raises(ValueError,
+                       match=r"model.acc_ties='earlier': must be one of \['later', 'val_loss'\]"):
         CtxNetClassifier(acc_ties="earlier").check_settings()
     with pytest.raises(ValueError, match=r"acc_ties must be one of"):
         BestWeights("val_acc", "earlier")
@@ -81,7 +82,8 @@ def test_a_window_split_under_groups_trains_as_without_groups():
     assert windows.best_epoch_ == alone.best_epoch_
     held_out = fit("repetitions", groups)  # the default split differs: the test can fail
     assert not all(torch.equal(w, weights(held_out)[k]) for k, w in weights(windows).items())
-    with pytest.raises(ValueError, match=r"val_split must be one of \['repetitions', "):
+    with pytest.raises(ValueError,
+                       match=r"model.val_split='groups': must be one of \['repetitions', "):
         CtxNetClassifier(val_split="groups").check_settings()
 
 

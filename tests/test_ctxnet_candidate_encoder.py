@@ -109,7 +109,7 @@ def test_an_unpruned_candidate_is_never_told_a_score_to_beat(windows, monkeypatc
     ({"prune": "no"}, r"features.lin.prune must be true or false, not 'no'"),
     ({"pretrained_encoder": "loso"}, r"features.lin: pretrained_encoder='loso' pretrains the "
                                      r"estimator's encoder"),
-    ({"monitor": "val_f1"}, r"features.lin: monitor must be one of"),
+    ({"monitor": "val_f1"}, r"features.lin.monitor='val_f1': must be one of"),
 ])
 def test_bad_candidate_encoder_settings_are_refused_before_training(windows, candidate,
                                                                     message):

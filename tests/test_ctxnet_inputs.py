@@ -197,7 +197,7 @@ def test_input_folds_1_works_with_one_validation_split(windows):
     ({"features": {"mix": {"features": TimeDomainFeatures(), "mixpu": 0.2}}},
      r"features.mix: .*unknown setting\(s\) \['mixpu'\]"),
     ({"features": {"mix": {"features": TimeDomainFeatures(), "mixup": -1}}},
-     r"features.mix: model.mixup=-1: must be >= 0"),
+     r"features.mix.mixup=-1: must be >= 0"),
     ({"features": TimeDomainFeatures(), "ensemble_inputs": True}, "set ensemble_inputs=false"),
     ({"features": {"td": TimeDomainFeatures()}, "ensemble_inputs": "yes"},
      "true, false or 'inner'"),
@@ -229,7 +229,7 @@ def test_the_jobs_refuse_a_bad_training_setting_before_any_data_is_read():
     from ctxnet.jobs.factory import check_network_methods
 
     mixed = {"features": TimeDomainFeatures(), "mixup": -1}
-    with pytest.raises(ValueError, match=r"networks.ctxnet: features.mix: model.mixup=-1"):
+    with pytest.raises(ValueError, match=r"networks.ctxnet: features.mix.mixup=-1"):
         check_network_methods({"ctxnet": {"features": {"td": TimeDomainFeatures(),
                                                        "mix": mixed}}}, ["octx"])
     with pytest.raises(ValueError, match=r"networks.ctxnet: model.lr=0.0: must be > 0"):

@@ -417,7 +417,7 @@ def test_the_auto_monitor_watches_accuracy_only_on_a_repetition_wise_split(data,
 
 def test_unknown_monitor_is_refused(data):
     part = one_subject(data)
-    with pytest.raises(ValueError, match="monitor must be one of"):
+    with pytest.raises(ValueError, match="model.monitor='val_f1': must be one of"):
         small(binding="plain", monitor="val_f1").fit(part["features"], part["y"])
 
 

@@ -47,6 +47,7 @@ exactly the one of the other candidates alone (:func:`entered_candidates`).
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
 
@@ -196,7 +197,9 @@ def check_candidates(features, binding, settings: TrainSettings,
         try:
             replace(settings, **candidate.settings)
         except (TypeError, ValueError) as err:
-            raise ValueError(f"features.{name}: {err}") from None
+            # The candidate's own key is at fault, not the estimator's (model.<key>).
+            key = re.sub(r"^(model|trainer)\.", f"features.{name}.", str(err))
+            raise ValueError(key if key != str(err) else f"features.{name}: {err}") from None
         if encoder is not None:
             check_encoder_params(encoder, candidate.encoder_params,
                                  f"features.{name}.encoder_params")

@@ -192,15 +192,13 @@ class TrainSettings:
     log_dir: str | None = None
 
     def __post_init__(self):
-        if self.monitor not in (*MONITORS, AUTO_MONITOR):
-            raise ValueError(f"monitor must be one of {[*MONITORS, AUTO_MONITOR]}, not "
-                             f"{self.monitor!r}")
-        if self.val_split not in VAL_SPLITS:
-            raise ValueError(f"val_split must be one of {list(VAL_SPLITS)}, not "
-                             f"{self.val_split!r}")
-        if self.acc_ties not in ACC_TIES:
-            raise ValueError(f"acc_ties must be one of {list(ACC_TIES)}, not {self.acc_ties!r}")
         # Name the config key (trainer.max_epochs, model.<others>): what the user changes.
+        choices = {"monitor": [*MONITORS, AUTO_MONITOR], "val_split": list(VAL_SPLITS),
+                   "acc_ties": list(ACC_TIES)}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"model.{name}={getattr(self, name)!r}: must be one of "
+                                 f"{allowed}")
         checks = {"max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
                   "val_fraction": 0 <= self.val_fraction < 1,
