@@ -45,8 +45,8 @@ def test_a_candidate_left_out_by_its_validation_leaves_the_fit_of_the_others(
 
 
 def test_a_bad_validation_and_no_entered_candidate_are_refused_before_training(windows):
-    with pytest.raises(ValueError, match=r"features.mix.validation must be one of "
-                                         r"\['any', 'repetitions', 'windows'\], not 'reps'"):
+    with pytest.raises(ValueError, match=r"features.mix.validation='reps': must be one of "
+                                         r"\['any', 'repetitions', 'windows'\]"):
         fit(candidates("reps"), windows)
     only = {"mix": candidates("repetitions")["mix"]}
     with pytest.raises(ValueError, match=r"no candidate is entered under windows validation "

@@ -157,8 +157,8 @@ def _candidate(name, value) -> Candidate:
         raise ValueError(f"features.{name}.prune must be true or false, not {prune!r}")
     validation = value.get("validation", "any")
     if validation not in VALIDATIONS:
-        raise ValueError(f"features.{name}.validation must be one of {list(VALIDATIONS)}, "
-                         f"not {validation!r}")
+        raise ValueError(f"features.{name}.validation={validation!r}: must be one of "
+                         f"{list(VALIDATIONS)}")
     return Candidate(value["features"], settings, value.get("pretrained_encoder"),
                      dict(encoder_params), prune, validation)
 
