@@ -47,7 +47,6 @@ exactly the one of the other candidates alone (:func:`entered_candidates`).
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
 
@@ -55,7 +54,7 @@ import lightning as L
 from sklearn.pipeline import FeatureUnion
 
 from ctxnet.models.encoders import check_encoder_params
-from ctxnet.models.training import TrainSettings, rng_states, set_rng_states
+from ctxnet.models.training import SettingError, TrainSettings, rng_states, set_rng_states
 
 #: Training settings a candidate may change (TrainSettings fields; the seed and the log
 #: folder belong to the fit).
@@ -196,10 +195,11 @@ def check_candidates(features, binding, settings: TrainSettings,
     for name, candidate in (candidates or {}).items():
         try:
             replace(settings, **candidate.settings)
+        except SettingError as err:  # the candidate's own key, not the estimator's
+            raise ValueError(f"features.{name}.{err.setting}={err.value!r}: must be "
+                             f"{err.must}") from None
         except (TypeError, ValueError) as err:
-            # The candidate's own key is at fault, not the estimator's (model.<key>).
-            key = re.sub(r"^(model|trainer)\.", f"features.{name}.", str(err))
-            raise ValueError(key if key != str(err) else f"features.{name}: {err}") from None
+            raise ValueError(f"features.{name}: {err}") from None
         if encoder is not None:
             check_encoder_params(encoder, candidate.encoder_params,
                                  f"features.{name}.encoder_params")

@@ -117,6 +117,17 @@ _QUIET = {"logger": False, "enable_checkpointing": False, "enable_model_summary"
           "num_sanity_val_steps": 0}
 
 
+class SettingError(ValueError):
+    """A training setting that cannot work, named by its config key (``trainer.max_epochs``,
+    ``model.<others>``: what the user changes); ``setting``, ``value`` and ``must`` let a
+    caller name another key for it (a candidate's ``features.<name>.<setting>``)."""
+
+    def __init__(self, setting: str, value, must: str):
+        self.setting, self.value, self.must = setting, value, must
+        group = "trainer" if setting == "max_epochs" else "model"
+        super().__init__(f"{group}.{setting}={value!r}: must be {must}")
+
+
 @dataclass
 class TrainSettings:
     """Optimisation settings of one training: the one set of defaults.
@@ -192,28 +203,23 @@ class TrainSettings:
     log_dir: str | None = None
 
     def __post_init__(self):
-        # Name the config key (trainer.max_epochs, model.<others>): what the user changes.
         choices = {"monitor": [*MONITORS, AUTO_MONITOR], "val_split": list(VAL_SPLITS),
                    "acc_ties": list(ACC_TIES)}
-        for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"model.{name}={getattr(self, name)!r}: must be one of "
-                                 f"{allowed}")
-        checks = {"max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
+        checks = {**{name: getattr(self, name) in allowed for name, allowed in choices.items()},
+                  "max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
                   "val_fraction": 0 <= self.val_fraction < 1,
                   "patience": self.patience is None or self.patience >= 1,
                   "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf}
-        wanted = {"max_epochs": ">= 0", "batch_size": ">= 1",
+        wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
+                  "max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
                   "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)"}
         for name, ok in checks.items():
             if not ok:
-                group = "trainer" if name == "max_epochs" else "model"
-                raise ValueError(f"{group}.{name}={getattr(self, name)!r}: must be "
-                                 f"{wanted[name]}")
+                raise SettingError(name, getattr(self, name), wanted[name])
 
     @classmethod
     def of(cls, estimator, seed: int) -> TrainSettings:
