@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 
 import lightning as L
 import torch
@@ -39,6 +40,41 @@ class EpochMeans:
         return {name: total / count for name, total in self.sums.items()}
 
 
+class WeightAverage:
+    """An exponential moving average of a network's floating-point weights and buffers.
+
+    Polyak averaging with a time constant of ``steps`` optimiser steps: after step ``t`` the
+    average moves towards the weights by ``max(1 - exp(-1 / steps), 1 / t)``, so it is the
+    running mean of the first ``steps`` steps (no pull towards the random initialisation),
+    then an EMA. :meth:`swap` exchanges the average and the live weights in place (the
+    optimiser keeps its parameters); integer buffers are not averaged.
+    """
+
+    def __init__(self, network: torch.nn.Module, steps: float):
+        self.live = [t for t in network.state_dict().values() if t.is_floating_point()]
+        self.average = [t.detach().clone() for t in self.live]
+        self.decay = math.exp(-1.0 / float(steps))  # steps > 0
+        self.count = 0
+        self.swapped = False
+
+    @torch.no_grad()
+    def update(self) -> None:
+        """Move the average towards the live weights after one optimiser step."""
+        self.count += 1
+        share = max(1.0 - self.decay, 1.0 / self.count)
+        for average, live in zip(self.average, self.live, strict=True):
+            average.lerp_(live, share)
+
+    @torch.no_grad()
+    def swap(self) -> None:
+        """Put the average into the network and keep its weights aside (or the reverse)."""
+        for average, live in zip(self.average, self.live, strict=True):
+            held = live.clone()
+            live.copy_(average)
+            average.copy_(held)
+        self.swapped = not self.swapped
+
+
 class CtxNetModule(L.LightningModule):
     """Trains a :class:`CtxNetwork` with the joint loss of :func:`ctxnet.models.heads.joint_loss`.
 
@@ -66,6 +102,12 @@ class CtxNetModule(L.LightningModule):
     optimizer : callable
         ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default
         :data:`DEFAULT_OPTIMIZER`).
+    ema_epochs : float
+        An exponential moving average of the weights (:class:`WeightAverage`) with this
+        time constant in epochs (0: off). From each epoch's last step to the next epoch's
+        first the network holds the average, so the validation split, the kept epoch, the
+        epoch callbacks and checkpoints all see it, and a training that runs to its end
+        returns it; the optimiser goes on from the live weights.
     encoder_lr_scale : float
         The encoder's parameters learn at ``lr * encoder_lr_scale`` (their own parameter
         group; 0: weights frozen, AdamW's decoupled weight decay scales with the rate too,
@@ -101,7 +143,7 @@ class CtxNetModule(L.LightningModule):
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
                  scheduler=None, validation=None, publish_metrics: bool = True,
-                 mixup: float = 0.0, encoder_lr_scale: float = 1.0):
+                 mixup: float = 0.0, encoder_lr_scale: float = 1.0, ema_epochs: float = 0.0):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
@@ -112,6 +154,7 @@ class CtxNetModule(L.LightningModule):
         self.publish_metrics = publish_metrics
         self.epoch_metrics: dict[str, float] = {}
         self._sums = {"train": EpochMeans(), "val": EpochMeans()}
+        self.average: WeightAverage | None = None
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.network(x)
@@ -155,7 +198,14 @@ class CtxNetModule(L.LightningModule):
         self._sums[stage].add(loss.detach(), acc.detach(), len(y))
         return loss
 
+    def on_train_start(self):
+        if self.hparams.ema_epochs:
+            steps = self.hparams.ema_epochs * max(1, self.trainer.num_training_batches)
+            self.average = WeightAverage(self.network, steps)
+
     def on_train_epoch_start(self):
+        if self.average is not None and self.average.swapped:
+            self.average.swap()  # the live weights back for the optimiser
         self._sums["train"] = EpochMeans()
         self.epoch_metrics = {}
 
@@ -164,7 +214,11 @@ class CtxNetModule(L.LightningModule):
 
     def on_train_batch_end(self, outputs, batch, batch_idx):
         # Logged at the last batch, not in on_train_epoch_end: History runs before that hook.
+        if self.average is not None:
+            self.average.update()
         if batch_idx + 1 == self.trainer.num_training_batches:
+            if self.average is not None:
+                self.average.swap()  # the epoch ends with the averaged weights
             if self.validation is not None:  # first: the order Lightning's loop logged in
                 self.validate()
             self._log_epoch("train")

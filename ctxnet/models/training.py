@@ -163,6 +163,10 @@ class TrainSettings:
     encoder_lr_scale : float
         The encoder's learning rate as a share of ``lr``: 1 the same, below 1 a gentler
         fine-tune of a pretrained encoder, 0 a frozen one.
+    ema_epochs : float
+        Time constant in epochs of an exponential moving average of the weights, which is
+        what is validated, kept and returned (0: off;
+        :class:`ctxnet.models.lightning.WeightAverage`).
     log_scale : bool
         See :class:`ctxnet.models.datamodule.Standardizer`.
     optimizer : callable
@@ -194,6 +198,7 @@ class TrainSettings:
     gain: float = 0.0
     mixup: float = 0.0
     encoder_lr_scale: float = 1.0
+    ema_epochs: float = 0.0
     log_scale: bool = True
     optimizer: Callable = DEFAULT_OPTIMIZER
     scheduler: Callable | None = None
@@ -211,12 +216,14 @@ class TrainSettings:
                   "val_fraction": 0 <= self.val_fraction < 1,
                   "patience": self.patience is None or self.patience >= 1,
                   "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
-                  "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf}
+                  "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
+                  "ema_epochs": 0 <= self.ema_epochs < math.inf}
         wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
                   "max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
                   "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
-                  "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)"}
+                  "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
+                  "ema_epochs": "finite and >= 0 (0: off)"}
         for name, ok in checks.items():
             if not ok:
                 raise SettingError(name, getattr(self, name), wanted[name])
@@ -231,7 +238,8 @@ class TrainSettings:
                    patience=e.patience, monitor=str(e.monitor),
                    acc_ties=str(e.acc_ties), noise=float(e.noise),
                    gain=float(e.gain), mixup=float(e.mixup), log_scale=bool(e.log_scale),
-                   encoder_lr_scale=float(e.encoder_lr_scale), optimizer=e.optimizer,
+                   encoder_lr_scale=float(e.encoder_lr_scale),
+                   ema_epochs=float(e.ema_epochs), optimizer=e.optimizer,
                    scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
                    trainer_params=dict(e.trainer_params or {}), log_dir=e.log_dir)
 
@@ -345,7 +353,8 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                           settings.optimizer, settings.scheduler,
                           validation=data.val_dataloader() if data.has_validation else None,
                           publish_metrics=listened, mixup=settings.mixup,
-                          encoder_lr_scale=settings.encoder_lr_scale)
+                          encoder_lr_scale=settings.encoder_lr_scale,
+                          ema_epochs=settings.ema_epochs)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start,

@@ -33,6 +33,8 @@ mixup: 0.0               # training augmentation: mixup of the standardised inpu
                          # Beta(mixup, mixup) shares also blending each box's targets; 0: off
 encoder_lr_scale: 1.0    # the encoder's learning rate as a share of lr: 0.1 a gentler fine-tune
                          # of a pretrained encoder (pretrain=loso), 0 frozen; 1: the same
+ema_epochs: 0.0          # a moving average of the weights, time constant in epochs, is what
+                         # is validated, kept and returned; 0: off
 features: null           # null: the encoder's input as given (evaluate.py: conf/features/ for
                          # the MLP); or a _target_ extractor CtxNet applies itself to raw windows,
                          # e.g. ${features} or {_target_: ctxnet.features.DWTFeatures}: needed by

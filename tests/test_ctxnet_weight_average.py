@@ -1,0 +1,126 @@
+"""The moving average of the weights (``ema_epochs``, ctxnet.models.lightning.WeightAverage):
+its arithmetic, that it is what a training validates, keeps and returns, and that it is
+reproducible."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import lightning as L
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ctxnet.models.datamodule import WindowDataModule
+from ctxnet.models.heads import joint_loss
+from ctxnet.models.lightning import WeightAverage
+from ctxnet.models.network import build_network
+from ctxnet.models.training import TrainSettings, reproducible, train_network
+
+MASKS = torch.tensor([[1, 1, 1, 1], [1, 1, 0, 0]], dtype=torch.bool)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.lists(st.floats(-10, 10), min_size=1, max_size=30), st.floats(0.5, 20))
+def test_the_average_is_a_running_mean_then_an_exponential_one(values, steps):
+    network = torch.nn.Linear(1, 1, bias=False)
+    average = WeightAverage(network, steps)
+    decay, expected = math.exp(-1.0 / steps), None
+    for t, value in enumerate(values, start=1):
+        with torch.no_grad():
+            network.weight.fill_(value)  # the weights after optimiser step t
+        average.update()
+        share = max(1.0 - decay, 1.0 / t)
+        expected = value if expected is None else expected + share * (value - expected)
+    assert average.average[0].item() == pytest.approx(expected, rel=1e-5, abs=1e-5)
+    live = network.weight.item()
+    average.swap()
+    assert network.weight.item() == pytest.approx(expected, rel=1e-5, abs=1e-5)
+    assert average.swapped and average.average[0].item() == live
+    average.swap()
+    assert not average.swapped and network.weight.item() == live
+
+
+def test_integer_buffers_are_not_averaged():
+    network = torch.nn.BatchNorm1d(3)
+    average = WeightAverage(network, 4)
+    assert len(average.live) == 4  # weight, bias, running mean and variance; not the count
+
+
+def training(settings: TrainSettings, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    y = np.arange(160) % 4
+    X = (rng.normal(size=(160, 6)) + 0.8 * y[:, None]).astype(np.float32)
+    with reproducible(seed):
+        network = build_network("mlp", {"hidden": [16]}, (6,), "per_box", MASKS)
+        result = train_network(network, X, y, torch.ones(2), True, settings)
+    return result, X, y
+
+
+def validation_loss(result, X, y, settings) -> float:
+    val = WindowDataModule(X, y, settings.val_fraction, settings.batch_size,
+                           settings.seed).val_index
+    with torch.no_grad():
+        masked = result.network.eval()(torch.from_numpy(X[val]))
+        return float(joint_loss(masked, torch.from_numpy(y[val]), MASKS, torch.ones(2), True))
+
+
+def test_the_averaged_weights_are_validated_kept_and_returned():
+    plain = TrainSettings(max_epochs=12, batch_size=16, patience=None, lr=0.02)
+    averaged = TrainSettings(max_epochs=12, batch_size=16, patience=None, lr=0.02,
+                             ema_epochs=2.0)
+    results = {name: training(s) for name, s in (("plain", plain), ("ema", averaged))}
+    ema, X, y = results["ema"]
+    kept = ema.history[ema.best_epoch]
+    # The kept epoch's recorded val_loss is that of the weights returned: the average.
+    assert validation_loss(ema, X, y, averaged) == pytest.approx(kept["val_loss"], rel=1e-5)
+    other = results["plain"][0]
+    assert [row["train_loss"] for row in ema.history] == [
+        row["train_loss"] for row in other.history]  # the optimiser ran on the live weights
+    assert [row["val_loss"] for row in ema.history] != [
+        row["val_loss"] for row in other.history]
+
+
+class LiveWeights(L.Callback):
+    """The live weights after every optimiser step (callbacks run before the module's hook)."""
+
+    def __init__(self):
+        self.steps = []
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        self.steps.append({k: v.clone() for k, v in pl_module.network.state_dict().items()
+                           if v.is_floating_point()})
+
+
+def test_a_fixed_schedule_training_returns_the_average_and_is_reproducible():
+    recorder = LiveWeights()
+    fixed = TrainSettings(max_epochs=5, batch_size=16, patience=None, val_fraction=0.0,
+                          ema_epochs=1.5, seed=3)
+    first = training(replace(fixed, callbacks=[lambda: recorder]))[0]
+    steps_per_epoch = len(recorder.steps) // 5
+    decay, expected = math.exp(-1.0 / (1.5 * steps_per_epoch)), None
+    for t, state in enumerate(recorder.steps, start=1):
+        share = max(1.0 - decay, 1.0 / t)
+        expected = state if expected is None else {
+            k: v + share * (state[k] - v) for k, v in expected.items()}
+    returned = first.network.state_dict()
+    for k, v in expected.items():
+        assert torch.allclose(returned[k], v, atol=1e-6), k
+    again = training(fixed)[0]
+    states = first.network.state_dict(), again.network.state_dict()
+    assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
+    live = training(TrainSettings(max_epochs=5, batch_size=16, patience=None,
+                                  val_fraction=0.0, seed=3))[0].network.state_dict()
+    weights = [k for k in live if k.startswith("encoder.") and k.endswith(".weight")]
+    assert weights and not any(torch.equal(live[k], states[0][k]) for k in weights)
+
+
+@pytest.mark.parametrize("value", [-1.0, math.inf, math.nan])
+def test_a_bad_time_constant_is_refused_naming_the_key(value):
+    from ctxnet.models import CtxNetClassifier
+
+    with pytest.raises(ValueError, match=r"model\.ema_epochs=.*: must be finite and >= 0"):
+        CtxNetClassifier(ema_epochs=value).check_settings()
