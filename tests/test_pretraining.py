@@ -171,3 +171,28 @@ def test_settings_of_the_choice_stay_out_of_the_pretraining():
                          td, verbose=False)("A1").networks["ctxnet"]
     assert made["input_folds"] == 1
     assert isinstance(made["features"]["td_loso"]["pretrained_encoder"], dict)
+
+
+LOSO_UNDER_REPETITIONS = {
+    "td": {"_target_": "ctxnet.features.TimeDomainFeatures"},
+    "td_loso": {"features": {"_target_": "ctxnet.features.TimeDomainFeatures"},
+                "pretrained_encoder": "loso", "validation": "repetitions"}}
+
+
+def test_a_candidate_the_runs_validation_leaves_out_is_not_pretrained(monkeypatch):
+    """Under window CV a loso candidate entered under repetition-wise validation only is
+    never fitted: pretraining it would cost a training per subject for nothing."""
+    from hydra.utils import instantiate
+
+    calls = []
+    monkeypatch.setattr(LosoFactories, "encoder_state",
+                        lambda self, params, subject: calls.append(subject) or {"w": 1})
+    net = {**NET, "features": instantiate(LOSO_UNDER_REPETITIONS), "binding": "optimised"}
+    factory = RecognizerFactory({"ctxnet": net})
+    made = LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
+                         verbose=False, cv="repetitions")("A1")
+    assert calls == ["A1"]
+    assert made.networks["ctxnet"]["features"]["td_loso"]["pretrained_encoder"] == {"w": 1}
+    with pytest.raises(ValueError, match=r"and none entered under protocol.cv=windows asks"):
+        LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
+                      verbose=False, cv="windows")

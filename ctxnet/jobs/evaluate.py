@@ -59,7 +59,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
             raise ValueError(f"pretrain=loso pretrains networks, but classifiers="
                              f"{classifiers} names none; add ctxnet, or use pretrain=none "
                              "(it changes nothing for scikit-learn cells)")
-        check_pretrainable(params)
+        check_pretrainable(params, cv=protocol.cv)
     factory = RecognizerFactory(params)
     if networks:
         # Pretraining is a network's setting: recorded with it (only when on, so earlier
@@ -85,5 +85,6 @@ def run_evaluation(cfg) -> pd.DataFrame:
         alpha=cfg.alpha, n_jobs=cfg.n_jobs, settings=settings,
         # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
         subject_recognizer=None if pretrain is None else LosoFactories(
-            factory, pretrain, instantiate(cfg.data, subjects=None), extractor, protocol.seed),
+            factory, pretrain, instantiate(cfg.data, subjects=None), extractor, protocol.seed,
+            cv=protocol.cv),
     )

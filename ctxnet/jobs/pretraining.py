@@ -32,12 +32,13 @@ def pretrain_settings(node) -> dict | None:
 
 
 def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
-                       candidates_too: bool = True) -> None:
+                       candidates_too: bool = True, cv: str | None = None) -> None:
     """Refuse LOSO pretraining for a network with candidate feature sets none of which asks
     for it (``pretrained_encoder: loso``): the candidates' inputs differ in width, so each
-    pretrained one names itself. ``candidates_too=False`` (``train.py``, which pretrains one
-    input set) refuses candidate sets altogether."""
-    from ctxnet.models.inputs import feature_candidates, is_loso
+    pretrained one names itself; with the run's ``cv`` (``protocol.cv``), none of those
+    entered under it (``validation``). ``candidates_too=False`` (``train.py``, which
+    pretrains one input set) refuses candidate sets altogether."""
+    from ctxnet.models.inputs import enters, feature_candidates, is_loso
 
     for name, params in networks.items():
         candidates = feature_candidates(params.get("features"))
@@ -46,10 +47,14 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
                              f"{group}{name}.features has candidate sets {list(candidates)}; "
                              "give it one (model=ctxnet_td), or compare the candidates with "
                              "evaluate.py pretrain=loso")
-        if candidates is not None and not any(map(is_loso, candidates.values())):
+        if candidates is not None and not any(
+                is_loso(c) and (cv is None or enters(c, cv)) for c in candidates.values()):
+            # A loso candidate left out by the run's validation: say so, it is what to change.
+            under = (f" entered under protocol.cv={cv}"
+                     if any(map(is_loso, candidates.values())) else "")
             raise ValueError(f"pretrain=loso pretrains one encoder per input set, but "
                              f"{group}{name}.features has candidate sets {list(candidates)} "
-                             "and none asks for it; mark one {features: ..., "
+                             f"and none{under} asks for it; mark one {{features: ..., "
                              "pretrained_encoder: loso} (model option ctxnet_loso), give one "
                              "input set (ctxnet_td) or use pretrain=none")
 
@@ -118,13 +123,16 @@ class LosoFactories:
         The pretraining's random state (the protocol's seed).
     verbose : bool
         One line per target subject.
+    cv : {"windows", "repetitions"}
+        The run's ``protocol.cv``: a candidate input set entered only under the other
+        validation (``validation``) is never fitted, so it is not pretrained.
     """
 
     def __init__(self, factory: RecognizerFactory, pretrain: dict, pool_source, extractor,
-                 seed: int = 0, verbose: bool = True):
-        check_pretrainable(factory.networks)
+                 seed: int = 0, verbose: bool = True, cv: str = "windows"):
+        check_pretrainable(factory.networks, cv=cv)
         self.factory, self.pretrain, self.pool_source = factory, dict(pretrain), pool_source
-        self.extractor, self.seed, self.verbose = extractor, seed, verbose
+        self.extractor, self.seed, self.verbose, self.cv = extractor, seed, verbose, cv
         self.pool_ = None
 
     def encoder_state(self, params: dict, subject) -> dict:
@@ -138,15 +146,16 @@ class LosoFactories:
 
     def pretrained(self, params: dict, subject) -> dict:
         """One network's ``params`` for ``subject``: its ``pretrained_encoder`` set, or with
-        candidate input sets that of every candidate asking for it (``"loso"``)."""
-        from ctxnet.models.inputs import feature_candidates, is_loso
+        candidate input sets that of every candidate asking for it (``"loso"``) and entered
+        under the run's ``cv``."""
+        from ctxnet.models.inputs import enters, feature_candidates, is_loso
 
         candidates = feature_candidates(params.get("features"))
         if candidates is None:
             return {**params, "pretrained_encoder": self.encoder_state(params, subject)}
         features = dict(params["features"])
         for name, candidate in candidates.items():
-            if is_loso(candidate):
+            if is_loso(candidate) and enters(candidate, self.cv):
                 own = {**params, **candidate.settings, "features": candidate.extractor}
                 features[name] = {**params["features"][name],
                                   "pretrained_encoder": self.encoder_state(own, subject)}

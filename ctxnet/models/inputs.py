@@ -162,6 +162,12 @@ def _candidate(name, value) -> Candidate:
                      dict(encoder_params), prune, validation)
 
 
+def enters(candidate: Candidate, validation: str) -> bool:
+    """Whether ``candidate`` is entered in the fits of a ``validation`` (``"windows"``: splits
+    of windows, ``"repetitions"``: splits holding out whole repetitions; ``protocol.cv``)."""
+    return candidate.validation in ("any", validation)
+
+
 def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict | None:
     """The candidates entered in a fit with ``groups`` (None: splits of windows), in order.
 
@@ -170,7 +176,7 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
     if candidates is None:
         return None
     kind = "windows" if groups is None else "repetitions"
-    entered = {name: c for name, c in candidates.items() if c.validation in ("any", kind)}
+    entered = {name: c for name, c in candidates.items() if enters(c, kind)}
     if not entered:
         raise ValueError(f"features: no candidate is entered under {kind} validation (groups "
                          f"{'not ' if groups is None else ''}given): "
