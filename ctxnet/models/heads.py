@@ -111,7 +111,8 @@ def build_head(kind: str, in_dim: int, masks: torch.Tensor) -> MaskedHead:
 
 def joint_loss(masked: torch.Tensor, y: torch.Tensor, masks: torch.Tensor,
                box_weights: torch.Tensor, per_box_mean: bool = True,
-               mixed: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+               mixed: tuple[torch.Tensor, torch.Tensor] | None = None,
+               smoothing: float = 0.0) -> torch.Tensor:
     """Cross-entropy of every window in every box whose class set contains its class.
 
     Parameters
@@ -130,16 +131,25 @@ def joint_loss(masked: torch.Tensor, y: torch.Tensor, masks: torch.Tensor,
         its share if the box holds it and not at all otherwise, so a box never learns a
         class it does not contain; a (window, box) pair weighs the share of its classes
         inside the box. ``share = 1`` everywhere is the plain loss.
+    smoothing : float
+        Label smoothing inside every box (Szegedy et al. 2016): a class's target is
+        ``1 - smoothing`` on it plus ``smoothing`` spread evenly over the box's classes
+        (never outside the box); 0: the plain cross-entropy.
     """
     terms = [(y, None)] if mixed is None else [(y, mixed[1]), (mixed[0], 1.0 - mixed[1])]
     # Ineligible pairs get a harmless in-box target and weight 0 (no inf, no NaN gradient).
     fallback = masks.float().argmax(dim=1)
     logp = torch.log_softmax(masked, dim=-1)
+    if smoothing:  # (B, n_boxes): the cross-entropy against the box's uniform distribution
+        inside = torch.where(masks[None], logp, torch.zeros_like(logp))
+        spread = -inside.sum(dim=-1) / masks.sum(dim=-1).clamp_min(1)[None]
     weight = loss = 0.0
     for classes, share in terms:
         eligible = masks[:, classes].T  # (B, n_boxes): the window's class is in the box
         target = torch.where(eligible, classes[:, None], fallback[None, :])
         nll = -logp.gather(-1, target.unsqueeze(-1)).squeeze(-1)
+        if smoothing:
+            nll = (1.0 - smoothing) * nll + smoothing * spread
         w = eligible.float() if share is None else eligible * share[:, None]
         loss = loss + torch.where(eligible, nll, torch.zeros_like(nll)) * w
         weight = weight + w

@@ -99,6 +99,9 @@ class CtxNetModule(L.LightningModule):
         ``s = max(u, 1 - u)``, ``u ~ Beta(mixup, mixup)``, and learnt with the blended
         targets of :func:`~ctxnet.models.heads.joint_loss` (0: off; the training accuracy
         counts the dominant class).
+    label_smoothing : float
+        Label smoothing inside every box in the training loss (the validation loss stays
+        plain; :func:`~ctxnet.models.heads.joint_loss`; 0: off).
     optimizer : callable
         ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default
         :data:`DEFAULT_OPTIMIZER`).
@@ -143,7 +146,8 @@ class CtxNetModule(L.LightningModule):
                  lr: float = 1e-3, weight_decay: float = 1e-4, max_epochs: int = 100,
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
                  scheduler=None, validation=None, publish_metrics: bool = True,
-                 mixup: float = 0.0, encoder_lr_scale: float = 1.0, ema_epochs: float = 0.0):
+                 mixup: float = 0.0, encoder_lr_scale: float = 1.0, ema_epochs: float = 0.0,
+                 label_smoothing: float = 0.0):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
@@ -191,7 +195,9 @@ class CtxNetModule(L.LightningModule):
                 augment, mixed = self._mixup(y)
         masked = self.network(x, augment=augment)
         masks = self.network.masks
-        loss = joint_loss(masked, y, masks, self.box_weights, self.hparams.per_box_mean, mixed)
+        smoothing = self.hparams.label_smoothing if stage == "train" else 0.0
+        loss = joint_loss(masked, y, masks, self.box_weights, self.hparams.per_box_mean, mixed,
+                          smoothing)
         eligible = masks[:, y].T
         correct = (masked.argmax(dim=-1) == y[:, None]) & eligible
         acc = correct.sum() / eligible.sum().clamp_min(1)

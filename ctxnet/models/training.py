@@ -158,8 +158,9 @@ class TrainSettings:
     acc_ties : {"later", "val_loss"}
         Which of equally accurate epochs ``val_acc`` keeps
         (:class:`ctxnet.models.callbacks.BestWeights`).
-    noise, gain, mixup : float
-        Training augmentation (:class:`ctxnet.models.lightning.CtxNetModule`).
+    noise, gain, mixup, label_smoothing : float
+        Training augmentation and label smoothing in every box
+        (:class:`ctxnet.models.lightning.CtxNetModule`; 0: off).
     encoder_lr_scale : float
         The encoder's learning rate as a share of ``lr``: 1 the same, below 1 a gentler
         fine-tune of a pretrained encoder, 0 a frozen one.
@@ -197,6 +198,7 @@ class TrainSettings:
     noise: float = 0.0
     gain: float = 0.0
     mixup: float = 0.0
+    label_smoothing: float = 0.0
     encoder_lr_scale: float = 1.0
     ema_epochs: float = 0.0
     log_scale: bool = True
@@ -216,12 +218,14 @@ class TrainSettings:
                   "val_fraction": 0 <= self.val_fraction < 1,
                   "patience": self.patience is None or self.patience >= 1,
                   "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
+                  "label_smoothing": 0 <= self.label_smoothing < 1,
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
                   "ema_epochs": 0 <= self.ema_epochs < math.inf}
         wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
                   "max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
                   "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
+                  "label_smoothing": "in [0, 1) (0: off)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
                   "ema_epochs": "finite and >= 0 (0: off)"}
         for name, ok in checks.items():
@@ -237,7 +241,8 @@ class TrainSettings:
                    val_split=str(e.val_split),
                    patience=e.patience, monitor=str(e.monitor),
                    acc_ties=str(e.acc_ties), noise=float(e.noise),
-                   gain=float(e.gain), mixup=float(e.mixup), log_scale=bool(e.log_scale),
+                   gain=float(e.gain), mixup=float(e.mixup),
+                   label_smoothing=float(e.label_smoothing), log_scale=bool(e.log_scale),
                    encoder_lr_scale=float(e.encoder_lr_scale),
                    ema_epochs=float(e.ema_epochs), optimizer=e.optimizer,
                    scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
@@ -354,7 +359,8 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                           validation=data.val_dataloader() if data.has_validation else None,
                           publish_metrics=listened, mixup=settings.mixup,
                           encoder_lr_scale=settings.encoder_lr_scale,
-                          ema_epochs=settings.ema_epochs)
+                          ema_epochs=settings.ema_epochs,
+                          label_smoothing=settings.label_smoothing)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start,

@@ -90,10 +90,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
     log_scale : bool
         Log-transform strictly positive multi-decade features (e.g. the DWT MAV) before
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
-    noise, gain, mixup, encoder_lr_scale, ema_epochs : float
-        Training augmentation (never at prediction: input noise, gain jitter, mixup), the
-        encoder's rate as a share of ``lr`` (0: frozen) and a moving average of the weights
-        (0: off): see :class:`ctxnet.models.TrainSettings`.
+    noise, gain, mixup, label_smoothing, encoder_lr_scale, ema_epochs : float
+        Training augmentation (never at prediction: input noise, gain jitter, mixup), label
+        smoothing, the encoder's rate as a share of ``lr`` (0: frozen) and a moving average
+        of the weights (0: off): see :class:`ctxnet.models.TrainSettings`.
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
@@ -189,7 +189,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
                  acc_ties=_DEFAULTS.acc_ties, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
                  mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
-                 ema_epochs=_DEFAULTS.ema_epochs,
+                 ema_epochs=_DEFAULTS.ema_epochs, label_smoothing=_DEFAULTS.label_smoothing,
                  features=None, dense_step=None, augment=None, n_copies=0, input_folds=None,
                  ensemble_inputs=False, final_epochs=None, pretrained_encoder=None,
                  inner_folds=None, n_repeats=20,
@@ -220,6 +220,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.mixup = mixup
         self.encoder_lr_scale = encoder_lr_scale
         self.ema_epochs = ema_epochs
+        self.label_smoothing = label_smoothing
         self.features = features
         self.dense_step = dense_step
         self.augment = augment

@@ -1,6 +1,7 @@
-"""The moving average of the weights (``ema_epochs``, ctxnet.models.lightning.WeightAverage):
-its arithmetic, that it is what a training validates, keeps and returns, and that it is
-reproducible."""
+"""Two training options. The moving average of the weights (``ema_epochs``,
+ctxnet.models.lightning.WeightAverage): its arithmetic, that it is what a training validates,
+keeps and returns, and that it is reproducible. Label smoothing inside every box
+(``label_smoothing``): its loss, and that validation stays plain."""
 
 from __future__ import annotations
 
@@ -118,9 +119,54 @@ def test_a_fixed_schedule_training_returns_the_average_and_is_reproducible():
     assert weights and not any(torch.equal(live[k], states[0][k]) for k in weights)
 
 
-@pytest.mark.parametrize("value", [-1.0, math.inf, math.nan])
-def test_a_bad_time_constant_is_refused_naming_the_key(value):
+@pytest.mark.parametrize("key, value, must", [
+    ("ema_epochs", -1.0, "finite and >= 0"), ("ema_epochs", math.inf, "finite and >= 0"),
+    ("ema_epochs", math.nan, "finite and >= 0"), ("label_smoothing", 1.0, r"in \[0, 1\)"),
+    ("label_smoothing", -0.1, r"in \[0, 1\)"), ("label_smoothing", math.nan, r"in \[0, 1\)")])
+def test_a_bad_value_is_refused_naming_the_key(key, value, must):
     from ctxnet.models import CtxNetClassifier
 
-    with pytest.raises(ValueError, match=r"model\.ema_epochs=.*: must be finite and >= 0"):
-        CtxNetClassifier(ema_epochs=value).check_settings()
+    with pytest.raises(ValueError, match=rf"model\.{key}=.*: must be {must}"):
+        CtxNetClassifier(**{key: value}).check_settings()
+
+
+@settings(deadline=None, max_examples=30)
+@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.9), st.booleans())
+def test_label_smoothing_spreads_the_target_over_the_box_classes_only(seed, eps, per_box):
+    generator = torch.Generator().manual_seed(seed)
+    masks = torch.tensor([[1, 1, 1, 1, 1, 1], [1, 1, 1, 0, 0, 0], [0, 0, 0, 1, 1, 0]],
+                         dtype=torch.bool)
+    logits = torch.randn(7, 3, 6, generator=generator)
+    masked = logits.masked_fill(~masks[None], float("-inf"))
+    y = torch.randint(0, 6, (7,), generator=generator)
+    weights = torch.tensor([1.0, 0.5, 2.0])
+    smoothed = joint_loss(masked, y, masks, weights, per_box, smoothing=eps)
+    # By hand: each eligible (window, box) pair's cross-entropy against its smoothed target.
+    logp = torch.log_softmax(masked, dim=-1)
+    pair = torch.zeros(7, 3)
+    for i in range(7):
+        for b in range(3):
+            if masks[b, y[i]]:
+                inside = logp[i, b][masks[b]]
+                pair[i, b] = -(1 - eps) * logp[i, b, y[i]] - eps * inside.mean()
+    eligible = masks[:, y].T.float()
+    if per_box:
+        present = eligible.sum(0) > 0
+        per = (pair * eligible).sum(0) / eligible.sum(0).clamp_min(1)
+        expected = (per * weights * present).sum() / (weights * present).sum()
+    else:
+        expected = (pair * eligible * weights).sum() / (eligible * weights).sum()
+    assert float(smoothed) == pytest.approx(float(expected), rel=1e-5)
+    plain = joint_loss(masked, y, masks, weights, per_box)
+    assert torch.equal(joint_loss(masked, y, masks, weights, per_box, smoothing=0.0), plain)
+
+
+def test_label_smoothing_changes_the_training_not_the_validation_loss():
+    plain = TrainSettings(max_epochs=6, batch_size=16, patience=None, lr=0.02)
+    smoothed = replace(plain, label_smoothing=0.2)
+    results = {s.label_smoothing: training(s) for s in (plain, smoothed)}
+    result, X, y = results[0.2]
+    kept = result.history[result.best_epoch]
+    # The recorded validation loss is the plain one of the kept weights.
+    assert validation_loss(result, X, y, smoothed) == pytest.approx(kept["val_loss"], rel=1e-5)
+    assert result.history[0]["train_loss"] != results[0.0][0].history[0]["train_loss"]
