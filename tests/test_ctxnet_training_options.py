@@ -170,3 +170,8 @@ def test_label_smoothing_changes_the_training_not_the_validation_loss():
     # The recorded validation loss is the plain one of the kept weights.
     assert validation_loss(result, X, y, smoothed) == pytest.approx(kept["val_loss"], rel=1e-5)
     assert result.history[0]["train_loss"] != results[0.0][0].history[0]["train_loss"]
+    # smooth_val_loss: the recorded validation loss is the smoothed one, the accuracy the same.
+    also = training(replace(smoothed, smooth_val_loss=True))[0]
+    first = [row["val_loss"] for row in result.history]
+    assert also.history[0]["val_acc"] == result.history[0]["val_acc"]
+    assert also.history[0]["val_loss"] > first[0]  # a one-hot target is cheaper to fit

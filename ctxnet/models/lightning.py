@@ -100,8 +100,12 @@ class CtxNetModule(L.LightningModule):
         targets of :func:`~ctxnet.models.heads.joint_loss` (0: off; the training accuracy
         counts the dominant class).
     label_smoothing : float
-        Label smoothing inside every box in the training loss (the validation loss stays
-        plain; :func:`~ctxnet.models.heads.joint_loss`; 0: off).
+        Label smoothing inside every box in the training loss
+        (:func:`~ctxnet.models.heads.joint_loss`; 0: off).
+    smooth_val_loss : bool
+        Smooth the validation loss the same way (what early stopping and the kept epoch
+        watch with ``monitor="val_loss"``: then the objective the network trains); the
+        validation accuracy is never changed.
     optimizer : callable
         ``optimizer(parameters, lr=lr, weight_decay=weight_decay)`` (default
         :data:`DEFAULT_OPTIMIZER`).
@@ -147,7 +151,7 @@ class CtxNetModule(L.LightningModule):
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
                  scheduler=None, validation=None, publish_metrics: bool = True,
                  mixup: float = 0.0, encoder_lr_scale: float = 1.0, ema_epochs: float = 0.0,
-                 label_smoothing: float = 0.0):
+                 label_smoothing: float = 0.0, smooth_val_loss: bool = False):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
@@ -195,7 +199,8 @@ class CtxNetModule(L.LightningModule):
                 augment, mixed = self._mixup(y)
         masked = self.network(x, augment=augment)
         masks = self.network.masks
-        smoothing = self.hparams.label_smoothing if stage == "train" else 0.0
+        smoothed = stage == "train" or self.hparams.smooth_val_loss
+        smoothing = self.hparams.label_smoothing if smoothed else 0.0
         loss = joint_loss(masked, y, masks, self.box_weights, self.hparams.per_box_mean, mixed,
                           smoothing)
         eligible = masks[:, y].T

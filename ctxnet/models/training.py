@@ -161,6 +161,8 @@ class TrainSettings:
     noise, gain, mixup, label_smoothing : float
         Training augmentation and label smoothing in every box
         (:class:`ctxnet.models.lightning.CtxNetModule`; 0: off).
+    smooth_val_loss : bool
+        The validation loss smoothed as the training loss is (default: plain).
     encoder_lr_scale : float
         The encoder's learning rate as a share of ``lr``: 1 the same, below 1 a gentler
         fine-tune of a pretrained encoder, 0 a frozen one.
@@ -199,6 +201,7 @@ class TrainSettings:
     gain: float = 0.0
     mixup: float = 0.0
     label_smoothing: float = 0.0
+    smooth_val_loss: bool = False
     encoder_lr_scale: float = 1.0
     ema_epochs: float = 0.0
     log_scale: bool = True
@@ -242,7 +245,8 @@ class TrainSettings:
                    patience=e.patience, monitor=str(e.monitor),
                    acc_ties=str(e.acc_ties), noise=float(e.noise),
                    gain=float(e.gain), mixup=float(e.mixup),
-                   label_smoothing=float(e.label_smoothing), log_scale=bool(e.log_scale),
+                   label_smoothing=float(e.label_smoothing),
+                   smooth_val_loss=bool(e.smooth_val_loss), log_scale=bool(e.log_scale),
                    encoder_lr_scale=float(e.encoder_lr_scale),
                    ema_epochs=float(e.ema_epochs), optimizer=e.optimizer,
                    scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
@@ -360,7 +364,8 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
                           publish_metrics=listened, mixup=settings.mixup,
                           encoder_lr_scale=settings.encoder_lr_scale,
                           ema_epochs=settings.ema_epochs,
-                          label_smoothing=settings.label_smoothing)
+                          label_smoothing=settings.label_smoothing,
+                          smooth_val_loss=settings.smooth_val_loss)
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start,

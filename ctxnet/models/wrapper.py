@@ -69,19 +69,15 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
     val_fraction : float
         Stratified share of the training data held out for early stopping.
     val_split : {"repetitions", "windows", "auto"}
-        With ``groups``: the early-stopping split holds out whole repetitions, or a share
-        of windows all the same, or (``"auto"``) repetitions where the training part holds
-        at least three, windows where it holds fewer
-        (:func:`ctxnet.models.training.early_stopping_split`); OCtx's inner folds stay
-        repetition-wise.
+        With ``groups``: the early-stopping split holds out whole repetitions, a share of
+        windows, or (``"auto"``) repetitions where at least three train
+        (:func:`ctxnet.models.training.early_stopping_split`; OCtx's inner folds stay so).
     patience : int or None
         Early-stopping patience in epochs (``None``: train ``max_epochs``).
     monitor : {"val_loss", "val_acc", "auto"}
         What early stopping and the kept (best) epoch go by, on the validation split;
-        ``"auto"``: ``val_acc`` where the split holds out whole repetitions (``groups``
-        given, ``val_split="repetitions"``) and with ``groups`` and ``val_split="auto"``
-        on either split, ``val_loss`` otherwise
-        (:func:`ctxnet.models.callbacks.resolved_monitor`).
+        ``"auto"``: ``val_acc`` where the fit is repetition-wise, as
+        :func:`ctxnet.models.callbacks.resolved_monitor` and ``val_split`` say.
     acc_ties : {"later", "val_loss"}
         Which of equally accurate epochs ``val_acc`` keeps: the later, or the one of lower
         ``val_loss`` (:class:`ctxnet.models.callbacks.BestWeights`).
@@ -90,10 +86,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
     log_scale : bool
         Log-transform strictly positive multi-decade features (e.g. the DWT MAV) before
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
-    noise, gain, mixup, label_smoothing, encoder_lr_scale, ema_epochs : float
+    noise, gain, mixup, label_smoothing, smooth_val_loss, encoder_lr_scale, ema_epochs
         Training augmentation (never at prediction: input noise, gain jitter, mixup), label
-        smoothing, the encoder's rate as a share of ``lr`` (0: frozen) and a moving average
-        of the weights (0: off): see :class:`ctxnet.models.TrainSettings`.
+        smoothing (also of the validation loss?), the encoder's rate as a share of ``lr`` (0:
+        frozen), a moving average of the weights (0: off): :class:`ctxnet.models.TrainSettings`.
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
@@ -190,6 +186,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
                  mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
                  ema_epochs=_DEFAULTS.ema_epochs, label_smoothing=_DEFAULTS.label_smoothing,
+                 smooth_val_loss=_DEFAULTS.smooth_val_loss,
                  features=None, dense_step=None, augment=None, n_copies=0, input_folds=None,
                  ensemble_inputs=False, final_epochs=None, pretrained_encoder=None,
                  inner_folds=None, n_repeats=20,
@@ -221,6 +218,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.encoder_lr_scale = encoder_lr_scale
         self.ema_epochs = ema_epochs
         self.label_smoothing = label_smoothing
+        self.smooth_val_loss = smooth_val_loss
         self.features = features
         self.dense_step = dense_step
         self.augment = augment

@@ -31,7 +31,8 @@ noise: 0.0               # training augmentation: Gaussian noise on standardised
 gain: 0.0                # training augmentation: per-channel gain jitter
 mixup: 0.0               # training augmentation: mixup of the standardised inputs, the
                          # Beta(mixup, mixup) shares also blending each box's targets; 0: off
-label_smoothing: 0.0     # label smoothing inside every box (training loss only); 0: off
+label_smoothing: 0.0     # label smoothing inside every box (the training loss); 0: off
+smooth_val_loss: false   # the validation loss smoothed too (what monitor val_loss watches)
 encoder_lr_scale: 1.0    # the encoder's learning rate as a share of lr: 0.1 a gentler fine-tune
                          # of a pretrained encoder (pretrain=loso), 0 frozen; 1: the same
 ema_epochs: 0.0          # a moving average of the weights, time constant in epochs, is what
