@@ -96,20 +96,29 @@ class LiveWeights(L.Callback):
                            if v.is_floating_point()})
 
 
-def test_a_fixed_schedule_training_returns_the_average_and_is_reproducible():
+def assert_returns_the_average(settings: TrainSettings, steps_per_epoch: int):
+    """The returned network is an EMA (running mean first) of the recorded live weights."""
     recorder = LiveWeights()
-    fixed = TrainSettings(max_epochs=5, batch_size=16, patience=None, val_fraction=0.0,
-                          ema_epochs=1.5, seed=3)
-    first = training(replace(fixed, callbacks=[lambda: recorder]))[0]
-    steps_per_epoch = len(recorder.steps) // 5
-    decay, expected = math.exp(-1.0 / (1.5 * steps_per_epoch)), None
+    result = training(replace(settings, callbacks=[lambda: recorder]))[0]
+    decay, expected = math.exp(-1.0 / (settings.ema_epochs * steps_per_epoch)), None
     for t, state in enumerate(recorder.steps, start=1):
         share = max(1.0 - decay, 1.0 / t)
         expected = state if expected is None else {
             k: v + share * (state[k] - v) for k, v in expected.items()}
-    returned = first.network.state_dict()
+    returned = result.network.state_dict()
     for k, v in expected.items():
         assert torch.allclose(returned[k], v, atol=1e-6), k
+    return result, recorder.steps
+
+
+def test_a_fixed_schedule_training_returns_the_average_and_is_reproducible():
+    fixed = TrainSettings(max_epochs=5, batch_size=16, patience=None, val_fraction=0.0,
+                          ema_epochs=1.5, seed=3)
+    first, steps = assert_returns_the_average(fixed, 10)  # 160 windows, batches of 16
+    assert len(steps) == 50
+    # A training stopped inside an epoch (max_steps) returns the average as well.
+    _, steps = assert_returns_the_average(replace(fixed, trainer_params={"max_steps": 23}), 10)
+    assert len(steps) == 23
     again = training(fixed)[0]
     states = first.network.state_dict(), again.network.state_dict()
     assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
@@ -122,7 +131,8 @@ def test_a_fixed_schedule_training_returns_the_average_and_is_reproducible():
 @pytest.mark.parametrize("key, value, must", [
     ("ema_epochs", -1.0, "finite and >= 0"), ("ema_epochs", math.inf, "finite and >= 0"),
     ("ema_epochs", math.nan, "finite and >= 0"), ("label_smoothing", 1.0, r"in \[0, 1\)"),
-    ("label_smoothing", -0.1, r"in \[0, 1\)"), ("label_smoothing", math.nan, r"in \[0, 1\)")])
+    ("label_smoothing", -0.1, r"in \[0, 1\)"), ("label_smoothing", math.nan, r"in \[0, 1\)"),
+    ("smooth_val_loss", True, "false where label_smoothing is 0")])
 def test_a_bad_value_is_refused_naming_the_key(key, value, must):
     from ctxnet.models import CtxNetClassifier
 
@@ -131,34 +141,39 @@ def test_a_bad_value_is_refused_naming_the_key(key, value, must):
 
 
 @settings(deadline=None, max_examples=30)
-@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.9), st.booleans())
-def test_label_smoothing_spreads_the_target_over_the_box_classes_only(seed, eps, per_box):
+@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.9), st.booleans(), st.booleans())
+def test_label_smoothing_spreads_the_target_over_the_box_classes_only(seed, eps, per_box, mix):
     generator = torch.Generator().manual_seed(seed)
     masks = torch.tensor([[1, 1, 1, 1, 1, 1], [1, 1, 1, 0, 0, 0], [0, 0, 0, 1, 1, 0]],
                          dtype=torch.bool)
     logits = torch.randn(7, 3, 6, generator=generator)
     masked = logits.masked_fill(~masks[None], float("-inf"))
     y = torch.randint(0, 6, (7,), generator=generator)
+    partner = torch.randint(0, 6, (7,), generator=generator)
+    share = torch.rand(7, generator=generator)
+    terms = [(y, torch.ones(7))] if not mix else [(y, share), (partner, 1 - share)]
     weights = torch.tensor([1.0, 0.5, 2.0])
-    smoothed = joint_loss(masked, y, masks, weights, per_box, smoothing=eps)
-    # By hand: each eligible (window, box) pair's cross-entropy against its smoothed target.
+    smoothed = joint_loss(masked, y, masks, weights, per_box,
+                          (partner, share) if mix else None, smoothing=eps)
+    # By hand: each (window, box) pair's cross-entropy against its smoothed (blended)
+    # target, the classes outside the box left out.
     logp = torch.log_softmax(masked, dim=-1)
-    pair = torch.zeros(7, 3)
+    loss, weight = torch.zeros(7, 3), torch.zeros(7, 3)
     for i in range(7):
         for b in range(3):
-            if masks[b, y[i]]:
-                inside = logp[i, b][masks[b]]
-                pair[i, b] = -(1 - eps) * logp[i, b, y[i]] - eps * inside.mean()
-    eligible = masks[:, y].T.float()
+            spread = -logp[i, b][masks[b]].mean()
+            for classes, shares in terms:
+                if masks[b, classes[i]]:
+                    ce = -(1 - eps) * logp[i, b, classes[i]] + eps * spread
+                    loss[i, b] += shares[i] * ce
+                    weight[i, b] += shares[i]
     if per_box:
-        present = eligible.sum(0) > 0
-        per = (pair * eligible).sum(0) / eligible.sum(0).clamp_min(1)
+        present = weight.sum(0) > 0
+        per = loss.sum(0) / weight.sum(0).clamp_min(1e-12)
         expected = (per * weights * present).sum() / (weights * present).sum()
     else:
-        expected = (pair * eligible * weights).sum() / (eligible * weights).sum()
+        expected = (loss * weights).sum() / (weight * weights).sum()
     assert float(smoothed) == pytest.approx(float(expected), rel=1e-5)
-    plain = joint_loss(masked, y, masks, weights, per_box)
-    assert torch.equal(joint_loss(masked, y, masks, weights, per_box, smoothing=0.0), plain)
 
 
 def test_label_smoothing_changes_the_training_not_the_validation_loss():

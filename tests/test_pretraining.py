@@ -173,26 +173,47 @@ def test_settings_of_the_choice_stay_out_of_the_pretraining():
     assert isinstance(made["features"]["td_loso"]["pretrained_encoder"], dict)
 
 
-LOSO_UNDER_REPETITIONS = {
-    "td": {"_target_": "ctxnet.features.TimeDomainFeatures"},
-    "td_loso": {"features": {"_target_": "ctxnet.features.TimeDomainFeatures"},
-                "pretrained_encoder": "loso", "validation": "repetitions"}}
+TD = {"_target_": "ctxnet.features.TimeDomainFeatures"}
+LOSO_CANDIDATES = {"td": TD,  # the repetition-wise loso candidate, and one entered anywhere
+                   "td_rep": {"features": TD, "pretrained_encoder": "loso",
+                              "validation": "repetitions"},
+                   "td_any": {"features": TD, "pretrained_encoder": "loso"}}
 
 
 def test_a_candidate_the_runs_validation_leaves_out_is_not_pretrained(monkeypatch):
     """Under window CV a loso candidate entered under repetition-wise validation only is
-    never fitted: pretraining it would cost a training per subject for nothing."""
+    never fitted: pretraining it would cost a training per subject for nothing, and the
+    fit, which leaves it out, does not ask for its weights."""
     from hydra.utils import instantiate
 
-    calls = []
-    monkeypatch.setattr(LosoFactories, "encoder_state",
-                        lambda self, params, subject: calls.append(subject) or {"w": 1})
-    net = {**NET, "features": instantiate(LOSO_UNDER_REPETITIONS), "binding": "optimised"}
+    from ctxnet.models import CtxNetClassifier
+
+    pretrained, original = [], LosoFactories.encoder_state
+
+    def counted(self, params, subject):
+        pretrained.append(params["features"])
+        return original(self, params, subject)
+
+    monkeypatch.setattr(LosoFactories, "encoder_state", counted)
+    net = {**NET, "features": instantiate(LOSO_CANDIDATES), "binding": "optimised",
+           "structure": str(CONF / "structure" / "signalset3.yaml"), "inner_folds": 2}
     factory = RecognizerFactory({"ctxnet": net})
-    made = LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
-                         verbose=False, cv="repetitions")("A1")
-    assert calls == ["A1"]
-    assert made.networks["ctxnet"]["features"]["td_loso"]["pretrained_encoder"] == {"w": 1}
+    source = SyntheticEMG(**SOURCE)
+    for cv, expected in (("windows", ["td_any"]), ("repetitions", ["td_rep", "td_any"])):
+        pretrained.clear()
+        made = LosoFactories(factory, PRETRAIN, source, TimeDomainFeatures(), verbose=False,
+                             cv=cv)("A1")
+        assert len(pretrained) == len(expected)
+        features = made.networks["ctxnet"]["features"]
+        filled = [n for n in features if isinstance(
+            features[n], dict) and not isinstance(features[n].get("pretrained_encoder"), str)]
+        assert filled == expected
+    windows = source.windows().for_subject("A1")
+    made = LosoFactories(factory, PRETRAIN, source, TimeDomainFeatures(), verbose=False,
+                         cv="windows")("A1")
+    fitted = CtxNetClassifier(**made.networks["ctxnet"]).fit(windows.X, windows.y)
+    assert fitted.input_choice_.name in ("td", "td_any")  # td_rep was left out
+    only = {"td": TD, "td_rep": LOSO_CANDIDATES["td_rep"]}
     with pytest.raises(ValueError, match=r"and none entered under protocol.cv=windows asks"):
-        LosoFactories(factory, PRETRAIN, SyntheticEMG(**SOURCE), TimeDomainFeatures(),
-                      verbose=False, cv="windows")
+        LosoFactories(RecognizerFactory({"ctxnet": {**net, "features": instantiate(only)}}),
+                      PRETRAIN, source, TimeDomainFeatures(), verbose=False, cv="windows")

@@ -187,12 +187,14 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
 
 def check_candidates(features, binding, settings: TrainSettings,
                      pretraining: bool = False, encoder=None,
-                     pretrained_encoder=None) -> dict | None:
+                     pretrained_encoder=None, validation: str | None = None) -> dict | None:
     """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them;
     each candidate's settings checked over the fit's ``settings`` (the error names it), its
     ``encoder_params`` against ``encoder`` (if given) and against the estimator's
     ``pretrained_encoder`` weights, which a changed encoder cannot take.
-    ``pretraining``: a job that fills in ``pretrained_encoder="loso"`` checks them."""
+    ``pretraining``: a job that fills in ``pretrained_encoder="loso"`` checks them; with the
+    fit's ``validation`` (:func:`enters`), an unfilled ``"loso"`` is refused only in the
+    candidates the fit enters (the jobs pretrain no other)."""
     candidates = feature_candidates(features)
     if candidates is not None and binding != "optimised":
         raise ValueError(f"features: candidates {list(candidates)} are chosen by OCtx's inner "
@@ -218,7 +220,8 @@ def check_candidates(features, binding, settings: TrainSettings,
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} pretrains the "
                              "estimator's encoder, which its encoder_params "
                              f"{candidate.encoder_params} change: drop one of the two")
-        if not pretraining and is_loso(candidate):
+        if not pretraining and is_loso(candidate) and (
+                validation is None or enters(candidate, validation)):
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} is filled in by LOSO "
                              "pretraining (evaluate.py or benchmarks/ctxnet.py with "
                              "pretrain=loso); to fit the estimator directly give an encoder "
@@ -281,7 +284,8 @@ def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
     """
     candidates = check_candidates(estimator.features, estimator.binding, settings,
                                   encoder=estimator.encoder,
-                                  pretrained_encoder=estimator.pretrained_encoder)
+                                  pretrained_encoder=estimator.pretrained_encoder,
+                                  validation="windows" if groups is None else "repetitions")
     input_folds = check_input_folds(estimator.input_folds, candidates, n_select)
     check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds)
     return entered_candidates(candidates, groups), input_folds

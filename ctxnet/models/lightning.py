@@ -111,10 +111,11 @@ class CtxNetModule(L.LightningModule):
         :data:`DEFAULT_OPTIMIZER`).
     ema_epochs : float
         An exponential moving average of the weights (:class:`WeightAverage`) with this
-        time constant in epochs (0: off). From each epoch's last step to the next epoch's
-        first the network holds the average, so the validation split, the kept epoch, the
-        epoch callbacks and checkpoints all see it, and a training that runs to its end
-        returns it; the optimiser goes on from the live weights.
+        time constant in epochs (0: off), updated after every training batch. From each
+        epoch's last step to the next epoch's first the network holds the average, so the
+        validation split, the kept epoch, the epoch callbacks and checkpoints all see it,
+        and a training returns it (where no kept epoch is restored); the optimiser goes on
+        from the live weights. Checkpoints hold the average only (no resuming state).
     encoder_lr_scale : float
         The encoder's parameters learn at ``lr * encoder_lr_scale`` (their own parameter
         group; 0: weights frozen, AdamW's decoupled weight decay scales with the rate too,
@@ -213,6 +214,10 @@ class CtxNetModule(L.LightningModule):
         if self.hparams.ema_epochs:
             steps = self.hparams.ema_epochs * max(1, self.trainer.num_training_batches)
             self.average = WeightAverage(self.network, steps)
+
+    def on_train_end(self):
+        if self.average is not None and not self.average.swapped:
+            self.average.swap()  # a stop inside an epoch (max_steps, max_time) returns it too
 
     def on_train_epoch_start(self):
         if self.average is not None and self.average.swapped:

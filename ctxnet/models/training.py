@@ -222,6 +222,7 @@ class TrainSettings:
                   "patience": self.patience is None or self.patience >= 1,
                   "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
                   "label_smoothing": 0 <= self.label_smoothing < 1,
+                  "smooth_val_loss": not self.smooth_val_loss or self.label_smoothing > 0,
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
                   "ema_epochs": 0 <= self.ema_epochs < math.inf}
         wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
@@ -229,6 +230,7 @@ class TrainSettings:
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
                   "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
                   "label_smoothing": "in [0, 1) (0: off)",
+                  "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
                   "ema_epochs": "finite and >= 0 (0: off)"}
         for name, ok in checks.items():

@@ -88,8 +88,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
     noise, gain, mixup, label_smoothing, smooth_val_loss, encoder_lr_scale, ema_epochs
         Training augmentation (never at prediction: input noise, gain jitter, mixup), label
-        smoothing (also of the validation loss?), the encoder's rate as a share of ``lr`` (0:
-        frozen), a moving average of the weights (0: off): :class:`ctxnet.models.TrainSettings`.
+        smoothing (and whether of the validation loss), the encoder's rate as a share of
+        ``lr`` (0: frozen), a moving average of the weights (0: off): see
+        :class:`ctxnet.models.TrainSettings`.
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
         ``FeatureUnion`` of DWT and time-domain features): ``X`` is then raw windows
