@@ -66,7 +66,8 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
         ``reuse_selection``, ``input_folds`` and ``encoder_lr_scale`` are ignored). With
         ``features`` (``X`` then raw windows) the pool's features are computed first;
         pretraining uses the windows as they are (no dense windows, no augmented copies)
-        and early stopping.
+        and early stopping. The other training settings (``mixup``, ``label_smoothing``,
+        ``ema_epochs``...) hold for the pretraining too, unless ``pretrain`` overrides them.
     """
     subjects = np.asarray(subjects).astype(str)
     keep = subjects != str(target)
