@@ -48,7 +48,7 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
                              "give it one (model=ctxnet_td), or compare the candidates with "
                              "evaluate.py pretrain=loso")
         if candidates is not None and not any(
-                is_loso(c) and (cv is None or enters(c, cv)) for c in candidates.values()):
+                is_loso(c) and enters(c, cv) for c in candidates.values()):
             # A loso candidate left out by the run's validation: say so, it is what to change.
             under = (f" entered under protocol.cv={cv}"
                      if any(map(is_loso, candidates.values())) else "")

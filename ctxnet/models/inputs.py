@@ -162,10 +162,16 @@ def _candidate(name, value) -> Candidate:
                      dict(encoder_params), prune, validation)
 
 
-def enters(candidate: Candidate, validation: str) -> bool:
+def fit_validation(groups) -> str:
+    """The validation of a fit with ``groups``: ``"repetitions"``, or ``"windows"`` (None)."""
+    return "windows" if groups is None else "repetitions"
+
+
+def enters(candidate: Candidate, validation: str | None) -> bool:
     """Whether ``candidate`` is entered in the fits of a ``validation`` (``"windows"``: splits
-    of windows, ``"repetitions"``: splits holding out whole repetitions; ``protocol.cv``)."""
-    return candidate.validation in ("any", validation)
+    of windows, ``"repetitions"``: splits holding out whole repetitions; ``protocol.cv``;
+    ``None``: not known, so it may be)."""
+    return validation is None or candidate.validation in ("any", validation)
 
 
 def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict | None:
@@ -175,7 +181,7 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
     """
     if candidates is None:
         return None
-    kind = "windows" if groups is None else "repetitions"
+    kind = fit_validation(groups)
     entered = {name: c for name, c in candidates.items() if enters(c, kind)}
     if not entered:
         raise ValueError(f"features: no candidate is entered under {kind} validation (groups "
@@ -220,8 +226,7 @@ def check_candidates(features, binding, settings: TrainSettings,
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} pretrains the "
                              "estimator's encoder, which its encoder_params "
                              f"{candidate.encoder_params} change: drop one of the two")
-        if not pretraining and is_loso(candidate) and (
-                validation is None or enters(candidate, validation)):
+        if not pretraining and is_loso(candidate) and enters(candidate, validation):
             raise ValueError(f"features.{name}: pretrained_encoder={LOSO!r} is filled in by LOSO "
                              "pretraining (evaluate.py or benchmarks/ctxnet.py with "
                              "pretrain=loso); to fit the estimator directly give an encoder "
@@ -285,7 +290,7 @@ def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
     candidates = check_candidates(estimator.features, estimator.binding, settings,
                                   encoder=estimator.encoder,
                                   pretrained_encoder=estimator.pretrained_encoder,
-                                  validation="windows" if groups is None else "repetitions")
+                                  validation=fit_validation(groups))
     input_folds = check_input_folds(estimator.input_folds, candidates, n_select)
     check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds)
     return entered_candidates(candidates, groups), input_folds
