@@ -87,3 +87,13 @@ def test_the_auto_mixup_option_is_the_mixup_option_with_auto_and_mixup_under_rep
     assert {**clf.features["td_mixup"], "features": None} == {
         "features": None, "mixup": 0.2, "validation": "repetitions"}
     assert node.features.dwt_td == mixup.features.dwt_td and node.features.td == mixup.features.td
+
+
+def test_the_auto_smooth_option_adds_label_smoothing_under_repetitions_only():
+    auto, _ = composed_ctxnet("ctxnet_auto")
+    node, clf = composed_ctxnet("ctxnet_auto_smooth")
+    assert {k for k in node if node[k] != auto[k]} == {"features"}
+    assert clf.monitor == "auto" and list(clf.features) == ["dwt_td", "td", "td_smooth"]
+    assert {**clf.features["td_smooth"], "features": None} == {
+        "features": None, "label_smoothing": 0.1, "validation": "repetitions"}
+    assert node.features.dwt_td == auto.features.dwt_td and node.features.td == auto.features.td

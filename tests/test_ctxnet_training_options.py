@@ -140,6 +140,50 @@ def test_a_bad_value_is_refused_naming_the_key(key, value, must):
         CtxNetClassifier(**{key: value}).check_settings()
 
 
+@pytest.mark.parametrize("key, value, must", [
+    ("max_epochs", 2.5, "an int"), ("patience", 2.5, "an int"), ("batch_size", True, "an int"),
+    ("smooth_val_loss", "false", "a bool"), ("lr", "0.1", "a float"),
+    ("val_split", 1, "a str")])
+def test_a_value_of_the_wrong_kind_is_refused_not_converted(key, value, must):
+    from ctxnet.models import CtxNetClassifier
+
+    with pytest.raises(ValueError, match=rf"^(model|trainer)\.{key}=.*: must be {must}$"):
+        CtxNetClassifier(**{key: value}).check_settings()
+
+
+def test_numpy_and_integral_values_are_read_as_the_fields_want_them():
+    from ctxnet.models import CtxNetClassifier
+
+    read = CtxNetClassifier(max_epochs=np.int64(7), lr=np.float32(0.5), patience=4.0,
+                            smooth_val_loss=np.bool_(False), log_scale=1,
+                            trainer_params=None).check_settings()
+    assert (read.max_epochs, read.lr, read.patience, read.smooth_val_loss, read.log_scale,
+            read.trainer_params) == (7, 0.5, 4, False, True, {})
+    assert [type(v) for v in (read.max_epochs, read.lr, read.patience, read.log_scale)] == [
+        int, float, int, bool]
+
+
+def test_every_estimator_parameter_of_a_setting_reaches_the_training_module():
+    """A new TrainSettings field is read from the estimator and, where the Lightning module
+    takes it, passed on: none stays at the module's own default."""
+    import inspect
+    from dataclasses import fields
+
+    from ctxnet.models import CtxNetClassifier
+    from ctxnet.models.lightning import CtxNetModule
+    from ctxnet.models.training import MODULE_SETTINGS
+
+    taken = set(inspect.signature(CtxNetModule).parameters) - {
+        "network", "box_weights", "per_box_mean", "validation", "publish_metrics"}
+    assert set(MODULE_SETTINGS) == taken
+    names = [f.name for f in fields(TrainSettings) if f.name != "seed"]
+    assert set(names) <= set(inspect.signature(CtxNetClassifier).parameters)
+    changed = {"max_epochs": 3, "lr": 0.5, "noise": 0.25, "mixup": 0.5, "ema_epochs": 2.0,
+               "label_smoothing": 0.2, "encoder_lr_scale": 0.5, "val_split": "windows"}
+    read = CtxNetClassifier(**changed).check_settings()
+    assert {k: getattr(read, k) for k in changed} == changed
+
+
 @settings(deadline=None, max_examples=30)
 @given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.9), st.booleans(), st.booleans())
 def test_label_smoothing_spreads_the_target_over_the_box_classes_only(seed, eps, per_box, mix):

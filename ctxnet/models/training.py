@@ -18,6 +18,7 @@ which saves about a sixth of a small network's training and changes no number.
 
 from __future__ import annotations
 
+import inspect
 import logging
 import math
 import os
@@ -26,7 +27,7 @@ import time
 import warnings
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import lightning as L
@@ -239,20 +240,45 @@ class TrainSettings:
 
     @classmethod
     def of(cls, estimator, seed: int) -> TrainSettings:
-        """The settings held by ``estimator``'s parameters of the same names, with ``seed``."""
-        e = estimator
-        return cls(max_epochs=int(e.max_epochs), batch_size=int(e.batch_size), lr=float(e.lr),
-                   weight_decay=float(e.weight_decay), val_fraction=float(e.val_fraction),
-                   val_split=str(e.val_split),
-                   patience=e.patience, monitor=str(e.monitor),
-                   acc_ties=str(e.acc_ties), noise=float(e.noise),
-                   gain=float(e.gain), mixup=float(e.mixup),
-                   label_smoothing=float(e.label_smoothing),
-                   smooth_val_loss=bool(e.smooth_val_loss), log_scale=bool(e.log_scale),
-                   encoder_lr_scale=float(e.encoder_lr_scale),
-                   ema_epochs=float(e.ema_epochs), optimizer=e.optimizer,
-                   scheduler=e.scheduler, callbacks=e.callbacks, seed=seed,
-                   trainer_params=dict(e.trainer_params or {}), log_dir=e.log_dir)
+        """The settings held by ``estimator``'s parameters of the same names, with ``seed``.
+
+        Every field but ``seed`` is read (:func:`read_setting`), so a new field needs only
+        the estimator parameter of its name.
+        """
+        return cls(**{f.name: read_setting(f.name, f.type, getattr(estimator, f.name))
+                      for f in fields(cls) if f.name != "seed"}, seed=seed)
+
+
+def read_setting(name: str, annotation: str, value):
+    """``value`` of the setting ``name`` as its field's ``annotation`` wants it.
+
+    NumPy and OmegaConf scalars become Python ones. A value that would change in the
+    conversion (``max_epochs=2.5``, ``smooth_val_loss="false"``) raises
+    :class:`SettingError` instead of becoming another setting.
+    """
+    if annotation == "dict | None":
+        return dict(value or {})
+    if annotation == "int | None":
+        return None if value is None else read_setting(name, "int", value)
+    kind = {"int": int, "float": float, "str": str, "bool": bool}.get(annotation)
+    if kind is None:
+        return value
+    numeric = isinstance(value, (int, float, np.integer, np.floating, np.bool_))
+    if kind is str:
+        ok = isinstance(value, str)
+    elif kind is bool:
+        ok = isinstance(value, (bool, np.bool_)) or (numeric and value in (0, 1))
+    else:
+        ok = numeric and not isinstance(value, (bool, np.bool_)) and (
+            kind is float or float(value).is_integer())
+    if not ok:
+        raise SettingError(name, value, f"a{'n' if kind is int else ''} {kind.__name__}")
+    return kind(value)
+
+
+#: The settings :class:`CtxNetModule` takes: each training passes them all.
+MODULE_SETTINGS = tuple(f.name for f in fields(TrainSettings)
+                        if f.name in inspect.signature(CtxNetModule).parameters)
 
 
 @dataclass
@@ -359,15 +385,10 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     # Published to Lightning's logging only where something listens: a logger, the progress
     # bar, a user's callback (they may read trainer.callback_metrics).
     listened = bool(trainer.loggers) or any(cb not in own for cb in trainer.callbacks)
-    module = CtxNetModule(network, box_weights, per_box_mean, settings.lr, settings.weight_decay,
-                          settings.max_epochs, settings.noise, settings.gain,
-                          settings.optimizer, settings.scheduler,
+    module = CtxNetModule(network, box_weights, per_box_mean,
                           validation=data.val_dataloader() if data.has_validation else None,
-                          publish_metrics=listened, mixup=settings.mixup,
-                          encoder_lr_scale=settings.encoder_lr_scale,
-                          ema_epochs=settings.ema_epochs,
-                          label_smoothing=settings.label_smoothing,
-                          smooth_val_loss=settings.smooth_val_loss)
+                          publish_metrics=listened,
+                          **{name: getattr(settings, name) for name in MODULE_SETTINGS})
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()
     return TrainResult(network, history.epochs, best.best_epoch, time.perf_counter() - start,
