@@ -492,7 +492,8 @@ def test_the_validation_split_is_scored_with_the_epochs_weights_in_eval_mode(str
     """CtxNetModule.validate (no Lightning validation loop): the kept epoch's val_loss and
     val_acc are those of the restored weights on the early-stopping split, in eval mode."""
     from ctxnet.models.heads import joint_loss
-    from ctxnet.models.training import TrainSettings, reproducible, train_network
+    from ctxnet.models.settings import TrainSettings
+    from ctxnet.models.training import reproducible, train_network
 
     part = one_subject(data)
     X, y = part["features"].astype(np.float32), part["y"]

@@ -23,7 +23,8 @@ from ctxnet.models import CtxNetClassifier
 from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.expansion import TrainingSet
 from ctxnet.models.network import build_network
-from ctxnet.models.training import TrainSettings, cuda_determinism, train_network
+from ctxnet.models.settings import TrainSettings
+from ctxnet.models.training import cuda_determinism, train_network
 from ctxnet.protocol import fit_params
 from tests.conftest import CONF, REPO
 

@@ -19,7 +19,8 @@ from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.heads import joint_loss
 from ctxnet.models.lightning import WeightAverage
 from ctxnet.models.network import build_network
-from ctxnet.models.training import TrainSettings, reproducible, train_network
+from ctxnet.models.settings import TrainSettings
+from ctxnet.models.training import reproducible, train_network
 
 MASKS = torch.tensor([[1, 1, 1, 1], [1, 1, 0, 0]], dtype=torch.bool)
 

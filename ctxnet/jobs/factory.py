@@ -84,7 +84,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
     """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx,
     training settings (a candidate's too) and encoder arguments that a fit would refuse,
     and with ``cv`` (``protocol.cv``) candidates none of which that validation enters;
-    each network's validated :class:`ctxnet.models.training.TrainSettings` by name.
+    each network's validated :class:`ctxnet.models.settings.TrainSettings` by name.
 
     ``networks``: each network's CtxNetClassifier parameters by name; checked before any
     data is read, since only OCtx's inner validation can choose among the candidates.

@@ -2,7 +2,8 @@
 
 Networks (:mod:`~ctxnet.models.encoders`, :mod:`~ctxnet.models.heads`,
 :mod:`~ctxnet.models.network`) are apart from training (:mod:`~ctxnet.models.lightning`,
-:mod:`~ctxnet.models.datamodule`, :mod:`~ctxnet.models.training`); the scikit-learn
+:mod:`~ctxnet.models.datamodule`, :mod:`~ctxnet.models.settings`,
+:mod:`~ctxnet.models.training`); the scikit-learn
 wrapper (:mod:`~ctxnet.models.wrapper`) puts CtxNet into the protocol beside the baselines.
 """
 
@@ -12,7 +13,7 @@ from ctxnet.models.heads import HEADS, box_masks, mask_logits, masked_argmax
 from ctxnet.models.network import CtxNetwork, build_network
 from ctxnet.models.persistence import CheckpointError
 from ctxnet.models.pretrain import Pretrained, loso_pretrain
-from ctxnet.models.training import TrainSettings
+from ctxnet.models.settings import TrainSettings
 from ctxnet.models.wrapper import CtxNetClassifier
 
 __all__ = [

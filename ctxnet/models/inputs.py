@@ -14,7 +14,7 @@ A later candidate stops training as soon as it cannot beat the best score so far
 makes, at fewer trainings (``InputChoice.stopped``).
 
 A candidate may also change training settings: ``{"features": extractor, "mixup": 0.2}``
-is the extractor trained with those settings (any :class:`ctxnet.models.training.TrainSettings`
+is the extractor trained with those settings (any :class:`ctxnet.models.settings.TrainSettings`
 field but ``seed`` and ``log_dir``), its selection and, if it wins, its final networks. So a
 regulariser that helps across recordings but blurs neighbouring windows is chosen where the
 inner folds say it helps: they follow the outer validation (repetition-wise inner folds
@@ -54,7 +54,8 @@ import lightning as L
 from sklearn.pipeline import FeatureUnion
 
 from ctxnet.models.encoders import check_encoder_params
-from ctxnet.models.training import SettingError, TrainSettings, rng_states, set_rng_states
+from ctxnet.models.settings import SettingError, TrainSettings
+from ctxnet.models.training import rng_states, set_rng_states
 
 #: Training settings a candidate may change (TrainSettings fields; the seed and the log
 #: folder belong to the fit).

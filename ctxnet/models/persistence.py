@@ -27,7 +27,7 @@ from ctxnet.models.encoders import encoder_from_dict, encoder_to_dict, merged_en
 from ctxnet.models.heads import box_masks
 from ctxnet.models.inputs import feature_candidates
 from ctxnet.models.network import build_network
-from ctxnet.models.training import TrainSettings
+from ctxnet.models.settings import TrainSettings
 from ctxnet.recognizers import as_structure
 
 FORMAT = "ctxnet-classifier/4"

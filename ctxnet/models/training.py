@@ -20,12 +20,10 @@ from __future__ import annotations
 
 import inspect
 import logging
-import math
 import os
 import random
 import time
 import warnings
-from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -35,27 +33,12 @@ import numpy as np
 import torch
 from lightning.pytorch.callbacks import ModelCheckpoint
 
-from ctxnet.models.callbacks import (
-    ACC_TIES,
-    AUTO_MONITOR,
-    MONITORS,
-    BestWeights,
-    History,
-    Patience,
-    resolved_monitor,
-)
+from ctxnet.models.callbacks import MONITORS, BestWeights, History, Patience, resolved_monitor
 from ctxnet.models.datamodule import WindowDataModule
-from ctxnet.models.lightning import DEFAULT_OPTIMIZER, CtxNetModule
+from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import CtxNetwork
+from ctxnet.models.settings import MIN_SPLIT_REPETITIONS, TrainSettings
 
-#: ``val_split``: where ``groups`` are given, the early-stopping split holds out whole
-#: repetitions, a stratified share of windows all the same, or (``auto``) repetitions only
-#: where the training part holds :data:`MIN_SPLIT_REPETITIONS` (:func:`early_stopping_split`).
-VAL_SPLITS = ("repetitions", "windows", "auto")
-#: ``val_split="auto"`` holds out repetitions only where at least this many are there: with
-#: the default ``val_fraction`` (0.2) one of three, so that two remain to train on; with
-#: two, a held-out repetition halves the data.
-MIN_SPLIT_REPETITIONS = 3
 _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightning")
 
 
@@ -116,164 +99,6 @@ TRAINER_DEFAULTS = {"accelerator": "cpu", "devices": 1, "precision": "32-true",
 # What makes a training silent and self-contained: set by the code, not a user default.
 _QUIET = {"logger": False, "enable_checkpointing": False, "enable_model_summary": False,
           "num_sanity_val_steps": 0}
-
-
-class SettingError(ValueError):
-    """A training setting that cannot work, named by its config key (``trainer.max_epochs``,
-    ``model.<others>``: what the user changes); ``setting``, ``value`` and ``must`` let a
-    caller name another key for it (a candidate's ``features.<name>.<setting>``)."""
-
-    def __init__(self, setting: str, value, must: str):
-        self.setting, self.value, self.must = setting, value, must
-        group = "trainer" if setting == "max_epochs" else "model"
-        super().__init__(f"{group}.{setting}={value!r}: must be {must}")
-
-
-@dataclass
-class TrainSettings:
-    """Optimisation settings of one training: the one set of defaults.
-
-    :class:`ctxnet.models.CtxNetClassifier`'s parameters of the same names default to these,
-    and ``conf/model/ctxnet.yaml`` / ``conf/trainer/default.yaml`` hold the same values
-    (tested).
-
-    Attributes
-    ----------
-    max_epochs, batch_size : int
-    lr, weight_decay : float
-        Passed to ``optimizer``.
-    val_fraction : float
-        Stratified share of the training part held out for early stopping.
-    val_split : {"repetitions", "windows", "auto"}
-        Given the windows' repetitions (``groups``), the early-stopping split holds out whole
-        repetitions, or (``"windows"``) a stratified share of windows all the same, or
-        (``"auto"``) repetitions where the training part holds at least
-        :data:`MIN_SPLIT_REPETITIONS` of them, windows where it holds fewer
-        (:func:`early_stopping_split`).
-    patience : int or None
-        Early-stopping patience in epochs (``None``: train ``max_epochs``).
-    monitor : {"val_loss", "val_acc", "auto"}
-        Early stopping and the kept epoch; ``"auto"``:
-        :func:`ctxnet.models.callbacks.resolved_monitor` (with ``val_split="auto"``:
-        :func:`early_stopping_split`).
-    acc_ties : {"later", "val_loss"}
-        Which of equally accurate epochs ``val_acc`` keeps
-        (:class:`ctxnet.models.callbacks.BestWeights`).
-    noise, gain, mixup, label_smoothing : float
-        Training augmentation and label smoothing in every box
-        (:class:`ctxnet.models.lightning.CtxNetModule`; 0: off).
-    smooth_val_loss : bool
-        The validation loss smoothed as the training loss is (default: plain).
-    encoder_lr_scale : float
-        The encoder's learning rate as a share of ``lr``: 1 the same, below 1 a gentler
-        fine-tune of a pretrained encoder, 0 a frozen one.
-    ema_epochs : float
-        Time constant in epochs of an exponential moving average of the weights, which is
-        what is validated, kept and returned (0: off;
-        :class:`ctxnet.models.lightning.WeightAverage`).
-    log_scale : bool
-        See :class:`ctxnet.models.datamodule.Standardizer`.
-    optimizer : callable
-        ``optimizer(parameters, lr=..., weight_decay=...)``: a torch optimizer class or a
-        partial of one (Hydra ``_partial_: true``). Default: :data:`DEFAULT_OPTIMIZER`.
-    scheduler : callable or None
-        ``scheduler(optimizer)`` -> a learning-rate scheduler stepped once per epoch (a
-        Hydra partial); ``None``: cosine annealing over ``max_epochs``.
-    callbacks : list of callables or None
-        Each called with no argument gives a fresh Lightning callback for every training
-        (Hydra partials), added to the trainer.
-    seed : int
-    trainer_params : dict or None
-        :class:`lightning.Trainer` arguments over :data:`TRAINER_DEFAULTS`.
-    log_dir : str or None
-        Where CSV logs and checkpoints of every stage go (``None``: nothing written).
-    """
-
-    max_epochs: int = 150
-    batch_size: int = 64
-    lr: float = 2e-3
-    weight_decay: float = 1e-2
-    val_fraction: float = 0.2
-    val_split: str = "repetitions"
-    patience: int | None = 25
-    monitor: str = "val_loss"
-    acc_ties: str = "later"
-    noise: float = 0.0
-    gain: float = 0.0
-    mixup: float = 0.0
-    label_smoothing: float = 0.0
-    smooth_val_loss: bool = False
-    encoder_lr_scale: float = 1.0
-    ema_epochs: float = 0.0
-    log_scale: bool = True
-    optimizer: Callable = DEFAULT_OPTIMIZER
-    scheduler: Callable | None = None
-    callbacks: list | None = None
-    seed: int = 0
-    trainer_params: dict | None = None
-    log_dir: str | None = None
-
-    def __post_init__(self):
-        choices = {"monitor": [*MONITORS, AUTO_MONITOR], "val_split": list(VAL_SPLITS),
-                   "acc_ties": list(ACC_TIES)}
-        checks = {**{name: getattr(self, name) in allowed for name, allowed in choices.items()},
-                  "max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
-                  "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
-                  "val_fraction": 0 <= self.val_fraction < 1,
-                  "patience": self.patience is None or self.patience >= 1,
-                  "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
-                  "label_smoothing": 0 <= self.label_smoothing < 1,
-                  "smooth_val_loss": not self.smooth_val_loss or self.label_smoothing > 0,
-                  "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
-                  "ema_epochs": 0 <= self.ema_epochs < math.inf}
-        wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
-                  "max_epochs": ">= 0", "batch_size": ">= 1",
-                  "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
-                  "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
-                  "label_smoothing": "in [0, 1) (0: off)",
-                  "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
-                  "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
-                  "ema_epochs": "finite and >= 0 (0: off)"}
-        for name, ok in checks.items():
-            if not ok:
-                raise SettingError(name, getattr(self, name), wanted[name])
-
-    @classmethod
-    def of(cls, estimator, seed: int) -> TrainSettings:
-        """The settings held by ``estimator``'s parameters of the same names, with ``seed``.
-
-        Every field but ``seed`` is read (:func:`read_setting`), so a new field needs only
-        the estimator parameter of its name.
-        """
-        return cls(**{f.name: read_setting(f.name, f.type, getattr(estimator, f.name))
-                      for f in fields(cls) if f.name != "seed"}, seed=seed)
-
-
-def read_setting(name: str, annotation: str, value):
-    """``value`` of the setting ``name`` as its field's ``annotation`` wants it.
-
-    NumPy and OmegaConf scalars become Python ones. A value that would change in the
-    conversion (``max_epochs=2.5``, ``smooth_val_loss="false"``) raises
-    :class:`SettingError` instead of becoming another setting.
-    """
-    if annotation == "dict | None":
-        return dict(value or {})
-    if annotation == "int | None":
-        return None if value is None else read_setting(name, "int", value)
-    kind = {"int": int, "float": float, "str": str, "bool": bool}.get(annotation)
-    if kind is None:
-        return value
-    numeric = isinstance(value, (int, float, np.integer, np.floating, np.bool_))
-    if kind is str:
-        ok = isinstance(value, str)
-    elif kind is bool:
-        ok = isinstance(value, (bool, np.bool_)) or (numeric and value in (0, 1))
-    else:
-        ok = numeric and not isinstance(value, (bool, np.bool_)) and (
-            kind is float or float(value).is_integer())
-    if not ok:
-        raise SettingError(name, value, f"a{'n' if kind is int else ''} {kind.__name__}")
-    return kind(value)
 
 
 #: The settings :class:`CtxNetModule` takes: each training passes them all.

@@ -34,7 +34,8 @@ from ctxnet.models.members import FinalMembersMixin
 from ctxnet.models.network import batched_logits, box_weights, build_network
 from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
 from ctxnet.models.selection import OCtxSelectionMixin
-from ctxnet.models.training import TrainSettings, reproducible, stage_line, train_network
+from ctxnet.models.settings import TrainSettings
+from ctxnet.models.training import reproducible, stage_line, train_network
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
