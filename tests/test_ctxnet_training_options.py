@@ -175,7 +175,7 @@ def test_every_estimator_parameter_of_a_setting_reaches_the_training_module():
     from ctxnet.models.training import MODULE_SETTINGS
 
     taken = set(inspect.signature(CtxNetModule).parameters) - {
-        "network", "box_weights", "per_box_mean", "validation", "publish_metrics"}
+        "network", "box_weights", "per_box_mean", "validation", "publish_metrics", "channels"}
     assert set(MODULE_SETTINGS) == taken
     names = [f.name for f in fields(TrainSettings) if f.name != "seed"]
     assert set(names) <= set(inspect.signature(CtxNetClassifier).parameters)

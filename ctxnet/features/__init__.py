@@ -13,6 +13,7 @@ pick one by name through :data:`FEATURES` / :func:`make_features`, or by
 ``_target_`` (``conf/features/*.yaml``).
 """
 
+from .channels import column_channels
 from .dwt import DWTFeatures
 from .spec import features_from_spec, features_to_spec
 from .td import TimeDomainFeatures
@@ -52,6 +53,7 @@ __all__ = [
     "FEATURES",
     "TDPSDFeatures",
     "TimeDomainFeatures",
+    "column_channels",
     "features_from_spec",
     "features_to_spec",
     "make_features",

@@ -11,6 +11,7 @@ never expanded.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from sklearn.utils.multiclass import check_classification_targets
@@ -22,6 +23,7 @@ from sklearn.utils.validation import (
 )
 
 from ctxnet.data import SignalAugment, dense_windows
+from ctxnet.features import column_channels
 
 
 def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAugment | None:
@@ -132,6 +134,19 @@ class TrainingSet:
     def to_objects(self, X) -> np.ndarray:
         """The network's objects of ``X`` (see :func:`network_objects`)."""
         return network_objects(self.features, X)
+
+    @cached_property
+    def channels(self) -> np.ndarray | None:
+        """``(C, F)`` booleans: the electrodes each feature column depends on
+        (:func:`ctxnet.features.column_channels`); ``None`` where the objects are windows,
+        whose last axis holds the channels. Refused for feature vectors given as ``X``."""
+        if self.features is None:
+            if self.X.ndim == 3:
+                return None
+            raise ValueError("model.channel_dropout needs the electrode of every input "
+                             "column: give CtxNet raw windows and its extractor as "
+                             "model.features (e.g. features: ${features}), or set it to 0")
+        return column_channels(self.features, self.X)
 
     def expander(self, index: np.ndarray, seed: int):
         """``expand(train)`` of one training on the objects ``index`` (``None``: nothing to do).

@@ -93,6 +93,14 @@ class CtxNetModule(L.LightningModule):
     gain : float
         Multiplicative jitter of each input channel (windows) or feature: ``x * (1 + g)``
         with ``g ~ N(0, gain^2)`` per object (0: off); mimics electrode-contact changes.
+    channel_dropout : float
+        Each object's electrodes dropped independently with this probability during
+        training (0: off): a dropped channel of a window, or every feature column computed
+        from it (``channels``), is set to 0, the training mean once standardised; mimics an
+        electrode that loses contact.
+    channels : array-like (C, F) of bool or None
+        Which electrodes each feature column depends on (:func:`ctxnet.features.column_channels`);
+        ``None`` for windows, whose last axis holds the channels.
     mixup : float
         Mixup (Zhang et al. 2018) of the standardised inputs during training: every window
         is blended with another window of its batch, ``s x_i + (1 - s) x_j`` with
@@ -152,14 +160,20 @@ class CtxNetModule(L.LightningModule):
                  noise: float = 0.0, gain: float = 0.0, optimizer=DEFAULT_OPTIMIZER,
                  scheduler=None, validation=None, publish_metrics: bool = True,
                  mixup: float = 0.0, encoder_lr_scale: float = 1.0, ema_epochs: float = 0.0,
-                 label_smoothing: float = 0.0, smooth_val_loss: bool = False):
+                 label_smoothing: float = 0.0, smooth_val_loss: bool = False,
+                 channel_dropout: float = 0.0, channels: torch.Tensor | None = None):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
         self.validation = validation
         self.register_buffer("box_weights", torch.as_tensor(box_weights, dtype=torch.float32))
         self.save_hyperparameters(ignore=["network", "box_weights", "optimizer", "scheduler",
-                                          "validation", "publish_metrics"])
+                                          "validation", "publish_metrics", "channels"])
+        if channel_dropout and channels is None and network.scaler.mean.ndim == 1:
+            raise ValueError("channel_dropout on feature vectors needs the channels of their "
+                             "columns (ctxnet.features.column_channels)")
+        self.register_buffer("channels", None if channels is None
+                             else torch.as_tensor(channels, dtype=torch.float32))
         self.publish_metrics = publish_metrics
         self.epoch_metrics: dict[str, float] = {}
         self._sums = {"train": EpochMeans(), "val": EpochMeans()}
@@ -175,7 +189,19 @@ class CtxNetModule(L.LightningModule):
             x = x * (1.0 + hp.gain * torch.randn(shape, device=x.device))
         if hp.noise:
             x = x + hp.noise * torch.randn_like(x)
+        if hp.channel_dropout:
+            x = self._drop_channels(x)
         return x
+
+    def _drop_channels(self, x: torch.Tensor) -> torch.Tensor:
+        """Each object's electrodes dropped with probability ``channel_dropout``: every input
+        of a dropped one at 0, the training mean of the standardised input."""
+        n_channels = x.shape[2] if self.channels is None else self.channels.shape[0]
+        dropped = (torch.rand(x.shape[0], n_channels, device=x.device)
+                   < self.hparams.channel_dropout).to(x.dtype)
+        if self.channels is None:  # windows (B, T, C)
+            return x * (1.0 - dropped)[:, None, :]
+        return x * ((dropped @ self.channels) == 0).to(x.dtype)
 
     def _mixup(self, y: torch.Tensor):
         """The batch's blending: ``(augment, mixed)`` for the network and the joint loss."""

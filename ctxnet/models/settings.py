@@ -68,6 +68,10 @@ class TrainSettings:
     noise, gain, mixup, label_smoothing : float
         Training augmentation and label smoothing in every box
         (:class:`ctxnet.models.lightning.CtxNetModule`; 0: off).
+    channel_dropout : float
+        Training augmentation: each training object's electrodes dropped independently
+        with this probability, every input of a dropped one at the training mean
+        (:class:`ctxnet.models.lightning.CtxNetModule`; 0: off).
     smooth_val_loss : bool
         The validation loss smoothed as the training loss is (default: plain).
     encoder_lr_scale : float
@@ -107,6 +111,7 @@ class TrainSettings:
     acc_ties: str = "later"
     noise: float = 0.0
     gain: float = 0.0
+    channel_dropout: float = 0.0
     mixup: float = 0.0
     label_smoothing: float = 0.0
     smooth_val_loss: bool = False
@@ -130,6 +135,7 @@ class TrainSettings:
                   "patience": self.patience is None or self.patience >= 1,
                   "mixup": math.isfinite(self.mixup) and self.mixup >= 0,
                   "label_smoothing": 0 <= self.label_smoothing < 1,
+                  "channel_dropout": 0 <= self.channel_dropout < 1,
                   "smooth_val_loss": not self.smooth_val_loss or self.label_smoothing > 0,
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
                   "ema_epochs": 0 <= self.ema_epochs < math.inf}
@@ -138,6 +144,7 @@ class TrainSettings:
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
                   "patience": "null or >= 1", "mixup": ">= 0 (0: off)",
                   "label_smoothing": "in [0, 1) (0: off)",
+                  "channel_dropout": "in [0, 1) (0: off)",
                   "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
                   "ema_epochs": "finite and >= 0 (0: off)"}

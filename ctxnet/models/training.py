@@ -189,13 +189,15 @@ def early_stopping_split(val_split: str, monitor: str, groups) -> tuple:
 
 def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_mean: bool,
                   settings: TrainSettings, stage: str = "final", groups=None,
-                  expand=None) -> TrainResult:
+                  expand=None, channels=None) -> TrainResult:
     """Fit ``network`` on one training part (inner split for early stopping) and return it.
 
     ``stage`` names the run in logs (``final``, ``select0``, ...); ``groups`` (the windows'
     repetitions) makes the validation split repetition-wise; ``expand`` makes the training
-    objects of the inner training split (:class:`WindowDataModule`). The Standardizer
-    fitted on the training objects is copied into the network.
+    objects of the inner training split (:class:`WindowDataModule`); ``channels`` (``(C, F)``
+    booleans, :func:`ctxnet.features.column_channels`) says which electrodes each feature
+    column comes from, for ``channel_dropout``. The Standardizer fitted on the training
+    objects is copied into the network.
     """
     start = time.perf_counter()
     groups, monitor = early_stopping_split(settings.val_split, settings.monitor, groups)
@@ -212,7 +214,7 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     listened = bool(trainer.loggers) or any(cb not in own for cb in trainer.callbacks)
     module = CtxNetModule(network, box_weights, per_box_mean,
                           validation=data.val_dataloader() if data.has_validation else None,
-                          publish_metrics=listened,
+                          publish_metrics=listened, channels=channels,
                           **{name: getattr(settings, name) for name in MODULE_SETTINGS})
     trainer.fit(module, train_dataloaders=data.train_dataloader())
     network.eval()

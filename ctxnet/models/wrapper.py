@@ -16,7 +16,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import torch
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
@@ -26,13 +25,13 @@ from ctxnet.models.expansion import (
     check_expansion,
     check_labels,
     check_objects,
-    network_objects,
 )
 from ctxnet.models.heads import box_masks
 from ctxnet.models.inputs import Candidate, checked_inputs
 from ctxnet.models.members import FinalMembersMixin
-from ctxnet.models.network import batched_logits, box_weights, build_network
+from ctxnet.models.network import box_weights, build_network
 from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
+from ctxnet.models.prediction import BoxPredictionMixin
 from ctxnet.models.selection import OCtxSelectionMixin
 from ctxnet.models.settings import TrainSettings
 from ctxnet.models.training import reproducible, stage_line, train_network
@@ -41,8 +40,8 @@ from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
 
 
-class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin,
-                       ClassifierMixin, BaseEstimator):
+class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin,
+                       BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     """Shared encoder with masked per-box heads, trained jointly (see ``ctxnet.models``).
 
     Parameters
@@ -87,8 +86,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
     log_scale : bool
         Log-transform strictly positive multi-decade features (e.g. the DWT MAV) before
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
-    noise, gain, mixup, label_smoothing, smooth_val_loss, encoder_lr_scale, ema_epochs
-        Training augmentation (never at prediction: input noise, gain jitter, mixup), label
+    noise, gain, channel_dropout, mixup, label_smoothing, smooth_val_loss, encoder_lr_scale,
+    ema_epochs
+        Training augmentation (never at prediction: input noise, gain jitter, electrodes
+        dropped, which needs ``features`` or windows as ``X``, mixup), label
         smoothing (and whether of the validation loss), the encoder's rate as a share of
         ``lr`` (0: frozen), a moving average of the weights (0: off): see
         :class:`ctxnet.models.TrainSettings`.
@@ -189,7 +190,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
                  mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
                  ema_epochs=_DEFAULTS.ema_epochs, label_smoothing=_DEFAULTS.label_smoothing,
                  smooth_val_loss=_DEFAULTS.smooth_val_loss,
-                 features=None, dense_step=None, augment=None, n_copies=0, input_folds=None,
+                 channel_dropout=_DEFAULTS.channel_dropout, features=None, dense_step=None,
+                 augment=None, n_copies=0, input_folds=None,
                  ensemble_inputs=False, final_epochs=None, pretrained_encoder=None,
                  inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
@@ -221,6 +223,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.ema_epochs = ema_epochs
         self.label_smoothing = label_smoothing
         self.smooth_val_loss = smooth_val_loss
+        self.channel_dropout = channel_dropout
         self.features = features
         self.dense_step = dense_step
         self.augment = augment
@@ -282,7 +285,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
             load_encoder_weights(network.encoder, self._encoder_init, self.encoder_name)
         result = train_network(
             network, objects, data.y[index], weights, per_box_mean, settings, stage,
-            None if data.groups is None else data.groups[index], data.expander(index, seed))
+            None if data.groups is None else data.groups[index], data.expander(index, seed),
+            data.channels if settings.channel_dropout else None)
         self.stage_histories_[stage] = result.history
         self._say(stage_line(stage, result, max(1, self._inner_folds()), int(self.n_members)))
         return result
@@ -358,32 +362,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxRecognizerMixin
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
+        if self._settings(0).channel_dropout:
+            self._data.channels  # noqa: B018 (refused here, before any training, if unknown)
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_, self._log_group = {}, name
-
-    # -- prediction ------------------------------------------------------------------------
-    def box_logits(self, X) -> torch.Tensor:
-        """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
-        check_is_fitted(self, "network_")
-        objects = network_objects(self.features_, check_objects(self, X))
-        return batched_logits(self.network_, objects)
-
-    def box_predictions(self, X) -> dict[int, np.ndarray]:
-        """Every box's prediction for every object (argmax of its masked logits, one pass)."""
-        preds = self.box_logits(X).argmax(dim=-1).numpy()
-        return {b: preds[:, b] for b in range(preds.shape[1])}
-
-    def predict_box(self, box: int, X) -> np.ndarray:
-        """Predictions of ``box`` (argmax of its masked logits) for every object."""
-        return self.box_logits(X)[:, box].argmax(dim=-1).numpy()
-
-    def box_proba(self, X) -> np.ndarray:
-        """Class probabilities of every box ``(n, n_boxes, C)``; exactly 0 outside the box."""
-        return torch.softmax(self.box_logits(X), dim=-1).numpy()
-
-    def predict_proba(self, X) -> np.ndarray:
-        """Probabilities of the initial box (plain: the only head) over all classes."""
-        return self.box_proba(X)[:, 0, :]
 
     # -- persistence -----------------------------------------------------------------------
     def save(self, path) -> Path:

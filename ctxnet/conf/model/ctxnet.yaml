@@ -29,6 +29,8 @@ loss_weighting: box      # box | window | steps | [w0, w1, ...] (see ctxnet.mode
 log_scale: true          # log of positive skewed features (DWT MAV) before z-scoring
 noise: 0.0               # training augmentation: Gaussian noise on standardised inputs
 gain: 0.0                # training augmentation: per-channel gain jitter
+channel_dropout: 0.0     # training augmentation: each electrode dropped with this probability
+                         # (its inputs at the training mean); needs features: below or windows
 mixup: 0.0               # training augmentation: mixup of the standardised inputs, the
                          # Beta(mixup, mixup) shares also blending each box's targets; 0: off
 label_smoothing: 0.0     # label smoothing inside every box (the training loss); 0: off
