@@ -101,3 +101,13 @@ def test_feature_vectors_given_as_x_are_refused_before_training(subject):  # noq
         tiny(channel_dropout=0.2).fit(features, subject.y)
     with pytest.raises(ValueError, match=r"model.channel_dropout=1.0: must be in \[0, 1\)"):
         tiny(features=TimeDomainFeatures(), channel_dropout=1.0).fit(subject.X, subject.y)
+
+
+def test_the_jobs_refuse_it_on_features_computed_outside_before_reading_data():
+    from ctxnet.jobs.factory import check_network_methods
+
+    with pytest.raises(ValueError, match=r"^networks.ctxnet: model.channel_dropout needs the "
+                                         r"electrode of every input column"):
+        check_network_methods({"ctxnet": {"channel_dropout": 0.2}}, ["octx"])
+    inside = {"ctxnet": {"channel_dropout": 0.2, "features": TimeDomainFeatures()}}
+    assert check_network_methods(inside, ["octx"])["ctxnet"].channel_dropout == 0.2

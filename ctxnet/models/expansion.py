@@ -91,6 +91,12 @@ def network_objects(features, X) -> np.ndarray:
     return features.transform(X).astype(np.float32)
 
 
+#: Why ``channel_dropout`` cannot train on feature vectors given as ``X``.
+CHANNELS_UNKNOWN = ("model.channel_dropout needs the electrode of every input column: give "
+                    "CtxNet raw windows and its extractor as model.features (e.g. features: "
+                    "${features}), or set it to 0")
+
+
 @dataclass
 class TrainingSet:
     """One fit's inputs and the recipe of its training objects.
@@ -143,9 +149,7 @@ class TrainingSet:
         if self.features is None:
             if self.X.ndim == 3:
                 return None
-            raise ValueError("model.channel_dropout needs the electrode of every input "
-                             "column: give CtxNet raw windows and its extractor as "
-                             "model.features (e.g. features: ${features}), or set it to 0")
+            raise ValueError(CHANNELS_UNKNOWN)
         return column_channels(self.features, self.X)
 
     def expander(self, index: np.ndarray, seed: int):

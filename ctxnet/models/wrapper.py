@@ -21,6 +21,7 @@ from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from ctxnet.models.encoders import check_encoder, encoder_name, encoder_spec, merged_encoder_params
 from ctxnet.models.expansion import (
+    CHANNELS_UNKNOWN,
     TrainingSet,
     check_expansion,
     check_labels,
@@ -261,7 +262,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
     # -- fitting ---------------------------------------------------------------------------
     def check_settings(self) -> TrainSettings:
         """The training settings, validated (raises ValueError naming the bad one)."""
-        return self._settings(self.random_state if isinstance(self.random_state, int) else 0)
+        settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
+        if settings.channel_dropout and self.input_kind == "features":
+            raise ValueError(CHANNELS_UNKNOWN)
+        return settings
 
     _overrides: dict = {}  # a candidate input set's own training settings, during its fit
 
@@ -362,8 +366,6 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
-        if self._settings(0).channel_dropout:
-            self._data.channels  # noqa: B018 (refused here, before any training, if unknown)
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_, self._log_group = {}, name
 
