@@ -97,3 +97,4 @@ def test_the_auto_smooth_option_adds_label_smoothing_under_repetitions_only():
     assert {**clf.features["td_smooth"], "features": None} == {
         "features": None, "label_smoothing": 0.1, "validation": "repetitions"}
     assert node.features.dwt_td == auto.features.dwt_td and node.features.td == auto.features.td
+    assert node.features.td_smooth.features == auto.features.td

@@ -111,3 +111,33 @@ def test_the_jobs_refuse_it_on_features_computed_outside_before_reading_data():
         check_network_methods({"ctxnet": {"channel_dropout": 0.2}}, ["octx"])
     inside = {"ctxnet": {"channel_dropout": 0.2, "features": TimeDomainFeatures()}}
     assert check_network_methods(inside, ["octx"])["ctxnet"].channel_dropout == 0.2
+
+
+def test_a_dead_electrode_keeps_its_columns_thresholded_statistics_included():
+    X = np.random.default_rng(5).standard_normal((12, 200, 3))
+    X[:, :, 1] = 0.0  # no contact: its zero crossings and slope changes stay at 0
+    extractor = TimeDomainFeatures(threshold=0.05).fit(X)
+    names = extractor.get_feature_names_out()
+    expected = np.array([[f"ch{c + 1}_" in name for name in names] for c in range(3)])
+    assert np.array_equal(column_channels(extractor, X), expected)
+
+
+def test_a_candidates_channel_dropout_trains_and_its_wrong_kinds_are_refused(subject):  # noqa: F811
+    candidate = {"features": TimeDomainFeatures(), "channel_dropout": 0.3}
+    fit = tiny(features={"td": candidate}).fit(subject.X, subject.y)
+    alone = tiny(features=TimeDomainFeatures(), channel_dropout=0.3).fit(subject.X, subject.y)
+    assert same_weights(fit, alone)
+    for key, value, must in (("smooth_val_loss", "false", "a bool"), ("max_epochs", 2.5, "an int")):
+        with pytest.raises(ValueError, match=rf"^features.td.{key}={value!r}: must be {must}$"):
+            tiny(features={"td": {**candidate, key: value}}).fit(subject.X, subject.y)
+
+
+def test_loso_pretraining_leaves_the_electrodes_alone(subject):  # noqa: F811
+    from ctxnet.models.pretrain import loso_pretrain
+
+    subjects = np.where(np.arange(len(subject.y)) % 2 == 0, "A1", "A2")
+    params = {"encoder_params": {"hidden": [8]}, "max_epochs": 2,
+              "features": TimeDomainFeatures()}
+    plain = loso_pretrain(subject.X, subject.y, subjects, "A1", **params)
+    dropped = loso_pretrain(subject.X, subject.y, subjects, "A1", **params, channel_dropout=0.3)
+    assert all(torch.equal(v, dropped.encoder_state[k]) for k, v in plain.encoder_state.items())

@@ -54,7 +54,7 @@ import lightning as L
 from sklearn.pipeline import FeatureUnion
 
 from ctxnet.models.encoders import check_encoder_params
-from ctxnet.models.settings import SettingError, TrainSettings
+from ctxnet.models.settings import SettingError, TrainSettings, read_setting
 from ctxnet.models.training import rng_states, set_rng_states
 
 #: Training settings a candidate may change (TrainSettings fields; the seed and the log
@@ -209,7 +209,8 @@ def check_candidates(features, binding, settings: TrainSettings,
                          "give one extractor for the other modes")
     for name, candidate in (candidates or {}).items():
         try:
-            replace(settings, **candidate.settings)
+            replace(settings, **{key: read_setting(key, value)
+                                 for key, value in candidate.settings.items()})
         except SettingError as err:  # the candidate's own key, not the estimator's
             raise ValueError(f"features.{name}.{err.setting}={err.value!r}: must be "
                              f"{err.must}") from None

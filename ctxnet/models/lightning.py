@@ -97,7 +97,8 @@ class CtxNetModule(L.LightningModule):
         Each object's electrodes dropped independently with this probability during
         training (0: off): a dropped channel of a window, or every feature column computed
         from it (``channels``), is set to 0, the training mean once standardised; mimics an
-        electrode that loses contact.
+        electrode that loses contact. It comes before the mixup blend, so a blended object's
+        dropped electrode keeps its partner's share.
     channels : array-like (C, F) of bool or None
         Which electrodes each feature column depends on (:func:`ctxnet.features.column_channels`);
         ``None`` for windows, whose last axis holds the channels.
@@ -173,7 +174,8 @@ class CtxNetModule(L.LightningModule):
             raise ValueError("channel_dropout on feature vectors needs the channels of their "
                              "columns (ctxnet.features.column_channels)")
         self.register_buffer("channels", None if channels is None
-                             else torch.as_tensor(channels, dtype=torch.float32))
+                             else torch.as_tensor(channels, dtype=torch.float32),
+                             persistent=False)  # the fit's data, not the network's
         self.publish_metrics = publish_metrics
         self.epoch_metrics: dict[str, float] = {}
         self._sums = {"train": EpochMeans(), "val": EpochMeans()}
@@ -201,7 +203,7 @@ class CtxNetModule(L.LightningModule):
                    < self.hparams.channel_dropout).to(x.dtype)
         if self.channels is None:  # windows (B, T, C)
             return x * (1.0 - dropped)[:, None, :]
-        return x * ((dropped @ self.channels) == 0).to(x.dtype)
+        return x * ((dropped @ self.channels.to(x.dtype)) == 0).to(x.dtype)
 
     def _mixup(self, y: torch.Tensor):
         """The batch's blending: ``(augment, mixed)`` for the network and the joint loss."""

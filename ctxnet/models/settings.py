@@ -159,22 +159,29 @@ class TrainSettings:
         Every field but ``seed`` is read (:func:`read_setting`), so a new field needs only
         the estimator parameter of its name.
         """
-        return cls(**{f.name: read_setting(f.name, f.type, getattr(estimator, f.name))
+        return cls(**{f.name: read_setting(f.name, getattr(estimator, f.name))
                       for f in fields(cls) if f.name != "seed"}, seed=seed)
 
 
-def read_setting(name: str, annotation: str, value):
-    """``value`` of the setting ``name`` as its field's ``annotation`` wants it.
+#: Scalar kinds a field's annotation asks for (the annotation as written, a string).
+_SCALARS = {"int": int, "float": float, "str": str, "bool": bool}
+#: Annotations whose values are taken as given (callables, lists, paths or names).
+_AS_GIVEN = ("Callable", "Callable | None", "list | None", "str | None")
+
+
+def read_setting(name: str, value):
+    """``value`` of the :class:`TrainSettings` field ``name`` as its annotation wants it.
 
     NumPy and OmegaConf scalars become Python ones. A value that would change in the
     conversion (``max_epochs=2.5``, ``smooth_val_loss="false"``) raises
     :class:`SettingError` instead of becoming another setting.
     """
+    annotation = FIELD_ANNOTATIONS[name]
     if annotation == "dict | None":
         return dict(value or {})
-    if annotation == "int | None":
-        return None if value is None else read_setting(name, "int", value)
-    kind = {"int": int, "float": float, "str": str, "bool": bool}.get(annotation)
+    if annotation.endswith(" | None") and annotation[:-7] in _SCALARS:
+        annotation = None if value is None else annotation[:-7]
+    kind = _SCALARS.get(annotation)
     if kind is None:
         return value
     numeric = isinstance(value, (int, float, np.integer, np.floating, np.bool_))
@@ -188,3 +195,11 @@ def read_setting(name: str, annotation: str, value):
     if not ok:
         raise SettingError(name, value, f"a{'n' if kind is int else ''} {kind.__name__}")
     return kind(value)
+
+
+#: Every field's annotation, as :func:`read_setting` reads it.
+FIELD_ANNOTATIONS = {f.name: f.type for f in fields(TrainSettings)}
+_unread = {n: a for n, a in FIELD_ANNOTATIONS.items()
+           if a not in (*_SCALARS, *(f"{k} | None" for k in _SCALARS), "dict | None", *_AS_GIVEN)}
+if _unread:  # a new kind of field needs a rule above, not a silent pass-through
+    raise TypeError(f"TrainSettings fields of an annotation read_setting does not know: {_unread}")

@@ -30,7 +30,8 @@ hydra:
       encoder.dropout: interval(0.0, 0.5)
       encoder.input_dropout: interval(0.0, 0.3)
       model.n_members: choice(1, 3)
-      trainer.max_epochs: choice(60, 100, 150)
+      trainer.max_epochs: choice(60, 100, 150)  # integer settings: choice or int(interval(...));
+                                                # a float such as 87.3 is refused, not truncated
       # Tuning for repetition-wise use (protocol.cv=repetitions), add the early-stopping
       # split and metric, which act only there: model.val_split: choice(repetitions, auto)
       # and model.monitor: choice(val_loss, auto) (docs/ctxnet-benchmark.md, "Session 21").
