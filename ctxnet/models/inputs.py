@@ -209,8 +209,9 @@ def check_candidates(features, binding, settings: TrainSettings,
                          "give one extractor for the other modes")
     for name, candidate in (candidates or {}).items():
         try:
-            replace(settings, **{key: read_setting(key, value)
-                                 for key, value in candidate.settings.items()})
+            for key, value in candidate.settings.items():
+                read_setting(key, value)  # its kind; the range below, with the value as given
+            replace(settings, **candidate.settings)
         except SettingError as err:  # the candidate's own key, not the estimator's
             raise ValueError(f"features.{name}.{err.setting}={err.value!r}: must be "
                              f"{err.must}") from None
