@@ -152,7 +152,7 @@ def test_a_value_of_the_wrong_kind_is_refused_not_converted(key, value, must):
         CtxNetClassifier(**{key: value}).check_settings()
 
 
-def test_numpy_and_integral_values_are_read_as_the_fields_want_them():
+def test_numpy_and_integral_values_are_read_as_the_fields_want_them(tmp_path):
     from ctxnet.models import CtxNetClassifier
 
     read = CtxNetClassifier(max_epochs=np.int64(7), lr=np.float32(0.5), patience=4.0,
@@ -162,6 +162,7 @@ def test_numpy_and_integral_values_are_read_as_the_fields_want_them():
             read.trainer_params) == (7, 0.5, 4, False, True, {})
     assert [type(v) for v in (read.max_epochs, read.lr, read.patience, read.log_scale)] == [
         int, float, int, bool]
+    assert CtxNetClassifier(log_dir=tmp_path).check_settings().log_dir == tmp_path  # a path
 
 
 def test_every_estimator_parameter_of_a_setting_reaches_the_training_module():

@@ -165,7 +165,7 @@ class TrainSettings:
 
 #: Scalar kinds a field's annotation asks for (the annotation as written, a string).
 _SCALARS = {"int": int, "float": float, "str": str, "bool": bool}
-#: Annotations whose values are taken as given (callables, lists, paths or names).
+#: Annotations whose values are taken as given (callables, lists; ``log_dir`` may be a path).
 _AS_GIVEN = ("Callable", "Callable | None", "list | None", "str | None")
 
 
@@ -177,13 +177,13 @@ def read_setting(name: str, value):
     :class:`SettingError` instead of becoming another setting.
     """
     annotation = FIELD_ANNOTATIONS[name]
+    if annotation in _AS_GIVEN:
+        return value
     if annotation == "dict | None":
         return dict(value or {})
-    if annotation.endswith(" | None") and annotation[:-7] in _SCALARS:
-        annotation = None if value is None else annotation[:-7]
-    kind = _SCALARS.get(annotation)
-    if kind is None:
-        return value
+    if value is None and annotation.endswith(" | None"):
+        return None
+    kind = _SCALARS[annotation.removesuffix(" | None")]
     numeric = isinstance(value, (int, float, np.integer, np.floating, np.bool_))
     if kind is str:
         ok = isinstance(value, str)
