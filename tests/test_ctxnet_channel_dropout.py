@@ -29,14 +29,18 @@ class MixedFeatures(TransformerMixin, BaseEstimator):
         return np.column_stack([mav, mav[:, 0] * mav[:, 1], np.ones(len(X))])
 
 
+def named_channels(extractor, n_channels: int) -> np.ndarray:
+    """What the fitted extractor's column names say: column j is computed from channel c."""
+    names = extractor.get_feature_names_out()
+    return np.array([[f"ch{c + 1}_" in name for name in names] for c in range(n_channels)])
+
+
 @pytest.mark.parametrize("extractor", [
     TimeDomainFeatures(), DWTFeatures(), TDPSDFeatures(),
     FeatureUnion([("dwt", DWTFeatures()), ("td", TimeDomainFeatures())])])
 def test_every_column_depends_on_the_channel_its_name_gives(extractor):
     X = np.random.default_rng(3).standard_normal((10, 256, 5))
-    names = extractor.fit(X).get_feature_names_out()
-    expected = np.array([[f"ch{c + 1}_" in name for name in names] for c in range(5)])
-    assert np.array_equal(column_channels(extractor, X), expected)
+    assert np.array_equal(column_channels(extractor.fit(X), X), named_channels(extractor, 5))
 
 
 def test_a_column_of_several_channels_depends_on_each_and_a_constant_on_none():
@@ -117,9 +121,7 @@ def test_a_dead_electrode_keeps_its_columns_thresholded_statistics_included():
     X = np.random.default_rng(5).standard_normal((12, 200, 3))
     X[:, :, 1] = 0.0  # no contact: its zero crossings and slope changes stay at 0
     extractor = TimeDomainFeatures(threshold=0.05).fit(X)
-    names = extractor.get_feature_names_out()
-    expected = np.array([[f"ch{c + 1}_" in name for name in names] for c in range(3)])
-    assert np.array_equal(column_channels(extractor, X), expected)
+    assert np.array_equal(column_channels(extractor, X), named_channels(extractor, 3))
 
 
 def test_a_candidates_channel_dropout_trains_and_its_wrong_kinds_are_refused(subject):  # noqa: F811

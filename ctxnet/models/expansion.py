@@ -91,12 +91,6 @@ def network_objects(features, X) -> np.ndarray:
     return features.transform(X).astype(np.float32)
 
 
-#: Why ``channel_dropout`` cannot train on feature vectors given as ``X``.
-CHANNELS_UNKNOWN = ("model.channel_dropout needs the electrode of every input column: give "
-                    "CtxNet raw windows and its extractor as model.features (e.g. features: "
-                    "${features}), or set it to 0")
-
-
 @dataclass
 class TrainingSet:
     """One fit's inputs and the recipe of its training objects.
@@ -144,13 +138,10 @@ class TrainingSet:
     @cached_property
     def channels(self) -> np.ndarray | None:
         """``(C, F)`` booleans: the electrodes each feature column depends on
-        (:func:`ctxnet.features.column_channels`); ``None`` where the objects are windows,
-        whose last axis holds the channels. Refused for feature vectors given as ``X``."""
-        if self.features is None:
-            if self.X.ndim == 3:
-                return None
-            raise ValueError(CHANNELS_UNKNOWN)
-        return column_channels(self.features, self.X)
+        (:func:`ctxnet.features.column_channels`); ``None`` where the objects are ``X`` as
+        given: windows, whose last axis holds the channels (feature vectors given as ``X``
+        have no such map: ``CtxNetClassifier.check_settings`` refuses them)."""
+        return None if self.features is None else column_channels(self.features, self.X)
 
     def expander(self, index: np.ndarray, seed: int):
         """``expand(train)`` of one training on the objects ``index`` (``None``: nothing to do).

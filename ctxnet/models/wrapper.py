@@ -21,7 +21,6 @@ from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from ctxnet.models.encoders import check_encoder, encoder_name, encoder_spec, merged_encoder_params
 from ctxnet.models.expansion import (
-    CHANNELS_UNKNOWN,
     TrainingSet,
     check_expansion,
     check_labels,
@@ -39,6 +38,10 @@ from ctxnet.models.training import reproducible, stage_line, train_network
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
+#: Why ``channel_dropout`` cannot train on feature vectors given as ``X``.
+CHANNELS_UNKNOWN = ("model.channel_dropout needs the electrode of every input column: give "
+                    "CtxNet raw windows and its extractor as model.features (e.g. features: "
+                    "${features}), or set it to 0")
 
 
 class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin,
