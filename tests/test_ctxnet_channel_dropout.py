@@ -11,7 +11,13 @@ from hypothesis import strategies as st
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.pipeline import FeatureUnion
 
-from ctxnet.features import DWTFeatures, TDPSDFeatures, TimeDomainFeatures, column_channels
+from ctxnet.features import (
+    DWTFeatures,
+    RawWindow,
+    TDPSDFeatures,
+    TimeDomainFeatures,
+    column_channels,
+)
 from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import build_network
 from tests.test_ctxnet_inputs import same_weights
@@ -37,7 +43,8 @@ def named_channels(extractor, n_channels: int) -> np.ndarray:
 
 @pytest.mark.parametrize("extractor", [
     TimeDomainFeatures(), DWTFeatures(), TDPSDFeatures(),
-    FeatureUnion([("dwt", DWTFeatures()), ("td", TimeDomainFeatures())])])
+    FeatureUnion([("dwt", DWTFeatures()), ("td", TimeDomainFeatures())]),
+    FeatureUnion([("td", TimeDomainFeatures()), ("raw", RawWindow())])])
 def test_every_column_depends_on_the_channel_its_name_gives(extractor):
     X = np.random.default_rng(3).standard_normal((10, 256, 5))
     assert np.array_equal(column_channels(extractor.fit(X), X), named_channels(extractor, 5))

@@ -5,6 +5,9 @@
 - :class:`TimeDomainFeatures`: Hudgins' classical MAV, WL, ZC and SSC.
 - :class:`TDPSDFeatures`: Khushaba's time-domain power spectral descriptors
   (TD-PSD), six per channel, designed for robustness to the force level.
+- :class:`RawWindow`: the window's samples as columns, for a learned raw-window branch
+  beside the features (:class:`ctxnet.models.encoders.HybridEncoder`); not a feature set
+  of its own, so not in :data:`FEATURES`.
 
 All are scikit-learn transformers (``conf/features/dwt_td.yaml`` puts them side by side
 in a :class:`sklearn.pipeline.FeatureUnion`) returning ``(n_windows, n_features)``
@@ -15,6 +18,7 @@ pick one by name through :data:`FEATURES` / :func:`make_features`, or by
 
 from .channels import column_channels
 from .dwt import DWTFeatures
+from .raw import RawWindow
 from .spec import features_from_spec, features_to_spec
 from .td import TimeDomainFeatures
 from .tdpsd import TDPSDFeatures
@@ -51,6 +55,7 @@ def make_features(name, **params):
 __all__ = [
     "DWTFeatures",
     "FEATURES",
+    "RawWindow",
     "TDPSDFeatures",
     "TimeDomainFeatures",
     "column_channels",

@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -119,8 +120,9 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
     """Refuse keyword arguments ``encoder``'s class does not take, naming ``where`` they are."""
     if not params:
         return
-    taken = list(inspect.signature(_encoder_class(encoder_spec(encoder).build))
-                 .parameters.values())[1:]  # the first is the object shape
+    taken = [p for p in list(inspect.signature(_encoder_class(encoder_spec(encoder).build))
+                             .parameters.values())[1:]  # the first is the object shape
+             if p.name != "window_shape"]  # the data's, never a setting
     if any(p.kind is p.VAR_KEYWORD for p in taken):
         return
     known = sorted(p.name for p in taken)
@@ -144,8 +146,20 @@ def _encoder_class(encoder):
     return encoder
 
 
-def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = None) -> nn.Module:
-    """Instantiate ``encoder`` (see :func:`encoder_spec`) for objects of ``input_shape``."""
+def reads_window_shape(encoder) -> bool:
+    """Whether ``encoder``'s class takes the fit's ``window_shape`` (:class:`HybridEncoder`)."""
+    build = _encoder_class(encoder_spec(encoder).build)
+    return "window_shape" in inspect.signature(build).parameters
+
+
+def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = None,
+                  window_shape: Sequence[int] | None = None) -> nn.Module:
+    """Instantiate ``encoder`` (see :func:`encoder_spec`) for objects of ``input_shape``.
+
+    An encoder whose class takes a ``window_shape`` argument (:class:`HybridEncoder`) is
+    given the shape of the fit's inputs, ``(T, C)`` for windows, as braindecode gives a
+    model its ``n_chans`` and ``n_times`` from the data.
+    """
     spec = encoder_spec(encoder)
     expected = 1 if spec.input_kind == "features" else 2
     if len(input_shape) != expected:
@@ -153,7 +167,10 @@ def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = Non
             f"encoder {encoder_name(encoder)!r} takes {spec.input_kind} of {expected}-D "
             f"objects, got objects of shape {tuple(input_shape)}"
         )
-    return spec.build(tuple(int(s) for s in input_shape), **dict(params or {}))
+    params = dict(params or {})
+    if reads_window_shape(encoder):
+        params["window_shape"] = None if window_shape is None else tuple(window_shape)
+    return spec.build(tuple(int(s) for s in input_shape), **params)
 
 
 class MLPEncoder(nn.Module):
@@ -331,6 +348,53 @@ class TCNEncoder(nn.Module):
         return self.proj(torch.cat([pool_maps(self.blocks(maps)), log_rms], dim=1))
 
 
+class HybridEncoder(nn.Module):
+    """The MLP on feature columns beside a 1-D CNN on the raw window they were computed from.
+
+    Its objects are a feature vector followed by the window's samples, time-major (the
+    last ``T * C`` columns: ``FeatureUnion([..., ("raw", ctxnet.features.RawWindow())])``,
+    ``conf/model/ctxnet_hybrid.yaml``); the two embeddings are concatenated, so every box
+    head reads the hand-made statistics and what the convolutions learn from the waveform.
+    The window columns arrive z-scored column by column (the network's input scaling), and
+    the CNN's front end removes each window's mean and RMS level, as for raw windows.
+
+    Parameters
+    ----------
+    input_shape : (F,)
+        ``F`` = feature columns + ``T * C``.
+    window_shape : (T, C)
+        The fit's window shape (given by CtxNet, :func:`build_encoder`).
+    features : dict or None
+        Arguments of the :class:`MLPEncoder` on the feature columns.
+    window : dict or None
+        Arguments of the :class:`CNN1DEncoder` on the window.
+    """
+
+    input_kind = "features"
+
+    def __init__(self, input_shape, window_shape=None, features=None, window=None):
+        super().__init__()
+        if window_shape is None or len(window_shape) != 2:
+            raise ValueError("encoder hybrid needs raw windows as X and features computed "
+                             "inside (model.features), the raw window last (RawWindow); got "
+                             f"inputs of shape {window_shape}")
+        self.window_shape = tuple(int(s) for s in window_shape)
+        self.n_features = int(input_shape[0]) - int(np.prod(self.window_shape))
+        if self.n_features < 1:
+            raise ValueError(f"encoder hybrid: {input_shape[0]} input columns hold no features "
+                             f"before the {np.prod(self.window_shape)} samples of a "
+                             f"{self.window_shape} window; put ctxnet.features.RawWindow last "
+                             "in a FeatureUnion after the features")
+        self.features = MLPEncoder((self.n_features,), **dict(features or {}))
+        self.window = CNN1DEncoder(self.window_shape, **dict(window or {}))
+        self.out_dim = self.features.out_dim + self.window.out_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        raw = x[:, self.n_features:].reshape(-1, *self.window_shape)
+        return torch.cat([self.features(x[:, :self.n_features]), self.window(raw)], dim=1)
+
+
 register_encoder("mlp", MLPEncoder, "features")
 register_encoder("cnn1d", CNN1DEncoder, "windows")
 register_encoder("tcn", TCNEncoder, "windows")
+register_encoder("hybrid", HybridEncoder, "features")

@@ -144,13 +144,16 @@ class InputColumns(nn.Module):
 
 
 def build_network(encoder: str, encoder_params: dict | None, input_shape: Sequence[int],
-                  head, masks: torch.Tensor, columns=None, member_params=None) -> nn.Module:
+                  head, masks: torch.Tensor, columns=None, member_params=None,
+                  window_shape: Sequence[int] | None = None) -> nn.Module:
     """Encoder from the registry plus a ``per_box`` or ``shared`` head over ``masks``.
 
     ``head`` may be a list of head kinds: an :class:`Ensemble` of one network per entry;
     ``columns``, one ``(start, stop)`` per entry, gives each its block of feature columns
     (:class:`InputColumns`; None: all of ``input_shape``); ``member_params``, one dict per
-    entry, the encoder arguments each changes over ``encoder_params`` (None: none).
+    entry, the encoder arguments each changes over ``encoder_params`` (None: none);
+    ``window_shape``, the fit's input shape, for an encoder that reads it
+    (:func:`~ctxnet.models.encoders.build_encoder`).
     """
     if not isinstance(head, str):
         overrides = member_params or [None] * len(head)
@@ -159,13 +162,15 @@ def build_network(encoder: str, encoder_params: dict | None, input_shape: Sequen
         for h, block, extra in zip(head, blocks, overrides, strict=True):
             params = merged_encoder_params(encoder_params, extra)
             if block is None:
-                members.append(build_network(encoder, params, input_shape, h, masks))
+                members.append(build_network(encoder, params, input_shape, h, masks,
+                                             window_shape=window_shape))
             else:
                 start, stop = block
                 members.append(InputColumns(build_network(
-                    encoder, params, (stop - start,), h, masks), start, stop))
+                    encoder, params, (stop - start,), h, masks, window_shape=window_shape),
+                    start, stop))
         return members[0] if len(members) == 1 else Ensemble(members)
-    enc = build_encoder(encoder, input_shape, encoder_params)
+    enc = build_encoder(encoder, input_shape, encoder_params, window_shape)
     return CtxNetwork(enc, build_head(head, enc.out_dim, masks), InputScaler(input_shape))
 
 

@@ -186,7 +186,7 @@ def rebuild(cls, blob):
     clf.member_encoder_params_ = blob.get("member_encoder_params")
     clf.network_ = build_network(clf.encoder, clf.encoder_params, clf.input_shape_,
                                   clf.member_heads_, masks, clf.member_columns_,
-                                  clf.member_encoder_params_)
+                                  clf.member_encoder_params_, clf.window_shape_)
     clf.network_.load_state_dict(blob["state_dict"])
     clf.network_.eval()
     choice = blob["choice"]

@@ -19,7 +19,13 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
-from ctxnet.models.encoders import check_encoder, encoder_name, encoder_spec, merged_encoder_params
+from ctxnet.models.encoders import (
+    check_encoder,
+    encoder_name,
+    encoder_spec,
+    merged_encoder_params,
+    reads_window_shape,
+)
 from ctxnet.models.expansion import (
     TrainingSet,
     check_expansion,
@@ -42,6 +48,10 @@ _DEFAULTS = TrainSettings()  # the one set of training defaults
 CHANNELS_UNKNOWN = ("model.channel_dropout needs the electrode of every input column: give "
                     "CtxNet raw windows and its extractor as model.features (e.g. features: "
                     "${features}), or set it to 0")
+#: Why an encoder reading the raw window beside the features cannot train on features as X.
+WINDOW_UNKNOWN = ("model.encoder {} reads the raw window beside the features: give CtxNet raw "
+                  "windows and its extractor as model.features, ctxnet.features.RawWindow last "
+                  "(e.g. model=ctxnet_hybrid)")
 
 
 class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin,
@@ -268,6 +278,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
+        if self.features is None and reads_window_shape(self.encoder):
+            raise ValueError(WINDOW_UNKNOWN.format(self.encoder_name))
         return settings
 
     _overrides: dict = {}  # a candidate input set's own training settings, during its fit
@@ -287,7 +299,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         objects = data.objects[index]
         network = build_network(self.encoder, merged_encoder_params(
             self.encoder_params, self._encoder_overrides), objects.shape[1:],
-                                head or self.head, masks)
+                                head or self.head, masks, window_shape=data.X.shape[1:])
         if self._encoder_init is not None:
             load_encoder_weights(network.encoder, self._encoder_init, self.encoder_name)
         result = train_network(

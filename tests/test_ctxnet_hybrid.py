@@ -1,0 +1,114 @@
+"""The learned raw-window branch beside the features: :class:`ctxnet.features.RawWindow`,
+:class:`ctxnet.models.encoders.HybridEncoder` and ``model=ctxnet_hybrid``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+import yaml
+from sklearn.pipeline import FeatureUnion
+
+from ctxnet.features import RawWindow, TimeDomainFeatures, column_channels
+from ctxnet.models import CtxNetClassifier
+from ctxnet.models.encoders import CNN1DEncoder, HybridEncoder, MLPEncoder, build_encoder
+from tests.conftest import CONF
+from tests.test_ctxnet_channel_dropout import named_channels
+from tests.test_ctxnet_training_data import composed_ctxnet, subject, tiny  # noqa: F401
+
+HYBRID = {"features": {"hidden": [16], "dropout": 0.0, "input_dropout": 0.0},
+          "window": {"channels": [4, 8], "out_dim": 8, "dropout": 0.0}}
+
+
+def with_raw(extractor):
+    return FeatureUnion([("features", extractor), ("raw", RawWindow())])
+
+
+def tiny_hybrid(**encoder_params):
+    """The tests' tiny CtxNet with the hybrid encoder on the time-domain set and the window."""
+    return tiny().set_params(encoder="hybrid", encoder_params={**HYBRID, **encoder_params},
+                             features=with_raw(TimeDomainFeatures()))
+
+
+def test_the_raw_window_is_every_sample_time_major_and_named_so():
+    X = np.arange(24.0).reshape(2, 4, 3)  # window 1: samples 0..11, channel = value % 3
+    raw = RawWindow().fit(X)
+    assert raw.transform(X)[1].tolist() == list(range(12, 24))
+    assert raw.get_feature_names_out()[:4].tolist() == ["t1_ch1_x", "t1_ch2_x", "t1_ch3_x",
+                                                         "t2_ch1_x"]
+    out = raw.transform(X)
+    out[0, 0] = -1.0  # a copy: the windows are not changed through it
+    assert X[0, 0, 0] == 0.0
+
+
+def test_each_raw_column_depends_on_its_own_electrode_beside_the_features():
+    X = np.random.default_rng(0).standard_normal((8, 50, 3))
+    union = with_raw(TimeDomainFeatures()).fit(X)
+    assert union.transform(X).shape == (8, 12 + 150)
+    assert np.array_equal(column_channels(union, X), named_channels(union, 3))
+
+
+def test_the_hybrid_encoder_reads_the_features_with_the_mlp_and_the_window_with_the_cnn():
+    torch.manual_seed(0)
+    window = torch.randn(5, 30, 2)
+    features = torch.randn(5, 7)
+    encoder = build_encoder("hybrid", (7 + 60,), HYBRID, window_shape=(30, 2)).eval()
+    assert isinstance(encoder.features, MLPEncoder) and isinstance(encoder.window, CNN1DEncoder)
+    out = encoder(torch.cat([features, window.reshape(5, 60)], dim=1))
+    assert out.shape == (5, encoder.out_dim) and encoder.out_dim == 16 + 8
+    expected = torch.cat([encoder.features(features), encoder.window(window)], dim=1)
+    assert torch.equal(out, expected)
+
+
+def test_the_hybrid_encoder_refuses_inputs_without_features_or_without_the_window():
+    with pytest.raises(ValueError, match=r"60 input columns hold no features before the 60 "
+                                         r"samples of a \(30, 2\) window.*RawWindow last"):
+        HybridEncoder((60,), (30, 2))
+    with pytest.raises(ValueError, match="needs raw windows as X"):
+        HybridEncoder((60,), (60,))
+    with pytest.raises(ValueError, match=r"takes no argument\(s\) \['window_shape'\]"):
+        tiny_hybrid(window_shape=[30, 2]).fit(np.zeros((8, 30, 2)), np.arange(8) % 2)
+
+
+def test_feature_vectors_as_x_are_refused_before_any_data_is_read():
+    clf = CtxNetClassifier(encoder="hybrid")
+    with pytest.raises(ValueError, match=r"model.encoder hybrid reads the raw window beside the "
+                                         r"features: give CtxNet raw windows .*RawWindow last"):
+        clf.check_settings()
+
+
+def test_a_hybrid_fit_trains_predicts_and_reloads_identically(subject, tmp_path):  # noqa: F811
+    clf = tiny_hybrid().fit(subject.X, subject.y)
+    T, C = subject.X.shape[1:]
+    assert clf.input_shape_ == (4 * C + T * C,)
+    assert {m.encoder.window_shape for m in clf.network_.members} == {(T, C)}
+    proba = clf.box_proba(subject.X)
+    reloaded = CtxNetClassifier.load(clf.save(tmp_path / "hybrid.ckpt"))
+    assert np.array_equal(reloaded.box_proba(subject.X), proba)
+    again = tiny_hybrid().fit(subject.X, subject.y)
+    assert np.array_equal(again.box_proba(subject.X), proba)  # same seed, same network
+
+
+def test_the_hybrid_option_is_ctxnet_auto_with_the_raw_window_after_each_candidate():
+    auto, auto_clf = composed_ctxnet("ctxnet_auto")
+    node, clf = composed_ctxnet("ctxnet_hybrid")
+    assert {k for k in node if node[k] != auto[k]} == {"features"}
+    assert clf.encoder.func is HybridEncoder and auto_clf.encoder.func is MLPEncoder
+    assert list(clf.features) == list(auto_clf.features) == ["dwt_td", "td"]
+    for name, union in clf.features.items():
+        parts = [step for _, step in union.transformer_list]
+        alone = auto_clf.features[name]
+        assert [type(p) for p in parts[:-1]] == [
+            type(p) for _, p in getattr(alone, "transformer_list", [(name, alone)])]
+        assert repr(parts[:-1]) == repr([p for _, p in getattr(
+            alone, "transformer_list", [(name, alone)])])
+        assert isinstance(parts[-1], RawWindow)
+
+
+def test_the_hybrid_encoder_config_holds_the_mlp_and_cnn1d_configs_values():
+    def values(name):
+        node = yaml.safe_load((CONF / "encoder" / f"{name}.yaml").read_text())
+        return {k: v for k, v in node.items() if not k.startswith("_")}
+
+    hybrid = values("hybrid")
+    assert hybrid == {"features": values("mlp"), "window": values("cnn1d")}
