@@ -66,15 +66,27 @@ def test_the_hybrid_encoder_refuses_inputs_without_features_or_without_the_windo
         HybridEncoder((60,), (30, 2))
     with pytest.raises(ValueError, match="needs raw windows as X"):
         HybridEncoder((60,), (60,))
+    X, y = np.random.default_rng(1).standard_normal((8, 30, 2)), np.arange(8) % 2
+    with pytest.raises(ValueError, match=r"^encoder hybrid: the input features \(candidate "
+                                         r"input set 'td'\) do not end with the raw window"):
+        tiny_hybrid().set_params(features={"td": TimeDomainFeatures()}).fit(X, y)
+    with pytest.raises(ValueError, match=r"^encoder hybrid: the input features do not end"):
+        tiny_hybrid().set_params(features=FeatureUnion([("raw", RawWindow()),
+                                                         ("td", TimeDomainFeatures())])).fit(X, y)
     with pytest.raises(ValueError, match=r"takes no argument\(s\) \['window_shape'\]"):
         tiny_hybrid(window_shape=[30, 2]).fit(np.zeros((8, 30, 2)), np.arange(8) % 2)
 
 
 def test_feature_vectors_as_x_are_refused_before_any_data_is_read():
-    clf = CtxNetClassifier(encoder="hybrid")
+    from ctxnet.jobs.factory import check_network_methods
+
     with pytest.raises(ValueError, match=r"model.encoder hybrid reads the raw window beside the "
                                          r"features: give CtxNet raw windows .*RawWindow last"):
-        clf.check_settings()
+        CtxNetClassifier(encoder="hybrid").check_settings()
+    with pytest.raises(ValueError, match=r"^networks.ctxnet: model.encoder hybrid reads"):
+        check_network_methods({"ctxnet": {"encoder": "hybrid"}}, ["octx"])
+    inside = {"ctxnet": {"encoder": "hybrid", "features": with_raw(TimeDomainFeatures())}}
+    assert check_network_methods(inside, ["octx"])["ctxnet"].max_epochs == 150
 
 
 def test_a_hybrid_fit_trains_predicts_and_reloads_identically(subject, tmp_path):  # noqa: F811

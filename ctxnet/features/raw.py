@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ._common import WindowFeatures
 
 
@@ -30,7 +32,6 @@ class RawWindow(WindowFeatures):
 
     Examples
     --------
-    >>> import numpy as np
     >>> X = np.arange(12.0).reshape(1, 3, 4)
     >>> RawWindow().fit_transform(X)[0, :5]
     array([0., 1., 2., 3., 4.])
@@ -48,3 +49,12 @@ class RawWindow(WindowFeatures):
 
     def _transform(self, X):
         return X.reshape(len(X), -1).copy()
+
+
+def ends_with_raw_window(extractor, X) -> bool:
+    """Whether the fitted ``extractor``'s columns end with the samples of the windows ``X``
+    as :class:`RawWindow` lays them out (probed on the first windows, so any extractor)."""
+    X = np.asarray(X)[:8]
+    out = extractor.transform(X)
+    n_raw = int(np.prod(X.shape[1:]))
+    return out.shape[1] > n_raw and np.array_equal(out[:, -n_raw:], X.reshape(len(X), -1))

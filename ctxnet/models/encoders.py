@@ -9,6 +9,8 @@ name         input_kind   input shape             what it is
 ``mlp``      features     ``(B, F)``              MLP on DWT features (F = 192 for 8 ch.)
 ``cnn1d``    windows      ``(B, T, C)``           strided 1-D CNN on raw windows
 ``tcn``      windows      ``(B, T, C)``           dilated residual temporal conv. network
+``hybrid``   features     ``(B, F + T C)``        ``mlp`` on features beside ``cnn1d`` on
+                                                  the raw window (:class:`HybridEncoder`)
 ============ ============ ======================= ==========================================
 
 The window encoders share a front end (:class:`WindowFrontEnd`): per-window DC removal
@@ -352,11 +354,10 @@ class HybridEncoder(nn.Module):
     """The MLP on feature columns beside a 1-D CNN on the raw window they were computed from.
 
     Its objects are a feature vector followed by the window's samples, time-major (the
-    last ``T * C`` columns: ``FeatureUnion([..., ("raw", ctxnet.features.RawWindow())])``,
-    ``conf/model/ctxnet_hybrid.yaml``); the two embeddings are concatenated, so every box
-    head reads the hand-made statistics and what the convolutions learn from the waveform.
-    The window columns arrive z-scored column by column (the network's input scaling), and
-    the CNN's front end removes each window's mean and RMS level, as for raw windows.
+    last ``T * C`` columns: ``ctxnet.features.RawWindow`` last, ``model=ctxnet_hybrid``);
+    every box head reads both embeddings side by side. The window columns arrive z-scored
+    column by column (the input scaling), and the CNN's front end removes each window's
+    mean and RMS level, as for raw windows.
 
     Parameters
     ----------

@@ -31,6 +31,8 @@ from ctxnet.models.expansion import (
     check_expansion,
     check_labels,
     check_objects,
+    check_window_last,
+    window_unknown,
 )
 from ctxnet.models.heads import box_masks
 from ctxnet.models.inputs import Candidate, checked_inputs
@@ -48,10 +50,6 @@ _DEFAULTS = TrainSettings()  # the one set of training defaults
 CHANNELS_UNKNOWN = ("model.channel_dropout needs the electrode of every input column: give "
                     "CtxNet raw windows and its extractor as model.features (e.g. features: "
                     "${features}), or set it to 0")
-#: Why an encoder reading the raw window beside the features cannot train on features as X.
-WINDOW_UNKNOWN = ("model.encoder {} reads the raw window beside the features: give CtxNet raw "
-                  "windows and its extractor as model.features, ctxnet.features.RawWindow last "
-                  "(e.g. model=ctxnet_hybrid)")
 
 
 class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin,
@@ -279,7 +277,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
         if self.features is None and reads_window_shape(self.encoder):
-            raise ValueError(WINDOW_UNKNOWN.format(self.encoder_name))
+            raise ValueError(window_unknown(self.encoder_name))
         return settings
 
     _overrides: dict = {}  # a candidate input set's own training settings, during its fit
@@ -381,6 +379,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
+        if reads_window_shape(self.encoder):
+            check_window_last(self._data, self.encoder_name, name)
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_, self._log_group = {}, name
 
