@@ -13,17 +13,18 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.base import clone
+from sklearn.pipeline import FeatureUnion
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import inner_draws
 from ctxnet.criteria.scoring import SequenceDraws, score_binding
 from ctxnet.criteria.sequences import movement_sequences
 from ctxnet.data import SyntheticEMG
-from ctxnet.features import DWTFeatures
+from ctxnet.features import DWTFeatures, RawWindow, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer
 from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, build_network
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
-from ctxnet.models.encoders import MLPEncoder
+from ctxnet.models.encoders import MLPEncoder, reads_window_shape
 from ctxnet.models.heads import mask_logits, masked_argmax
 from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import InputScaler, remask
@@ -35,6 +36,7 @@ from tests.conftest import CONF
 SMALL = {"mlp": {"hidden": [32], "dropout": 0.1, "input_dropout": 0.0},
          "cnn1d": {"channels": [8, 8], "kernel": 5, "out_dim": 16},
          "tcn": {"width": 8, "levels": 2, "out_dim": 16}}
+SMALL["hybrid"] = {"features": SMALL["mlp"], "window": SMALL["cnn1d"]}
 
 
 @pytest.fixture(scope="module")
@@ -66,12 +68,15 @@ def small(encoder="mlp", **params):
 def test_every_encoder_maps_its_input_to_an_embedding(name, length):
     kind = ENCODERS[name].input_kind
     shape = (192,) if kind == "features" else (length, 8)
-    encoder = build_encoder(name, shape, SMALL[name])
+    window = None
+    if reads_window_shape(name):  # the features, then the raw window's samples
+        shape, window = (192 + length * 8,), (length, 8)
+    encoder = build_encoder(name, shape, SMALL[name], window)
     out = encoder.eval()(torch.randn(5, *shape))
     assert out.shape == (5, encoder.out_dim)
     assert CtxNetClassifier(encoder=name).input_kind == kind
     # Default sizes too (the configs of conf/encoder/).
-    assert build_encoder(name, shape).eval()(torch.randn(2, *shape)).shape[0] == 2
+    assert build_encoder(name, shape, None, window).eval()(torch.randn(2, *shape)).shape[0] == 2
 
 
 @pytest.mark.parametrize("head", ["per_box", "shared"])
@@ -95,8 +100,11 @@ def test_wrong_inputs_are_refused(data):
 @pytest.mark.parametrize("encoder", sorted(SMALL))
 def test_wrapper_decodes_with_the_context_state_machine(structure, data, encoder):
     part = one_subject(data)
-    X = part[ENCODERS[encoder].input_kind]
-    clf = small(encoder, structure=structure, binding="random").fit(X, part["y"])
+    X, inside = part[ENCODERS[encoder].input_kind], {}
+    if reads_window_shape(encoder):  # features computed inside, the raw window after them
+        X, inside = part["windows"], {"features": FeatureUnion([
+            ("td", TimeDomainFeatures()), ("raw", RawWindow())])}
+    clf = small(encoder, structure=structure, binding="random", **inside).fit(X, part["y"])
     assert clf.binding_ == structure.sample_bindings(1, seed=0)[0] and clf.choice_ is None
     boxes = clf.box_predictions(X)
     for b, classes in enumerate(clf.bound_.box_classes):
