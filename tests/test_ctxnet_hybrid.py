@@ -61,8 +61,8 @@ def test_the_hybrid_encoder_reads_the_features_with_the_mlp_and_the_window_with_
 
 
 def test_the_hybrid_encoder_refuses_inputs_without_features_or_without_the_window():
-    with pytest.raises(ValueError, match=r"60 input columns hold no features before the 60 "
-                                         r"samples of a \(30, 2\) window.*RawWindow last"):
+    with pytest.raises(ValueError, match=r"60 input columns hold no features before a "
+                                         r"\(30, 2\) window's samples; put .*RawWindow last"):
         HybridEncoder((60,), (30, 2))
     with pytest.raises(ValueError, match="needs raw windows as X"):
         HybridEncoder((60,), (60,))
@@ -75,6 +75,15 @@ def test_the_hybrid_encoder_refuses_inputs_without_features_or_without_the_windo
                                                          ("td", TimeDomainFeatures())])).fit(X, y)
     with pytest.raises(ValueError, match=r"takes no argument\(s\) \['window_shape'\]"):
         tiny_hybrid(window_shape=[30, 2]).fit(np.zeros((8, 30, 2)), np.arange(8) % 2)
+
+
+def test_the_arguments_of_each_part_are_checked_before_training():
+    from ctxnet.models.encoders import check_encoder
+
+    with pytest.raises(ValueError, match=r"^encoder_params.window: encoder 'cnn1d' takes no "
+                                         r"argument\(s\) \['hiden'\]"):
+        check_encoder("hybrid", {"window": {"hiden": 3}})
+    check_encoder("hybrid", HYBRID)  # the tests' own small parts are fine
 
 
 def test_feature_vectors_as_x_are_refused_before_any_data_is_read():

@@ -132,6 +132,8 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
     if unknown:
         raise ValueError(f"{where}: encoder {encoder_name(encoder)!r} takes no argument(s) "
                          f"{unknown}; it takes {known}")
+    for key, part in getattr(_encoder_class(encoder_spec(encoder).build), "parts", {}).items():
+        check_encoder_params(part, params.get(key), f"{where}.{key}")  # a part's own dict
 
 
 def check_encoder(encoder, params: dict | None) -> None:
@@ -353,11 +355,10 @@ class TCNEncoder(nn.Module):
 class HybridEncoder(nn.Module):
     """The MLP on feature columns beside a 1-D CNN on the raw window they were computed from.
 
-    Its objects are a feature vector followed by the window's samples, time-major (the
-    last ``T * C`` columns: ``ctxnet.features.RawWindow`` last, ``model=ctxnet_hybrid``);
-    every box head reads both embeddings side by side. The window columns arrive z-scored
-    column by column (the input scaling), and the CNN's front end removes each window's
-    mean and RMS level, as for raw windows.
+    Its objects are a feature vector followed by the window's samples, time-major
+    (``ctxnet.features.RawWindow`` last: ``model=ctxnet_hybrid``); every box head reads
+    both embeddings. The window columns arrive z-scored column by column (the input
+    scaling); the CNN's front end removes each window's mean and RMS level, as for windows.
 
     Parameters
     ----------
@@ -372,20 +373,19 @@ class HybridEncoder(nn.Module):
     """
 
     input_kind = "features"
+    parts = {"features": MLPEncoder, "window": CNN1DEncoder}  # their arguments, checked
 
     def __init__(self, input_shape, window_shape=None, features=None, window=None):
         super().__init__()
         if window_shape is None or len(window_shape) != 2:
-            raise ValueError("encoder hybrid needs raw windows as X and features computed "
-                             "inside (model.features), the raw window last (RawWindow); got "
-                             f"inputs of shape {window_shape}")
+            raise ValueError("encoder hybrid needs raw windows as X, its features computed "
+                             f"inside (model.features); got inputs of shape {window_shape}")
         self.window_shape = tuple(int(s) for s in window_shape)
         self.n_features = int(input_shape[0]) - int(np.prod(self.window_shape))
         if self.n_features < 1:
             raise ValueError(f"encoder hybrid: {input_shape[0]} input columns hold no features "
-                             f"before the {np.prod(self.window_shape)} samples of a "
-                             f"{self.window_shape} window; put ctxnet.features.RawWindow last "
-                             "in a FeatureUnion after the features")
+                             f"before a {self.window_shape} window's samples; put "
+                             "ctxnet.features.RawWindow last in a FeatureUnion after them")
         self.features = MLPEncoder((self.n_features,), **dict(features or {}))
         self.window = CNN1DEncoder(self.window_shape, **dict(window or {}))
         self.out_dim = self.features.out_dim + self.window.out_dim
