@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pytest
 import torch
@@ -11,7 +13,13 @@ from sklearn.pipeline import FeatureUnion
 
 from ctxnet.features import RawWindow, TimeDomainFeatures, column_channels
 from ctxnet.models import CtxNetClassifier
-from ctxnet.models.encoders import CNN1DEncoder, HybridEncoder, MLPEncoder, build_encoder
+from ctxnet.models.encoders import (
+    CNN1DEncoder,
+    MLPEncoder,
+    build_encoder,
+    merged_encoder_params,
+)
+from ctxnet.models.hybrid import HybridEncoder
 from tests.conftest import CONF
 from tests.test_ctxnet_channel_dropout import named_channels
 from tests.test_ctxnet_training_data import composed_ctxnet, subject, tiny  # noqa: F401
@@ -30,15 +38,25 @@ def tiny_hybrid(**encoder_params):
                              features=with_raw(TimeDomainFeatures()))
 
 
-def test_the_raw_window_is_every_sample_time_major_and_named_so():
-    X = np.arange(24.0).reshape(2, 4, 3)  # window 1: samples 0..11, channel = value % 3
+def test_the_raw_window_is_every_sample_time_major_less_its_channel_mean():
+    X = np.arange(24.0).reshape(2, 4, 3) + 50.0  # a DC offset: every sample positive
     raw = RawWindow().fit(X)
-    assert raw.transform(X)[1].tolist() == list(range(12, 24))
+    # Window 1 holds 62..73: channel c at 62 + c + 3 t (t = 0..3), mean 62 + c + 4.5.
+    assert raw.transform(X)[1].tolist() == [-4.5] * 3 + [-1.5] * 3 + [1.5] * 3 + [4.5] * 3
     assert raw.get_feature_names_out()[:4].tolist() == ["t1_ch1_x", "t1_ch2_x", "t1_ch3_x",
                                                          "t2_ch1_x"]
     out = raw.transform(X)
     out[0, 0] = -1.0  # a copy: the windows are not changed through it
-    assert X[0, 0, 0] == 0.0
+    assert X[0, 0, 0] == 50.0
+
+
+def test_no_sample_column_is_log_scaled_even_with_a_dc_offset():
+    from ctxnet.models.datamodule import Standardizer
+
+    X = 100.0 + np.random.default_rng(2).lognormal(size=(40, 20, 2))  # positive, skewed
+    union = with_raw(TimeDomainFeatures()).fit(X)
+    floor = Standardizer.fit(union.transform(X), log_scale=True).log_floor
+    assert floor[:8].any() and not floor[8:].any()  # the MAV may be logged, no sample is
 
 
 def test_each_raw_column_depends_on_its_own_electrode_beside_the_features():
@@ -67,10 +85,17 @@ def test_the_hybrid_encoder_refuses_inputs_without_features_or_without_the_windo
     with pytest.raises(ValueError, match="needs raw windows as X"):
         HybridEncoder((60,), (60,))
     X, y = np.random.default_rng(1).standard_normal((8, 30, 2)), np.arange(8) % 2
-    with pytest.raises(ValueError, match=r"^encoder hybrid: the input features \(candidate "
-                                         r"input set 'td'\) do not end with the raw window"):
-        tiny_hybrid().set_params(features={"td": TimeDomainFeatures()}).fit(X, y)
-    with pytest.raises(ValueError, match=r"^encoder hybrid: the input features do not end"):
+    calls = []
+    counted = type("Counted", (TimeDomainFeatures,), {
+        "fit": lambda self, X, y=None: calls.append(1) or TimeDomainFeatures.fit(self, X)})
+    # A second candidate without the window is refused before the first one trains.
+    with pytest.raises(ValueError, match=r"^model.encoder hybrid takes the last columns as the "
+                                         r"raw window, but model.features.td does not end"):
+        tiny_hybrid().set_params(features={"both": with_raw(counted()),
+                                           "td": counted()}).fit(X, y)
+    assert calls == []
+    with pytest.raises(ValueError, match=r"^model.encoder hybrid takes .* but model.features "
+                                         r"does not end with it"):
         tiny_hybrid().set_params(features=FeatureUnion([("raw", RawWindow()),
                                                          ("td", TimeDomainFeatures())])).fit(X, y)
     with pytest.raises(ValueError, match=r"takes no argument\(s\) \['window_shape'\]"):
@@ -83,7 +108,35 @@ def test_the_arguments_of_each_part_are_checked_before_training():
     with pytest.raises(ValueError, match=r"^encoder_params.window: encoder 'cnn1d' takes no "
                                          r"argument\(s\) \['hiden'\]"):
         check_encoder("hybrid", {"window": {"hiden": 3}})
+    node = partial(HybridEncoder, features={"hidden": [8]}, window={"hiden": 3})
+    with pytest.raises(ValueError, match=r"^encoder.window: encoder 'cnn1d' takes no "):
+        check_encoder(node, None)  # a config's keys (encoder.window.hiden=3)
+    with pytest.raises(ValueError, match=r"^encoder_params.features must be a mapping of 'mlp' "
+                                         r"arguments, not 3"):
+        check_encoder("hybrid", {"features": 3})
     check_encoder("hybrid", HYBRID)  # the tests' own small parts are fine
+
+
+def test_a_parts_arguments_merge_key_by_key_over_the_configs():
+    """``encoder_params`` (and a candidate's) over a config's part change only the keys they
+    name: the rest of the part keeps the config's values, not the class defaults."""
+    node = partial(HybridEncoder, features={"hidden": [32], "input_dropout": 0.3},
+                   window=HYBRID["window"])
+    built = build_encoder(node, (10 + 60,), {"features": {"hidden": [8]}}, window_shape=(30, 2))
+    assert [m.p for m in built.features.net if isinstance(m, torch.nn.Dropout)][0] == 0.3
+    assert built.features.out_dim == 8
+    merged = merged_encoder_params({"features": {"hidden": [8], "dropout": 0.5}},
+                                   {"features": {"hidden": []}})
+    assert merged == {"features": {"hidden": [], "dropout": 0.5}}
+
+
+def test_loso_pretraining_of_the_hybrid_is_refused_before_data_is_read():
+    from ctxnet.jobs.pretraining import check_pretrainable
+
+    with pytest.raises(ValueError, match=r"^pretrain=loso pretrains the encoder on the other "
+                                         r"subjects' feature vectors, but model.encoder hybrid "
+                                         r"reads the raw window"):
+        check_pretrainable({"model": {"encoder": "hybrid"}}, group="", candidates_too=False)
 
 
 def test_feature_vectors_as_x_are_refused_before_any_data_is_read():

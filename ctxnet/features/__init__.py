@@ -18,7 +18,7 @@ pick one by name through :data:`FEATURES` / :func:`make_features`, or by
 
 from .channels import column_channels
 from .dwt import DWTFeatures
-from .raw import RawWindow, ends_with_raw_window
+from .raw import RawWindow
 from .spec import features_from_spec, features_to_spec
 from .td import TimeDomainFeatures
 from .tdpsd import TDPSDFeatures
@@ -59,7 +59,6 @@ __all__ = [
     "TDPSDFeatures",
     "TimeDomainFeatures",
     "column_channels",
-    "ends_with_raw_window",
     "features_from_spec",
     "features_to_spec",
     "make_features",

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ._common import WindowFeatures
 
 
 class RawWindow(WindowFeatures):
-    """Every sample of every channel as one column, time-major.
+    """Every sample of every channel as one column, time-major, less the channel's mean.
+
+    The window's own mean of each channel is taken off (a 1-D CNN's front end removes it
+    anyway), so a recording's DC offset does not make the sample columns strictly positive,
+    which the network's input scaling (``log_scale``) would take for amplitudes to log.
 
     Not a feature set of its own: it hands the window to a network that learns from it,
     next to hand-made statistics, e.g. ``FeatureUnion([("td", TimeDomainFeatures()),
@@ -27,14 +29,15 @@ class RawWindow(WindowFeatures):
 
     Notes
     -----
-    Column ``t * C + c`` is sample ``t`` of channel ``c``: ``X.reshape(n, T * C)``, named
-    ``t1_ch1_x, t1_ch2_x, ..., t2_ch1_x, ...``.
+    Column ``t * C + c`` is sample ``t`` of channel ``c`` (as ``X.reshape(n, T * C)``) less
+    that channel's mean over the window, named ``t1_ch1_x, t1_ch2_x, ..., t2_ch1_x, ...``.
 
     Examples
     --------
-    >>> X = np.arange(12.0).reshape(1, 3, 4)
-    >>> RawWindow().fit_transform(X)[0, :5]
-    array([0., 1., 2., 3., 4.])
+    >>> import numpy as np
+    >>> X = np.arange(6.0).reshape(1, 3, 2) + 100.0  # samples 100, 102, 104 of channel 1
+    >>> RawWindow().fit_transform(X)[0]
+    array([-2., -2.,  0.,  0.,  2.,  2.])
     """
 
     def _validate_params(self, n_samples):
@@ -48,13 +51,5 @@ class RawWindow(WindowFeatures):
         return [f"t{t + 1}_" for t in range(self.n_samples_in_)]
 
     def _transform(self, X):
-        return X.reshape(len(X), -1).copy()
+        return (X - X.mean(axis=1, keepdims=True)).reshape(len(X), -1)
 
-
-def ends_with_raw_window(extractor, X) -> bool:
-    """Whether the fitted ``extractor``'s columns end with the samples of the windows ``X``
-    as :class:`RawWindow` lays them out (probed on the first windows, so any extractor)."""
-    X = np.asarray(X)[:8]
-    out = extractor.transform(X)
-    n_raw = int(np.prod(X.shape[1:]))
-    return out.shape[1] > n_raw and np.array_equal(out[:, -n_raw:], X.reshape(len(X), -1))

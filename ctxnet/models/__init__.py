@@ -10,6 +10,7 @@ wrapper (:mod:`~ctxnet.models.wrapper`) puts CtxNet into the protocol beside the
 from ctxnet.models.curves import plot_curve
 from ctxnet.models.encoders import ENCODERS, build_encoder, register_encoder
 from ctxnet.models.heads import HEADS, box_masks, mask_logits, masked_argmax
+from ctxnet.models.hybrid import HybridEncoder
 from ctxnet.models.network import CtxNetwork, build_network
 from ctxnet.models.persistence import CheckpointError
 from ctxnet.models.pretrain import Pretrained, loso_pretrain
@@ -19,6 +20,7 @@ from ctxnet.models.wrapper import CtxNetClassifier
 __all__ = [
     "ENCODERS",
     "HEADS",
+    "HybridEncoder",
     "CheckpointError",
     "CtxNetClassifier",
     "CtxNetwork",

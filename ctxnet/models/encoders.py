@@ -10,7 +10,7 @@ name         input_kind   input shape             what it is
 ``cnn1d``    windows      ``(B, T, C)``           strided 1-D CNN on raw windows
 ``tcn``      windows      ``(B, T, C)``           dilated residual temporal conv. network
 ``hybrid``   features     ``(B, F + T C)``        ``mlp`` on features beside ``cnn1d`` on
-                                                  the raw window (:class:`HybridEncoder`)
+                                                  the raw window (:mod:`ctxnet.models.hybrid`)
 ============ ============ ======================= ==========================================
 
 The window encoders share a front end (:class:`WindowFrontEnd`): per-window DC removal
@@ -26,11 +26,10 @@ from __future__ import annotations
 
 import importlib
 import inspect
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
 
-import numpy as np
 import torch
 from torch import nn
 
@@ -112,10 +111,15 @@ def encoder_from_dict(spec: dict):
 
 
 def merged_encoder_params(params: dict | None, overrides: dict | None) -> dict | None:
-    """``overrides`` (a candidate's ``encoder_params``) over ``params`` (None: none at all)."""
+    """``overrides`` (a candidate's ``encoder_params``) over ``params`` (None: none at all);
+    a mapping over a mapping (a part's arguments, ``hybrid``) is merged key by key."""
     if not overrides:
         return params
-    return {**(params or {}), **overrides}
+    merged = dict(params or {})
+    for key, value in overrides.items():
+        both = isinstance(value, Mapping) and isinstance(merged.get(key), Mapping)
+        merged[key] = {**merged[key], **value} if both else value
+    return merged
 
 
 def check_encoder_params(encoder, params: dict | None, where: str) -> None:
@@ -133,6 +137,9 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
         raise ValueError(f"{where}: encoder {encoder_name(encoder)!r} takes no argument(s) "
                          f"{unknown}; it takes {known}")
     for key, part in getattr(_encoder_class(encoder_spec(encoder).build), "parts", {}).items():
+        if not isinstance(params.get(key) or {}, Mapping):
+            raise ValueError(f"{where}.{key} must be a mapping of {encoder_name(part)!r} "
+                             f"arguments, not {params[key]!r}")
         check_encoder_params(part, params.get(key), f"{where}.{key}")  # a part's own dict
 
 
@@ -151,7 +158,7 @@ def _encoder_class(encoder):
 
 
 def reads_window_shape(encoder) -> bool:
-    """Whether ``encoder``'s class takes the fit's ``window_shape`` (:class:`HybridEncoder`)."""
+    """Whether ``encoder``'s class takes the fit's ``window_shape`` (``hybrid``)."""
     build = _encoder_class(encoder_spec(encoder).build)
     return "window_shape" in inspect.signature(build).parameters
 
@@ -160,7 +167,7 @@ def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = Non
                   window_shape: Sequence[int] | None = None) -> nn.Module:
     """Instantiate ``encoder`` (see :func:`encoder_spec`) for objects of ``input_shape``.
 
-    An encoder whose class takes a ``window_shape`` argument (:class:`HybridEncoder`) is
+    An encoder whose class takes a ``window_shape`` argument (``hybrid``) is
     given the shape of the fit's inputs, ``(T, C)`` for windows, as braindecode gives a
     model its ``n_chans`` and ``n_times`` from the data.
     """
@@ -171,7 +178,9 @@ def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = Non
             f"encoder {encoder_name(encoder)!r} takes {spec.input_kind} of {expected}-D "
             f"objects, got objects of shape {tuple(input_shape)}"
         )
-    params = dict(params or {})
+    bound = getattr(spec.build, "keywords", None) or {}  # a partial's: its parts merge too
+    params = merged_encoder_params({k: v for k, v in bound.items() if isinstance(v, Mapping)},
+                                   params) or {}
     if reads_window_shape(encoder):
         params["window_shape"] = None if window_shape is None else tuple(window_shape)
     return spec.build(tuple(int(s) for s in input_shape), **params)
@@ -352,50 +361,6 @@ class TCNEncoder(nn.Module):
         return self.proj(torch.cat([pool_maps(self.blocks(maps)), log_rms], dim=1))
 
 
-class HybridEncoder(nn.Module):
-    """The MLP on feature columns beside a 1-D CNN on the raw window they were computed from.
-
-    Its objects are a feature vector followed by the window's samples, time-major
-    (``ctxnet.features.RawWindow`` last: ``model=ctxnet_hybrid``); every box head reads
-    both embeddings. The window columns arrive z-scored column by column (the input
-    scaling); the CNN's front end removes each window's mean and RMS level, as for windows.
-
-    Parameters
-    ----------
-    input_shape : (F,)
-        ``F`` = feature columns + ``T * C``.
-    window_shape : (T, C)
-        The fit's window shape (given by CtxNet, :func:`build_encoder`).
-    features : dict or None
-        Arguments of the :class:`MLPEncoder` on the feature columns.
-    window : dict or None
-        Arguments of the :class:`CNN1DEncoder` on the window.
-    """
-
-    input_kind = "features"
-    parts = {"features": MLPEncoder, "window": CNN1DEncoder}  # their arguments, checked
-
-    def __init__(self, input_shape, window_shape=None, features=None, window=None):
-        super().__init__()
-        if window_shape is None or len(window_shape) != 2:
-            raise ValueError("encoder hybrid needs raw windows as X, its features computed "
-                             f"inside (model.features); got inputs of shape {window_shape}")
-        self.window_shape = tuple(int(s) for s in window_shape)
-        self.n_features = int(input_shape[0]) - int(np.prod(self.window_shape))
-        if self.n_features < 1:
-            raise ValueError(f"encoder hybrid: {input_shape[0]} input columns hold no features "
-                             f"before a {self.window_shape} window's samples; put "
-                             "ctxnet.features.RawWindow last in a FeatureUnion after them")
-        self.features = MLPEncoder((self.n_features,), **dict(features or {}))
-        self.window = CNN1DEncoder(self.window_shape, **dict(window or {}))
-        self.out_dim = self.features.out_dim + self.window.out_dim
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        raw = x[:, self.n_features:].reshape(-1, *self.window_shape)
-        return torch.cat([self.features(x[:, :self.n_features]), self.window(raw)], dim=1)
-
-
 register_encoder("mlp", MLPEncoder, "features")
 register_encoder("cnn1d", CNN1DEncoder, "windows")
 register_encoder("tcn", TCNEncoder, "windows")
-register_encoder("hybrid", HybridEncoder, "features")

@@ -23,7 +23,7 @@ from sklearn.utils.validation import (
 )
 
 from ctxnet.data import SignalAugment, dense_windows
-from ctxnet.features import column_channels, ends_with_raw_window
+from ctxnet.features import column_channels
 
 
 def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAugment | None:
@@ -89,24 +89,6 @@ def network_objects(features, X) -> np.ndarray:
     if features is None:
         return np.asarray(X, dtype=np.float32)
     return features.transform(X).astype(np.float32)
-
-
-def window_unknown(encoder: str) -> str:
-    """Why an encoder reading the raw window beside the features cannot train on features."""
-    return (f"model.encoder {encoder} reads the raw window beside the features: give CtxNet "
-            "raw windows and its extractor as model.features, ctxnet.features.RawWindow last "
-            "(e.g. model=ctxnet_hybrid)")
-
-
-def check_window_last(data: TrainingSet, encoder: str, name: str | None = None) -> None:
-    """Refuse a fit whose objects do not end with the raw window, which an encoder reading
-    ``window_shape`` (named ``encoder``: ``hybrid``) takes back as the window; ``name``:
-    the candidate input set's."""
-    if data.features is None or not ends_with_raw_window(data.features, data.X):
-        where = "" if name is None else f" (candidate input set {name!r})"
-        raise ValueError(f"encoder {encoder}: the input features{where} do not end with the raw "
-                         "window; put ctxnet.features.RawWindow last in a FeatureUnion after "
-                         "the features (conf/model/ctxnet_hybrid.yaml)")
 
 
 @dataclass

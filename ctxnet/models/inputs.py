@@ -53,6 +53,7 @@ from dataclasses import dataclass, field, fields, replace
 import lightning as L
 from sklearn.pipeline import FeatureUnion
 
+from ctxnet.features import RawWindow
 from ctxnet.models.encoders import check_encoder_params
 from ctxnet.models.settings import SettingError, TrainSettings, read_setting
 from ctxnet.models.training import rng_states, set_rng_states
@@ -135,6 +136,25 @@ def feature_candidates(features) -> dict[str, Candidate] | None:
         raise ValueError(f"features: candidate(s) {missing} are null; every candidate must "
                          "be a feature extractor")
     return candidates
+
+
+def check_window_last(features, encoder: str) -> None:
+    """Refuse input sets an encoder reading the raw window beside the features (``hybrid``,
+    named ``encoder``) cannot read: feature vectors as ``X`` (``features`` None), or an
+    extractor (of any candidate) that is not a FeatureUnion ending with a ``RawWindow``."""
+    if features is None:
+        raise ValueError(f"model.encoder {encoder} reads the raw window beside the features: "
+                         "give CtxNet raw windows and its extractor as model.features, "
+                         "ctxnet.features.RawWindow last (e.g. model=ctxnet_hybrid)")
+    candidates = feature_candidates(features) or {"": Candidate(features)}
+    for name, candidate in candidates.items():
+        parts = getattr(candidate.extractor, "transformer_list", None) or [(None, None)]
+        if not isinstance(parts[-1][1], RawWindow):
+            where = f"features.{name}" if name else "features"
+            raise ValueError(f"model.encoder {encoder} takes the last columns as the raw window, "
+                             f"but model.{where} does not end with it: make it a FeatureUnion "
+                             "of the features, then ctxnet.features.RawWindow "
+                             "(conf/model/ctxnet_hybrid.yaml)")
 
 
 def _candidate(name, value) -> Candidate:

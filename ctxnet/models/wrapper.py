@@ -31,11 +31,9 @@ from ctxnet.models.expansion import (
     check_expansion,
     check_labels,
     check_objects,
-    check_window_last,
-    window_unknown,
 )
 from ctxnet.models.heads import box_masks
-from ctxnet.models.inputs import Candidate, checked_inputs
+from ctxnet.models.inputs import Candidate, check_window_last, checked_inputs
 from ctxnet.models.members import FinalMembersMixin
 from ctxnet.models.network import box_weights, build_network
 from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
@@ -276,8 +274,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
-        if self.features is None and reads_window_shape(self.encoder):
-            raise ValueError(window_unknown(self.encoder_name))
+        if reads_window_shape(self.encoder):
+            check_window_last(self.features, self.encoder_name)
         return settings
 
     _overrides: dict = {}  # a candidate input set's own training settings, during its fit
@@ -379,8 +377,6 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         self.features_ = None if extractor is None else clone(extractor).fit(X)
         self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
                                  augment, int(self.n_copies))
-        if reads_window_shape(self.encoder):
-            check_window_last(self._data, self.encoder_name, name)
         self._selection_networks, self._selection_epochs = [], []
         self.stage_histories_, self._log_group = {}, name
 
