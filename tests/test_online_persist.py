@@ -154,6 +154,31 @@ def test_onnx_decisions_equal_torch(ctxnet, tmp_path):
     assert keys(run(loaded, stream)) == keys(onnx_events)
 
 
+@pytest.mark.parametrize("hybrid", [False, True])
+def test_onnx_of_a_ctxnet_computing_its_own_features_equals_torch(hybrid):
+    """The exported graph takes the features (and the hybrid's window columns) that CtxNet
+    computes from the windows itself; the scorer hands it those, not the windows."""
+    pytest.importorskip("onnx", reason="the ONNX exporter needs the onnx package")
+    pytest.importorskip("onnxruntime")
+    from sklearn.pipeline import FeatureUnion
+
+    from ctxnet.features import RawWindow, TimeDomainFeatures
+    from ctxnet.models import CtxNetClassifier
+    from ctxnet.online.onnx_export import OnnxScorer
+
+    windows = synthetic()[2]
+    features, params = TimeDomainFeatures(), {"encoder_params": {"hidden": [16]}}
+    if hybrid:
+        features = FeatureUnion([("td", features), ("raw", RawWindow())])
+        params = {"encoder": "hybrid", "encoder_params": {
+            "features": {"hidden": [16]}, "window": {"channels": [4, 8], "out_dim": 8}}}
+    clf = CtxNetClassifier(structure(), features=features, max_epochs=2, patience=None,
+                           random_state=0, **params).fit(windows.X, windows.y)
+    scorer = OnnxScorer.from_recognizer(clf)
+    X = windows.X[::5]
+    np.testing.assert_allclose(scorer.proba(X), clf.box_proba(X), atol=1e-5)
+
+
 def test_rest_veto_works_for_ctxnet_as_for_scikit_learn(ctxnet):
     from tests.test_online_rejection import veto
 

@@ -18,11 +18,15 @@ from ctxnet.models.network import batched_logits
 class BoxPredictionMixin:
     """Masked logits, predictions and probabilities of every box."""
 
+    def preprocess(self, X) -> np.ndarray:
+        """The network's input for ``X``: the features it computes itself (``features_``),
+        or ``X`` as given; what an exported network (:mod:`ctxnet.online.onnx_export`) takes."""
+        check_is_fitted(self, "network_")
+        return network_objects(self.features_, check_objects(self, X))
+
     def box_logits(self, X) -> torch.Tensor:
         """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
-        check_is_fitted(self, "network_")
-        objects = network_objects(self.features_, check_objects(self, X))
-        return batched_logits(self.network_, objects)
+        return batched_logits(self.network_, self.preprocess(X))
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
         """Every box's prediction for every object (argmax of its masked logits, one pass)."""

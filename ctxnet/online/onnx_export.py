@@ -34,8 +34,10 @@ OPSET = 17
 def network_inputs(recognizer, X) -> np.ndarray:
     """The network's input for objects ``X``: the classifier's own preprocessing.
 
-    ``recognizer.preprocess(X)`` where it has one, else the float32 objects themselves
-    (``CtxNetClassifier`` standardises inside its network, so the export carries it).
+    ``recognizer.preprocess(X)`` where it has one, else the float32 objects themselves.
+    ``CtxNetClassifier.preprocess`` gives the features it computes from windows itself
+    (``features``), or ``X`` as given; it standardises inside its network, so the export
+    carries the scaling.
     """
     if hasattr(recognizer, "preprocess"):
         return np.asarray(recognizer.preprocess(X), dtype=np.float32)
