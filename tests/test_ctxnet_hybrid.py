@@ -130,6 +130,17 @@ def test_a_parts_arguments_merge_key_by_key_over_the_configs():
     assert merged == {"features": {"hidden": [], "dropout": 0.5}}
 
 
+def test_a_saved_hybrid_keeps_the_configs_part_arguments_beside_its_own(subject, tmp_path):  # noqa: F811
+    """The checkpoint records the parts as trained: the config's window channels with the
+    estimator's own kernel, so the reloaded network has the same shape and outputs."""
+    node = partial(HybridEncoder, features=HYBRID["features"], window=HYBRID["window"])
+    clf = tiny_hybrid().set_params(encoder=node, encoder_params={"window": {"kernel": 5}})
+    clf.fit(subject.X, subject.y)
+    assert {m.encoder.window.front.stem[0].kernel_size for m in clf.network_.members} == {(5,)}
+    reloaded = CtxNetClassifier.load(clf.save(tmp_path / "parts.ckpt"))
+    assert np.array_equal(reloaded.box_proba(subject.X), clf.box_proba(subject.X))
+
+
 def test_loso_pretraining_of_the_hybrid_is_refused_before_data_is_read():
     from ctxnet.jobs.pretraining import check_pretrainable
 

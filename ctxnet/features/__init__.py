@@ -6,7 +6,7 @@
 - :class:`TDPSDFeatures`: Khushaba's time-domain power spectral descriptors
   (TD-PSD), six per channel, designed for robustness to the force level.
 - :class:`RawWindow`: the window's samples as columns, for a learned raw-window branch
-  beside the features (:class:`ctxnet.models.encoders.HybridEncoder`); not a feature set
+  beside the features (:class:`ctxnet.models.hybrid.HybridEncoder`); not a feature set
   of its own, so not in :data:`FEATURES`.
 
 All are scikit-learn transformers (``conf/features/dwt_td.yaml`` puts them side by side

@@ -14,7 +14,7 @@ class RawWindow(WindowFeatures):
 
     Not a feature set of its own: it hands the window to a network that learns from it,
     next to hand-made statistics, e.g. ``FeatureUnion([("td", TimeDomainFeatures()),
-    ("raw", RawWindow())])`` read by :class:`ctxnet.models.encoders.HybridEncoder`, which
+    ("raw", RawWindow())])`` read by :class:`ctxnet.models.hybrid.HybridEncoder`, which
     takes the last ``n_samples * n_channels`` columns back as a ``(T, C)`` window
     (``conf/model/ctxnet_hybrid.yaml``). The scikit-learn baselines are not offered it.
 

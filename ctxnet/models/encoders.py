@@ -95,8 +95,8 @@ def encoder_to_dict(encoder, params: dict | None) -> dict:
         return {"name": encoder, "params": dict(params or {})}
     cls = _encoder_class(encoder)
     keywords = dict(getattr(encoder, "keywords", None) or {})
-    return {"target": f"{cls.__module__}.{cls.__qualname__}", "params": {**keywords,
-                                                                         **(params or {})}}
+    return {"target": f"{cls.__module__}.{cls.__qualname__}",
+            "params": merged_encoder_params(keywords, params)}
 
 
 def encoder_from_dict(spec: dict):
