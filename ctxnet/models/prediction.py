@@ -26,7 +26,8 @@ class BoxPredictionMixin:
 
     def box_logits(self, X) -> torch.Tensor:
         """Masked logits ``(n, n_boxes, C)`` (``-inf`` outside each box's classes)."""
-        return batched_logits(self.network_, self.preprocess(X))
+        objects = self.preprocess(X)  # first: it checks that the network is fitted
+        return batched_logits(self.network_, objects)
 
     def box_predictions(self, X) -> dict[int, np.ndarray]:
         """Every box's prediction for every object (argmax of its masked logits, one pass)."""
