@@ -1,5 +1,5 @@
 """The learned raw-window branch beside the features: :class:`ctxnet.features.RawWindow`,
-:class:`ctxnet.models.encoders.HybridEncoder` and ``model=ctxnet_hybrid``."""
+:class:`ctxnet.models.hybrid.HybridEncoder` and ``model=ctxnet_hybrid``."""
 
 from __future__ import annotations
 
@@ -183,10 +183,9 @@ def test_the_hybrid_option_is_ctxnet_auto_with_the_raw_window_after_each_candida
     for name, union in clf.features.items():
         parts = [step for _, step in union.transformer_list]
         alone = auto_clf.features[name]
-        assert [type(p) for p in parts[:-1]] == [
-            type(p) for _, p in getattr(alone, "transformer_list", [(name, alone)])]
-        assert repr(parts[:-1]) == repr([p for _, p in getattr(
-            alone, "transformer_list", [(name, alone)])])
+        expected = [p for _, p in getattr(alone, "transformer_list", [(name, alone)])]
+        assert [type(p) for p in parts[:-1]] == [type(p) for p in expected]
+        assert repr(parts[:-1]) == repr(expected)
         assert isinstance(parts[-1], RawWindow)
 
 

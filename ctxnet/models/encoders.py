@@ -34,6 +34,8 @@ import torch
 from torch import nn
 
 INPUT_KINDS = ("features", "windows")
+#: The argument an encoder takes to be given the fit's window shape (``hybrid``).
+WINDOW_SHAPE = "window_shape"
 
 
 @dataclass(frozen=True)
@@ -126,9 +128,9 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
     """Refuse keyword arguments ``encoder``'s class does not take, naming ``where`` they are."""
     if not params:
         return
-    taken = [p for p in list(inspect.signature(_encoder_class(encoder_spec(encoder).build))
-                             .parameters.values())[1:]  # the first is the object shape
-             if p.name != "window_shape"]  # the data's, never a setting
+    cls = _encoder_class(encoder_spec(encoder).build)
+    taken = [p for p in list(inspect.signature(cls).parameters.values())[1:]  # 1st: the shape
+             if p.name != WINDOW_SHAPE]  # the data's, never a setting
     if any(p.kind is p.VAR_KEYWORD for p in taken):
         return
     known = sorted(p.name for p in taken)
@@ -136,7 +138,7 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
     if unknown:
         raise ValueError(f"{where}: encoder {encoder_name(encoder)!r} takes no argument(s) "
                          f"{unknown}; it takes {known}")
-    for key, part in getattr(_encoder_class(encoder_spec(encoder).build), "parts", {}).items():
+    for key, part in getattr(cls, "parts", {}).items():
         if not isinstance(params.get(key) or {}, Mapping):
             raise ValueError(f"{where}.{key} must be a mapping of {encoder_name(part)!r} "
                              f"arguments, not {params[key]!r}")
@@ -160,7 +162,7 @@ def _encoder_class(encoder):
 def reads_window_shape(encoder) -> bool:
     """Whether ``encoder``'s class takes the fit's ``window_shape`` (``hybrid``)."""
     build = _encoder_class(encoder_spec(encoder).build)
-    return "window_shape" in inspect.signature(build).parameters
+    return WINDOW_SHAPE in inspect.signature(build).parameters
 
 
 def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = None,
@@ -182,7 +184,7 @@ def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = Non
     params = merged_encoder_params({k: v for k, v in bound.items() if isinstance(v, Mapping)},
                                    params) or {}
     if reads_window_shape(encoder):
-        params["window_shape"] = None if window_shape is None else tuple(window_shape)
+        params[WINDOW_SHAPE] = None if window_shape is None else tuple(window_shape)
     return spec.build(tuple(int(s) for s in input_shape), **params)
 
 

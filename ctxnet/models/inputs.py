@@ -148,8 +148,8 @@ def check_window_last(features, encoder: str) -> None:
                          "ctxnet.features.RawWindow last (e.g. model=ctxnet_hybrid)")
     candidates = feature_candidates(features) or {"": Candidate(features)}
     for name, candidate in candidates.items():
-        parts = getattr(candidate.extractor, "transformer_list", None) or [(None, None)]
-        if not isinstance(parts[-1][1], RawWindow):
+        parts = getattr(candidate.extractor, "transformer_list", None)  # a FeatureUnion's
+        if not parts or not isinstance(parts[-1][1], RawWindow):
             where = f"features.{name}" if name else "features"
             raise ValueError(f"model.encoder {encoder} takes the last columns as the raw window, "
                              f"but model.{where} does not end with it: make it a FeatureUnion "
