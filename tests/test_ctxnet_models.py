@@ -24,7 +24,7 @@ from ctxnet.features import DWTFeatures, RawWindow, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer
 from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, build_network
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
-from ctxnet.models.encoders import MLPEncoder, reads_window_shape
+from ctxnet.models.encoders import COLUMN_CHANNELS, WINDOW_SHAPE, MLPEncoder, data_arguments
 from ctxnet.models.heads import mask_logits, masked_argmax
 from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import InputScaler, remask
@@ -37,6 +37,7 @@ SMALL = {"mlp": {"hidden": [32], "dropout": 0.1, "input_dropout": 0.0},
          "cnn1d": {"channels": [8, 8], "kernel": 5, "out_dim": 16},
          "tcn": {"width": 8, "levels": 2, "out_dim": 16}}
 SMALL["hybrid"] = {"features": SMALL["mlp"], "window": SMALL["cnn1d"]}
+SMALL["channelwise"] = {"channel_hidden": [4], "hidden": [32], "dropout": 0.1}
 
 
 @pytest.fixture(scope="module")
@@ -68,15 +69,18 @@ def small(encoder="mlp", **params):
 def test_every_encoder_maps_its_input_to_an_embedding(name, length):
     kind = ENCODERS[name].input_kind
     shape = (192,) if kind == "features" else (length, 8)
-    window = None
-    if reads_window_shape(name):  # the features, then the raw window's samples
+    window = channels = None
+    if WINDOW_SHAPE in data_arguments(name):  # the features, then the raw window's samples
         shape, window = (192 + length * 8,), (length, 8)
-    encoder = build_encoder(name, shape, SMALL[name], window)
+    if COLUMN_CHANNELS in data_arguments(name):  # 24 columns per electrode, electrode-major
+        channels = np.arange(8)[:, None] == np.arange(192)[None, :] // 24
+    encoder = build_encoder(name, shape, SMALL[name], window, channels)
     out = encoder.eval()(torch.randn(5, *shape))
     assert out.shape == (5, encoder.out_dim)
     assert CtxNetClassifier(encoder=name).input_kind == kind
     # Default sizes too (the configs of conf/encoder/).
-    assert build_encoder(name, shape, None, window).eval()(torch.randn(2, *shape)).shape[0] == 2
+    assert build_encoder(name, shape, None, window, channels).eval()(
+        torch.randn(2, *shape)).shape[0] == 2
 
 
 @pytest.mark.parametrize("head", ["per_box", "shared"])
@@ -101,9 +105,11 @@ def test_wrong_inputs_are_refused(data):
 def test_wrapper_decodes_with_the_context_state_machine(structure, data, encoder):
     part = one_subject(data)
     X, inside = part[ENCODERS[encoder].input_kind], {}
-    if reads_window_shape(encoder):  # features computed inside, the raw window after them
+    if WINDOW_SHAPE in data_arguments(encoder):  # features computed inside, the raw window after
         X, inside = part["windows"], {"features": FeatureUnion([
             ("td", TimeDomainFeatures()), ("raw", RawWindow())])}
+    if COLUMN_CHANNELS in data_arguments(encoder):  # the electrodes found from the extractor
+        X, inside = part["windows"], {"features": TimeDomainFeatures()}
     clf = small(encoder, structure=structure, binding="random", **inside).fit(X, part["y"])
     assert clf.binding_ == structure.sample_bindings(1, seed=0)[0] and clf.choice_ is None
     boxes = clf.box_predictions(X)

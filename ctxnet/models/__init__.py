@@ -7,6 +7,7 @@ Networks (:mod:`~ctxnet.models.encoders`, :mod:`~ctxnet.models.heads`,
 wrapper (:mod:`~ctxnet.models.wrapper`) puts CtxNet into the protocol beside the baselines.
 """
 
+from ctxnet.models.channelwise import ChannelwiseEncoder
 from ctxnet.models.curves import plot_curve
 from ctxnet.models.encoders import ENCODERS, build_encoder, register_encoder
 from ctxnet.models.heads import HEADS, box_masks, mask_logits, masked_argmax
@@ -21,6 +22,7 @@ __all__ = [
     "ENCODERS",
     "HEADS",
     "HybridEncoder",
+    "ChannelwiseEncoder",
     "CheckpointError",
     "CtxNetClassifier",
     "CtxNetwork",

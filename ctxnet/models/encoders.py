@@ -3,15 +3,18 @@
 Every encoder maps a batch to ``(batch, out_dim)``; its ``input_kind`` says which input the
 protocol feeds it (:func:`ctxnet.protocol.subject_inputs` gives both per subject):
 
-============ ============ ======================= ==========================================
-name         input_kind   input shape             what it is
-============ ============ ======================= ==========================================
-``mlp``      features     ``(B, F)``              MLP on DWT features (F = 192 for 8 ch.)
-``cnn1d``    windows      ``(B, T, C)``           strided 1-D CNN on raw windows
-``tcn``      windows      ``(B, T, C)``           dilated residual temporal conv. network
-``hybrid``   features     ``(B, F + T C)``        ``mlp`` on features beside ``cnn1d`` on
-                                                  the raw window (:mod:`ctxnet.models.hybrid`)
-============ ============ ======================= ==========================================
+================ ========== ================ ==============================================
+name             input_kind input shape      what it is
+================ ========== ================ ==============================================
+``mlp``          features   ``(B, F)``       MLP on DWT features (F = 192 for 8 ch.)
+``cnn1d``        windows    ``(B, T, C)``    strided 1-D CNN on raw windows
+``tcn``          windows    ``(B, T, C)``    dilated residual temporal conv. network
+``hybrid``       features   ``(B, F + T C)`` ``mlp`` on features beside ``cnn1d`` on the
+                                             raw window (:mod:`ctxnet.models.hybrid`)
+``channelwise``  features   ``(B, F)``       one MLP shared by every electrode's columns,
+                                             then ``mlp`` across the electrodes
+                                             (:mod:`ctxnet.models.channelwise`)
+================ ========== ================ ==============================================
 
 The window encoders share a front end (:class:`WindowFrontEnd`): per-window DC removal
 (the signal's own high-pass), an optional RMS normalisation of each window (force-level
@@ -36,6 +39,11 @@ from torch import nn
 INPUT_KINDS = ("features", "windows")
 #: The argument an encoder takes to be given the fit's window shape (``hybrid``).
 WINDOW_SHAPE = "window_shape"
+#: The argument an encoder takes to be given the electrodes of its feature columns, ``(C, F)``
+#: booleans (:func:`ctxnet.features.column_channels`; ``channelwise``).
+COLUMN_CHANNELS = "column_channels"
+#: Arguments that come from the fit's data, never from a setting (``encoder_params``).
+DATA_ARGUMENTS = (WINDOW_SHAPE, COLUMN_CHANNELS)
 
 
 @dataclass(frozen=True)
@@ -130,7 +138,7 @@ def check_encoder_params(encoder, params: dict | None, where: str) -> None:
         return
     cls = _encoder_class(encoder_spec(encoder).build)
     taken = [p for p in list(inspect.signature(cls).parameters.values())[1:]  # 1st: the shape
-             if p.name != WINDOW_SHAPE]  # the data's, never a setting
+             if p.name not in DATA_ARGUMENTS]
     if any(p.kind is p.VAR_KEYWORD for p in taken):
         return
     known = sorted(p.name for p in taken)
@@ -159,19 +167,22 @@ def _encoder_class(encoder):
     return encoder
 
 
-def reads_window_shape(encoder) -> bool:
-    """Whether ``encoder``'s class takes the fit's ``window_shape`` (``hybrid``)."""
-    build = _encoder_class(encoder_spec(encoder).build)
-    return WINDOW_SHAPE in inspect.signature(build).parameters
+def data_arguments(encoder) -> tuple[str, ...]:
+    """The :data:`DATA_ARGUMENTS` ``encoder``'s class takes (``hybrid``: ``window_shape``;
+    ``channelwise``: ``column_channels``)."""
+    taken = inspect.signature(_encoder_class(encoder_spec(encoder).build)).parameters
+    return tuple(name for name in DATA_ARGUMENTS if name in taken)
 
 
 def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = None,
-                  window_shape: Sequence[int] | None = None) -> nn.Module:
+                  window_shape: Sequence[int] | None = None,
+                  column_channels=None) -> nn.Module:
     """Instantiate ``encoder`` (see :func:`encoder_spec`) for objects of ``input_shape``.
 
-    An encoder whose class takes a ``window_shape`` argument (``hybrid``) is
-    given the shape of the fit's inputs, ``(T, C)`` for windows, as braindecode gives a
-    model its ``n_chans`` and ``n_times`` from the data.
+    An encoder whose class takes a ``window_shape`` argument (``hybrid``) is given the
+    shape of the fit's inputs, ``(T, C)`` for windows, as braindecode gives a model its
+    ``n_chans`` and ``n_times`` from the data; one that takes ``column_channels``
+    (``channelwise``) the electrodes of its feature columns, ``(C, F)`` booleans.
     """
     spec = encoder_spec(encoder)
     expected = 1 if spec.input_kind == "features" else 2
@@ -183,8 +194,9 @@ def build_encoder(encoder, input_shape: Sequence[int], params: dict | None = Non
     bound = getattr(spec.build, "keywords", None) or {}  # a partial's: its parts merge too
     params = merged_encoder_params({k: v for k, v in bound.items() if isinstance(v, Mapping)},
                                    params) or {}
-    if reads_window_shape(encoder):
-        params[WINDOW_SHAPE] = None if window_shape is None else tuple(window_shape)
+    given = {WINDOW_SHAPE: None if window_shape is None else tuple(window_shape),
+             COLUMN_CHANNELS: column_channels}
+    params.update({name: given[name] for name in data_arguments(encoder)})
     return spec.build(tuple(int(s) for s in input_shape), **params)
 
 

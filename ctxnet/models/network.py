@@ -145,15 +145,17 @@ class InputColumns(nn.Module):
 
 def build_network(encoder: str, encoder_params: dict | None, input_shape: Sequence[int],
                   head, masks: torch.Tensor, columns=None, member_params=None,
-                  window_shape: Sequence[int] | None = None) -> nn.Module:
+                  window_shape: Sequence[int] | None = None,
+                  column_channels=None) -> nn.Module:
     """Encoder from the registry plus a ``per_box`` or ``shared`` head over ``masks``.
 
     ``head`` may be a list of head kinds: an :class:`Ensemble` of one network per entry;
     ``columns``, one ``(start, stop)`` per entry, gives each its block of feature columns
     (:class:`InputColumns`; None: all of ``input_shape``); ``member_params``, one dict per
     entry, the encoder arguments each changes over ``encoder_params`` (None: none);
-    ``window_shape``, the fit's input shape, for an encoder that reads it
-    (:func:`~ctxnet.models.encoders.build_encoder`).
+    ``window_shape``, the fit's input shape, and ``column_channels``, ``(C, F)`` booleans
+    over ``input_shape``'s columns, for an encoder that reads them
+    (:func:`~ctxnet.models.encoders.build_encoder`; a member gets its block's columns).
     """
     if not isinstance(head, str):
         overrides = member_params or [None] * len(head)
@@ -163,14 +165,16 @@ def build_network(encoder: str, encoder_params: dict | None, input_shape: Sequen
             params = merged_encoder_params(encoder_params, extra)
             if block is None:
                 members.append(build_network(encoder, params, input_shape, h, masks,
-                                             window_shape=window_shape))
+                                             window_shape=window_shape,
+                                             column_channels=column_channels))
             else:
                 start, stop = block
+                own = None if column_channels is None else column_channels[:, start:stop]
                 members.append(InputColumns(build_network(
-                    encoder, params, (stop - start,), h, masks, window_shape=window_shape),
-                    start, stop))
+                    encoder, params, (stop - start,), h, masks, window_shape=window_shape,
+                    column_channels=own), start, stop))
         return members[0] if len(members) == 1 else Ensemble(members)
-    enc = build_encoder(encoder, input_shape, encoder_params, window_shape)
+    enc = build_encoder(encoder, input_shape, encoder_params, window_shape, column_channels)
     return CtxNetwork(enc, build_head(head, enc.out_dim, masks), InputScaler(input_shape))
 
 

@@ -110,6 +110,8 @@ def save_classifier(clf, path) -> Path:
     with atomic_path(path) as tmp:  # an interrupted save leaves no truncated checkpoint
         torch.save({"format": FORMAT, "params": params, "input_shape": list(clf.input_shape_),
                     "window_shape": list(clf.window_shape_),
+                    "column_channels": None if clf.column_channels_ is None
+                    else clf.column_channels_.tolist(),
                     "binding": None if clf.binding_ is None else list(clf.binding_),
                     "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
                     "member_heads": list(clf.member_heads_), "choice": choice,
@@ -184,9 +186,12 @@ def rebuild(cls, blob):
     columns = blob.get("member_columns")
     clf.member_columns_ = None if columns is None else [tuple(c) for c in columns]
     clf.member_encoder_params_ = blob.get("member_encoder_params")
+    channels = blob.get("column_channels")  # channelwise's map of the input columns
+    clf.column_channels_ = None if channels is None else np.asarray(channels, dtype=bool)
     clf.network_ = build_network(clf.encoder, clf.encoder_params, clf.input_shape_,
                                   clf.member_heads_, masks, clf.member_columns_,
-                                  clf.member_encoder_params_, clf.window_shape_)
+                                  clf.member_encoder_params_, clf.window_shape_,
+                                  clf.column_channels_)
     clf.network_.load_state_dict(blob["state_dict"])
     clf.network_.eval()
     choice = blob["choice"]

@@ -19,12 +19,16 @@ import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
+from ctxnet.features import column_channels
+from ctxnet.models.channelwise import NEEDS_FEATURES, check_electrode_features
 from ctxnet.models.encoders import (
+    COLUMN_CHANNELS,
+    WINDOW_SHAPE,
     check_encoder,
+    data_arguments,
     encoder_name,
     encoder_spec,
     merged_encoder_params,
-    reads_window_shape,
 )
 from ctxnet.models.expansion import (
     TrainingSet,
@@ -274,8 +278,11 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
-        if reads_window_shape(self.encoder):
+        taken = data_arguments(self.encoder)
+        if WINDOW_SHAPE in taken:
             check_window_last(self.features, self.encoder_name)
+        if COLUMN_CHANNELS in taken and self.features is None:
+            raise ValueError(NEEDS_FEATURES)
         return settings
 
     _overrides: dict = {}  # a candidate input set's own training settings, during its fit
@@ -295,7 +302,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         objects = data.objects[index]
         network = build_network(self.encoder, merged_encoder_params(
             self.encoder_params, self._encoder_overrides), objects.shape[1:],
-                                head or self.head, masks, window_shape=data.X.shape[1:])
+                                head or self.head, masks, window_shape=data.X.shape[1:],
+                                column_channels=data.channels if COLUMN_CHANNELS
+                                in data_arguments(self.encoder) else None)
         if self._encoder_init is not None:
             load_encoder_weights(network.encoder, self._encoder_init, self.encoder_name)
         result = train_network(
@@ -330,6 +339,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         check_encoder(self.encoder, self.encoder_params)
         candidates, input_folds = checked_inputs(self, self.check_settings(),
                                                  max(1, self._inner_folds()), groups)
+        if COLUMN_CHANNELS in data_arguments(self.encoder):
+            check_electrode_features({name: c.extractor for name, c in candidates.items()}
+                                     if candidates else {"": self.features}, X)
         plain = self.binding == "plain"
         structure = None if plain and self.structure is None else as_structure(self.structure)
         if structure is not None:
@@ -352,6 +364,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
             self._fit_final(masks, weights, per_box_mean, seed)
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
+        # The map the encoder was built with, kept for the checkpoint (which has no windows).
+        self.column_channels_ = (column_channels(self.features_, X) if COLUMN_CHANNELS
+                                 in data_arguments(self.encoder) else None)
         self.input_shape_ = tuple(int(s) for s in (
             self._data.objects.shape[1:] if self.member_columns_ is None
             else (self.member_columns_[-1][1],)))
