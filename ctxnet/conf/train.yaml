@@ -1,4 +1,4 @@
-# python train.py [model=ctxnet|svl|svr|nb|nn|rf] [encoder=mlp|cnn1d|tcn] [pretrain=none|loso]
+# python train.py [model=ctxnet|svl|svr|nb|nn|rf] [encoder=mlp|cnn1d|tcn|hybrid|channelwise] [pretrain=none|loso]
 #                 [data=synthetic|contraction_intensity|...] [subjects=[S1]] [trainer.max_epochs=..]
 # Per subject: a stratified held-out split, fit on the rest, SqCov/ZO of the paper's sequence
 # protocol on the held-out split; writes <out_dir>/<subject>/{model.ckpt|model.joblib,

@@ -38,18 +38,18 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
     pretrained one names itself; with the run's ``cv`` (``protocol.cv``), none of those
     entered under it (``validation``). ``candidates_too=False`` (``train.py``, which
     pretrains one input set) refuses candidate sets altogether."""
-    from ctxnet.models.encoders import data_arguments, encoder_name
+    from ctxnet.models.encoders import WINDOW_SHAPE, data_arguments, encoder_name
     from ctxnet.models.inputs import enters, feature_candidates, is_loso
 
     for name, params in networks.items():
         encoder = params.get("encoder", "mlp")
         reads = data_arguments(encoder)  # the pool's encoder sees feature vectors alone
         if reads:
-            needs = ("the raw window beside them" if reads == ("window_shape",)
-                     else "the electrode of every column")
+            needs = ("reads the raw window beside them" if WINDOW_SHAPE in reads
+                     else "needs the electrode of every column")
             raise ValueError(f"pretrain=loso pretrains the encoder on the other subjects' "
                              f"feature vectors, but {group}{name}.encoder "
-                             f"{encoder_name(encoder)} needs {needs}; use pretrain=none")
+                             f"{encoder_name(encoder)} {needs}; use pretrain=none")
         candidates = feature_candidates(params.get("features"))
         if candidates is not None and not candidates_too:
             raise ValueError(f"pretrain=loso in train.py pretrains one input set, but "

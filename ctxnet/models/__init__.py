@@ -21,11 +21,11 @@ from ctxnet.models.wrapper import CtxNetClassifier
 __all__ = [
     "ENCODERS",
     "HEADS",
-    "HybridEncoder",
     "ChannelwiseEncoder",
     "CheckpointError",
     "CtxNetClassifier",
     "CtxNetwork",
+    "HybridEncoder",
     "Pretrained",
     "TrainSettings",
     "box_masks",

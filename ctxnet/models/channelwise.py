@@ -21,9 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from torch import nn
-
 from sklearn.base import clone
+from torch import nn
 
 from ctxnet.features import column_channels
 from ctxnet.models.encoders import MLPEncoder, register_encoder
@@ -45,16 +44,40 @@ def electrode_columns(column_channels, n_columns: int) -> np.ndarray:
         raise ValueError(f"encoder channelwise: column_channels of shape {depends.shape} does "
                          f"not map the {n_columns} input columns")
     owners = depends.sum(axis=0)
-    if np.any(owners != 1):
-        bad = np.flatnonzero(owners != 1)
-        raise ValueError(f"encoder channelwise: feature column(s) {bad[:5].tolist()} depend on "
-                         f"{owners[bad[0]]} electrodes, not one; use features computed "
-                         "electrode by electrode (td, dwt, tdpsd) or encoder=mlp")
+    shared, constant = np.flatnonzero(owners > 1), np.flatnonzero(owners == 0)
+    if shared.size:
+        raise ValueError(f"encoder channelwise: feature column(s) {shared[:5].tolist()} are "
+                         "computed from several electrodes; use features computed electrode "
+                         "by electrode (td, dwt, tdpsd) or encoder=mlp")
+    if constant.size:
+        raise ValueError(f"encoder channelwise: feature column(s) {constant[:5].tolist()} do "
+                         "not change with any electrode (ctxnet.features.column_channels); "
+                         "drop them from the extractor or use encoder=mlp")
     counts = depends.sum(axis=1)
-    if np.any(counts != counts[0]) or counts[0] == 0:
+    if np.any(counts != counts[0]):
         raise ValueError(f"encoder channelwise: the electrodes have {counts.tolist()} feature "
-                         "columns each; it needs the same number on every electrode")
+                         "columns each; compute the same statistics on every electrode or "
+                         "use encoder=mlp")
     return np.stack([np.flatnonzero(row) for row in depends])
+
+
+def check_statistics_order(extractor, index: np.ndarray) -> None:
+    """Refuse electrodes whose columns (``index``, :func:`electrode_columns`) are not the same
+    statistics in the same order, where the fitted ``extractor``'s column names tell (the
+    project's name electrode ``c`` ``ch<c+1>_``; names without that tag are not checked)."""
+    try:
+        names = np.asarray(extractor.get_feature_names_out(), dtype=str)
+    except (AttributeError, ValueError, TypeError):  # a user's extractor without names
+        return
+    tags = [f"ch{c + 1}_" for c in range(len(index))]
+    if not all(tag in name for tag, row in zip(tags, index, strict=True) for name in names[row]):
+        return
+    first = [name.replace(tags[0], "", 1) for name in names[index[0]]]
+    for c in range(1, len(index)):
+        if [name.replace(tags[c], "", 1) for name in names[index[c]]] != first:
+            raise ValueError(f"encoder channelwise: the columns of electrode {c + 1} are not "
+                             "electrode 1's statistics in the same order; compute the same "
+                             "statistics on every electrode or use encoder=mlp")
 
 
 def check_electrode_features(extractors: dict, X) -> None:
@@ -64,9 +87,10 @@ def check_electrode_features(extractors: dict, X) -> None:
     if any(extractor is None for extractor in extractors.values()):
         raise ValueError(NEEDS_FEATURES)
     for name, extractor in extractors.items():
-        depends = column_channels(clone(extractor).fit(X), X)
+        fitted = clone(extractor).fit(X)
+        depends = column_channels(fitted, X)
         try:
-            electrode_columns(depends, depends.shape[1])
+            check_statistics_order(fitted, electrode_columns(depends, depends.shape[1]))
         except ValueError as exc:
             raise ValueError(f"model.features{'.' + name if name else ''}: {exc}") from None
 
@@ -80,7 +104,9 @@ class ChannelwiseEncoder(nn.Module):
     column_channels : array-like (C, F) of bool
         The electrode of every input column (given by CtxNet, :func:`build_encoder`).
     channel_hidden : sequence of int
-        Widths of the shared per-electrode MLP; electrode embeddings of ``channel_hidden[-1]``.
+        Widths of the shared per-electrode MLP; electrode embeddings of ``channel_hidden[-1]``
+        (empty: the electrode's columns as they are, which makes it ``mlp`` with its
+        columns in electrode order).
     hidden : sequence of int
         Widths of the MLP across the ``C * channel_hidden[-1]`` embeddings; the last one
         is ``out_dim``.
@@ -96,8 +122,6 @@ class ChannelwiseEncoder(nn.Module):
                  hidden=(256, 256), dropout=0.2, input_dropout=0.1):
         super().__init__()
         index = electrode_columns(column_channels, int(input_shape[0]))
-        if not channel_hidden:
-            raise ValueError("encoder channelwise: channel_hidden needs at least one width")
         # The data's map, rebuilt with the network: not a weight, so not in the state_dict.
         self.register_buffer("index", torch.as_tensor(index, dtype=torch.long),
                              persistent=False)

@@ -110,8 +110,8 @@ def save_classifier(clf, path) -> Path:
     with atomic_path(path) as tmp:  # an interrupted save leaves no truncated checkpoint
         torch.save({"format": FORMAT, "params": params, "input_shape": list(clf.input_shape_),
                     "window_shape": list(clf.window_shape_),
-                    "column_channels": None if clf.column_channels_ is None
-                    else clf.column_channels_.tolist(),
+                    "column_channels": None if getattr(clf, "column_channels_", None) is None
+                    else clf.column_channels_.tolist(),  # None: fitted before the map was kept
                     "binding": None if clf.binding_ is None else list(clf.binding_),
                     "n_classes": len(clf.classes_), "state_dict": clf.network_.state_dict(),
                     "member_heads": list(clf.member_heads_), "choice": choice,

@@ -185,6 +185,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
     final_epochs_ : int or None
         Epochs of the fixed-schedule final training (``None``: early stopping).
     features_ : fitted feature extractor or None
+    column_channels_ : ndarray (C, F) of bool or None
+        With ``encoder="channelwise"``: the electrode of every input column
+        (:func:`ctxnet.features.column_channels` of ``features_``), kept for the checkpoint.
     input_choice_ : InputChoice or None
         With candidate ``features``: the chosen name and every candidate's inner SqCov.
     state_ : list of open boxes (the state machine), initial box first
@@ -364,7 +367,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
             weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
             self._fit_final(masks, weights, per_box_mean, seed)
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
-        # The map the encoder was built with, kept for the checkpoint (which has no windows).
+        # The map the encoders were built with (the probe is column by column and seeded, so
+        # the final extractor's, a union's included, is each training's), for the checkpoint.
         self.column_channels_ = (column_channels(self.features_, X) if COLUMN_CHANNELS
                                  in data_arguments(self.encoder) else None)
         self.input_shape_ = tuple(int(s) for s in (

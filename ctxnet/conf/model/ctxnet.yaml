@@ -1,6 +1,7 @@
 # CtxNet (ctxnet.models.CtxNetClassifier): shared encoder -> masked per-box heads, trained
-# jointly. The encoder comes from conf/encoder/ (encoder=mlp|cnn1d|tcn), max_epochs and the
-# other Lightning Trainer arguments from conf/trainer/; the binding from the method
+# jointly. The encoder comes from conf/encoder/ (encoder=mlp|cnn1d|tcn|hybrid|channelwise|
+# mlp_compact), max_epochs and the other Lightning Trainer arguments from conf/trainer/;
+# the binding from the method
 # (plain | rctx | octx) of train.py or of the protocol in evaluate.py. Every value here is
 # the wrapper's own default (tested), so the config and the Python API agree.
 _target_: ctxnet.models.CtxNetClassifier
