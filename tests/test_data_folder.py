@@ -64,3 +64,14 @@ def test_the_protocol_refuses_a_subject_lacking_a_class_naming_both():
                                          rf"'{windows.class_names[3]}'; the protocol needs "
                                          r"every class of every subject"):
         check_classes(lacking, structure)
+
+
+def test_the_structures_classes_in_another_order_are_refused():
+    import dataclasses
+
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    windows = SyntheticEMG(n_subjects=1, n_trials=1, trial_seconds=1).windows()
+    swapped = dataclasses.replace(windows, class_names=[*windows.class_names[::-1]])
+    with pytest.raises(ValueError, match=r"has the classes of structure 'signalset3' in another "
+                                         r"order, \['spherical grip', .*give data.classes"):
+        check_classes(swapped, structure)

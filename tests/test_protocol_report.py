@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from ctxnet.protocol.report import render_tables
 
@@ -31,3 +32,39 @@ def test_each_rank_row_says_how_many_subjects_it_covers():
     assert len(widths) == 1
     assert r"& 2 OCtx & subjects \\" in tex and r"& 3 (5 blocks) \\" in tex
     assert set(ranks.n_subjects[ranks.classifier == "svl"]) == {2}
+
+
+def test_scores_that_are_multiples_of_one_over_k_tie_as_their_counts_do():
+    from scipy.stats import wilcoxon
+
+    from ctxnet.protocol.stats import block_ranks, wilcoxon_p
+
+    a = np.array([80, 79, 78, 77, 76, 75, 80, 79, 78, 70])
+    b = np.array([79, 78, 79, 76, 77, 74, 78, 76, 75, 60])
+    exact = wilcoxon(a - b, zero_method="wilcox").pvalue  # on the integer counts
+    assert wilcoxon_p(a / 80, b / 80) == pytest.approx(exact, rel=1e-12)
+    plain = np.array([77, 77, 79, 80, 74, 75, 79, 80, 75, 76]) / 80
+    means = pd.DataFrame({"plain": [plain.mean()], "rctx": [plain[::-1].mean()],
+                          "octx": [1.0]})
+    assert block_ranks(means).iloc[0].tolist() == [1.5, 1.5, 3.0]
+    with pytest.raises(ValueError, match="paired values hold NaN"):
+        wilcoxon_p(np.array([0.5, np.nan]), np.array([0.4, 0.3]))
+
+
+def test_a_block_missing_a_method_is_left_out_of_the_ranks_and_their_counts():
+    frame = results({"nb": ["A1", "A2", "A3"], "svl": ["A1", "A2", "A3"]})
+    frame = frame[~((frame.subject == "A1") & (frame.classifier == "svl")
+                    & (frame.method == "octx"))]
+    _, _, ranks = render_tables(frame, ["plain", "octx"], dataset="d")
+    svl = ranks[(ranks.classifier == "svl") & (ranks.criterion == "sqcov")]
+    assert set(svl.n_blocks) == {2} and set(svl.n_subjects) == {2}
+    assert svl["rank"].sum() == pytest.approx(3.0)  # ranks 1 and 2 in every block used
+    pooled = ranks[(ranks.classifier == "all") & (ranks.criterion == "sqcov")]
+    assert set(pooled.n_blocks) == {5} and pooled["rank"].sum() == pytest.approx(3.0)
+
+
+def test_latex_tables_escape_the_dataset_and_classifier_names():
+    frame = results({"my_clf": ["A1", "A2"]})
+    _, tex, _ = render_tables(frame, ["plain", "octx"], dataset="contraction_intensity")
+    assert r"\caption{Classification quality for contraction\_intensity subject A1" in tex
+    assert "\nmy\\_clf & $" in tex and "contraction_intensity" not in tex

@@ -167,3 +167,10 @@ def test_rctx_is_drawn_per_subject(structure):
         subject_rctx_binding(structure, 2, "S1") != bindings["S1"]
     for binding in bindings.values():
         assert binding in set(structure.feasible_bindings())
+
+
+def test_a_large_held_out_fraction_of_repetitions_leaves_one_to_train_on():
+    from ctxnet.data import stratified_split
+
+    train, held = stratified_split(np.array([0, 1, 0, 1]), 0.8, 0, groups=[1, 1, 2, 2])
+    assert len(train) == 2 and len(held) == 2 and not set(train) & set(held)

@@ -96,13 +96,13 @@ def stratified_split(y: np.ndarray, fraction: float, seed: int,
     At least one object per class is held out (so tiny training parts still validate);
     ``fraction <= 0``, a class with a single object, or too few objects to leave one per
     class on both sides hold nothing out. With ``groups`` whole repetitions are held out:
-    ``round(fraction x repetitions)`` of them, at least one, drawn with ``seed``; a single
-    repetition holds nothing out.
+    ``round(fraction x repetitions)`` of them, at least one and never all, drawn with
+    ``seed``; a single repetition holds nothing out.
     """
     index = np.arange(len(y))
     if groups is not None:
         values = sorted(set(np.asarray(groups).tolist()), key=_natural)
-        n_held = max(int(round(fraction * len(values))), 1)
+        n_held = min(max(int(round(fraction * len(values))), 1), len(values) - 1)
         if fraction <= 0 or len(values) < 2:
             return index, index[:0]
         held = np.random.default_rng(seed).permutation(len(values))[:n_held]

@@ -39,6 +39,11 @@ def check_classes(windows, structure) -> None:
             f"{len(windows.class_names)} classes {windows.class_names}, structure "
             f"{structure.name!r} has {structure.n_classes}; select classes with data.classes=[...]"
         )
+    names, expected = list(windows.class_names), list(structure.class_names)
+    if set(names) == set(expected) and names != expected:  # the boxes would bind other classes
+        raise ValueError(f"dataset {windows.dataset!r} has the classes of structure "
+                         f"{structure.name!r} in another order, {names} against {expected}; "
+                         "give data.classes=[...] in the structure's order")
     missing = windows.missing_classes()
     if missing:  # every movement sequence needs every class: the scores would fail or lie
         shown = "; ".join(f"subject {s} has no window of class "

@@ -57,7 +57,12 @@ def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05)
 
 
 def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> pd.DataFrame:
-    """Average ranks over subjects per classifier, and over all blocks (``classifier='all'``)."""
+    """Average ranks over subjects per classifier, and over all blocks (``classifier='all'``).
+
+    Only blocks (subject, classifier) that hold every method ranked in the row count, as
+    in the paired tests; ``n_blocks`` and ``n_subjects`` are the blocks and subjects used
+    (a partial report's incomplete blocks are left out, not ranked among fewer methods).
+    """
     rows = []
     groups = [(clf, part) for clf, part in cells.groupby("classifier", sort=False)]
     groups.append(("all", cells))
@@ -65,7 +70,9 @@ def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> p
         for crit in CRITERIA:
             means = part[part.criterion == crit].pivot_table(
                 index=["subject", "classifier"], columns="method", values="mean", sort=False)
-            means = means[[m for m in methods if m in means.columns]]
+            means = means[[m for m in methods if m in means.columns]].dropna()
+            if means.empty:
+                continue
             ranks = block_ranks(means).mean()
             tests = pairwise_tests({m: means[m].to_numpy() for m in means.columns},
                                    correction, alpha)
@@ -73,7 +80,7 @@ def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> p
             for m in means.columns:
                 rows.append({"classifier": clf, "criterion": crit, "method": m,
                              "rank": float(ranks[m]), "marks": marks[m], "n_blocks": len(means),
-                             "n_subjects": part.subject.nunique()})
+                             "n_subjects": means.index.get_level_values("subject").nunique()})
     return pd.DataFrame(rows)
 
 
@@ -111,7 +118,20 @@ def _markdown(title: str, header, body, methods) -> str:
     return "\n".join(lines)
 
 
+LATEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+                 "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+                 "^": r"\textasciicircum{}"}
+
+
+def latex_text(text: str) -> str:
+    """``text`` with LaTeX's special characters escaped (``contraction_intensity``)."""
+    return "".join(LATEX_SPECIAL.get(char, char) for char in str(text))
+
+
 def _latex(title: str, header, body, methods) -> str:
+    """The LaTeX table; ``body`` rows hold a text label first, then math-mode cells."""
+    title, header = latex_text(title), [latex_text(h) for h in header]
+    body = [[latex_text(r[0]), *r[1:]] for r in body]
     n = len(methods)
     extra = len(header) - 1 - n * len(CRITERIA)
     cols = "l" + "l" * (n * len(CRITERIA)) + "r" * extra
@@ -181,8 +201,9 @@ def score_plot(results: pd.DataFrame, methods, path: str | Path) -> Path:
     """Mean SqCov and ZO per classifier and method, bars with the spread over folds (PNG).
 
     The picture to look at first: ranks say little with few subjects (with two, every
-    rank is 1, 1.5 or 2), the scores themselves do. Error bars: one standard deviation of
-    the fold values (every subject's folds together).
+    rank is 1, 1.5 or 2), the scores themselves do. Bars: the mean of every subject's folds
+    pooled, so under repetition-wise CV a subject with more usable repetitions weighs more
+    (the tables average per subject); error bars: one standard deviation of those values.
     """
     fig = Figure(figsize=(10, 3.8))
     axes = fig.subplots(1, len(CRITERIA), sharey=True)

@@ -14,6 +14,11 @@ import pandas as pd
 from scipy.stats import rankdata, wilcoxon
 from statsmodels.stats.multitest import multipletests
 
+#: Decimals the paired values are rounded to before testing and ranking: scores such as ZO
+#: are multiples of 1/K, whose floating-point differences and means would otherwise
+#: break their ties (and count a zero difference) by the last bit.
+DECIMALS = 12
+
 CORRECTIONS = ("holm", "hommel", "bonferroni", "sidak", "holm-sidak", "simes-hochberg",
                "fdr_bh", "fdr_by", "fdr_tsbh", "fdr_tsbky", "fdr_gbs")
 
@@ -37,13 +42,21 @@ def check_statistics(correction, alpha) -> None:
 
 
 def wilcoxon_p(a: np.ndarray, b: np.ndarray) -> float:
-    """Two-sided Wilcoxon signed-rank p-value; 1.0 when the paired values are identical."""
+    """Two-sided Wilcoxon signed-rank p-value; 1.0 when the paired values are identical.
+
+    The differences are rounded to :data:`DECIMALS` first, so that equal differences of
+    scores (multiples of 1/K) tie and equal scores drop out, as the exact values would.
+    """
     a, b = np.asarray(a, float), np.asarray(b, float)
     if a.shape != b.shape:
         raise ValueError(f"paired samples differ in length: {a.shape} vs {b.shape}")
-    if np.allclose(a, b, rtol=0, atol=1e-12):
+    if np.isnan(a).any() or np.isnan(b).any():
+        raise ValueError("paired values hold NaN: a method lacks a fold or block that the "
+                         "others have; pair only the ones every method has")
+    d = np.round(a - b, DECIMALS)
+    if not d.any():
         return 1.0
-    return float(wilcoxon(a, b, zero_method="wilcox", alternative="two-sided").pvalue)
+    return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
 
 
 def pairwise_tests(
@@ -96,8 +109,9 @@ def significance_marks(methods: list[str], tests: pd.DataFrame) -> dict[str, str
 
 
 def block_ranks(means: pd.DataFrame) -> pd.DataFrame:
-    """Ranks of the methods (columns) within each block (row): M = best, ties averaged."""
+    """Ranks of the methods (columns) within each block (row): M = best, ties averaged
+    (means equal to :data:`DECIMALS` tie: the same fold values in another order)."""
     return pd.DataFrame(
-        np.vstack([rankdata(row) for row in means.to_numpy()]),
+        np.vstack([rankdata(np.round(row, DECIMALS)) for row in means.to_numpy()]),
         index=means.index, columns=means.columns,
     )
