@@ -16,7 +16,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.pipeline import FeatureUnion
 
-from ctxnet.data import SignalAugment, SyntheticEMG, dense_windows, window_recordings
+from ctxnet.data import (
+    SignalAugment,
+    SyntheticEMG,
+    check_disjoint,
+    dense_windows,
+    window_recordings,
+)
 from ctxnet.data.recording import Recording
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.models import CtxNetClassifier
@@ -50,6 +56,14 @@ def test_dense_windows_never_contain_a_sample_outside_the_kept_windows(lengths, 
                                                                         dense, seed):
     step = max(1, window // 2) if overlap else window
     w = numbered_windows(lengths, window, step)
+    recordings = w.positions()[:, 0]
+    if overlap and len(np.unique(recordings)) < len(w):  # two windows of one recording overlap:
+        # a test window may overlap two touching kept ones; refused for the whole subject
+        first = int(np.flatnonzero(np.bincount(recordings) > 1)[0])
+        with pytest.raises(ValueError, match=rf"dense_step: windows overlap \(recording {first}, "
+                                             rf"starts 0 and {step}, {window} samples each\)"):
+            check_disjoint(w.positions(), window)
+        return
     keep = np.random.default_rng(seed).random(len(w)) < 0.6
     kept, rest = w.X[keep][:, :, 0], w.X[~keep][:, :, 0]
     D, source = dense_windows(w.X[keep], w.positions()[keep], dense)
@@ -61,8 +75,23 @@ def test_dense_windows_never_contain_a_sample_outside_the_kept_windows(lengths, 
     # contiguous signal pieces of one recording, labelled by their run's recording
     assert (np.diff(samples, axis=1) == 1).all()
     assert len(D) == len(source) and (w.y[keep][source] == w.y[keep][source]).all()
-    if window % dense == 0 and step == window:  # the kept windows themselves are among them
+    if window % dense == 0:  # the kept windows themselves are among them
         assert {tuple(r) for r in kept.tolist()} <= {tuple(r) for r in samples.tolist()}
+
+
+def test_dense_windows_refuse_overlapping_windows_before_training():
+    w = numbered_windows([40, 40], 8, 4)  # windows every 4 samples, 8 long: they overlap
+    with pytest.raises(ValueError, match="windows overlap .* use non-overlapping windows"):
+        dense_windows(w.X, w.positions(), 2)
+    with pytest.raises(ValueError, match="windows overlap"):  # at the start of a fit
+        TrainingSet(w.X, w.y, positions=w.positions(), dense_step=2, augment=None, n_copies=0)
+    clf = CtxNetClassifier(dense_step=2, features=DWTFeatures())
+    inputs = {"windows": w.X, "positions": w.positions()}
+    with pytest.raises(ValueError, match="windows overlap"):  # the subject's, test part too
+        fit_params(clf, inputs, np.arange(0, len(w.X), 2))
+    touching = numbered_windows([40, 40], 8, 8)
+    assert set(fit_params(clf, {"windows": touching.X, "positions": touching.positions()},
+                          np.arange(3))) == {"positions"}
 
 
 def test_expanded_training_objects_exclude_the_validation_windows():

@@ -156,3 +156,10 @@ def test_channel_names_must_name_every_column(tmp_path):
     names = ", ".join(f"ch{k}" for k in range(8))
     make_folder(eight, MANIFEST + f"channels: [{names}]\n")
     assert FolderDataset(root=eight).windows().channel_names == [f"ch{k}" for k in range(8)]
+
+
+def test_hidden_folders_of_an_authors_csv_root_are_no_classes(tmp_path):
+    for label in ("1", "2", ".ipynb_checkpoints"):
+        (tmp_path / label).mkdir()
+        np.savetxt(tmp_path / label / "1.csv", np.ones((50, 2)), delimiter=";")
+    assert [code for code, _ in AuthorsCSV(root=tmp_path).class_catalogue()] == ["1", "2"]

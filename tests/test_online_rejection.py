@@ -233,3 +233,14 @@ def test_an_early_onset_is_no_false_movement_but_a_rest_only_segment_is():
     scores = score_outcome(outcome, [(0, "m")], FS)
     assert scores["false_movements"] == 1  # the second, at rest only
     assert scores["not_acted"] == 0  # the first began 100 ms early: it acted on step 0
+
+
+def test_the_timeline_counts_an_early_onset_as_its_contraction_as_the_score_does():
+    from ctxnet.online.events import DECISION, Event
+    from ctxnet.online.simulate import Outcome
+    from ctxnet.online.timeline import wrong_decisions
+
+    early = Event(DECISION, 2100, 2.1, start=990, stop=2000, box=0, movement="fist")
+    at_rest = Event(DECISION, 5100, 5.1, start=4500, stop=5000, box=0, movement="fist")
+    outcome = Outcome(events=[early, at_rest], contractions=[(1000, 4000, 0, 0)])
+    assert wrong_decisions(outcome, [(0, "fist")]) == {1}

@@ -174,3 +174,17 @@ def test_a_large_held_out_fraction_of_repetitions_leaves_one_to_train_on():
 
     train, held = stratified_split(np.array([0, 1, 0, 1]), 0.8, 0, groups=[1, 1, 2, 2])
     assert len(train) == 2 and len(held) == 2 and not set(train) & set(held)
+
+
+def test_repetition_folds_follow_the_repetitions_natural_order():
+    from ctxnet.data import repetition_folds
+
+    groups = np.array(["rep10", "rep2", "rep1"]).repeat(2)
+    folds = repetition_folds(groups, np.tile([0, 1], 3))
+    assert [groups[test][0] for _, test in folds] == ["rep1", "rep2", "rep10"]
+
+
+def test_a_signal_shorter_than_a_window_gives_no_window():
+    from ctxnet.data.recording import cut_windows
+
+    assert cut_windows(np.zeros((3, 2)), 4, 2).shape == (0, 4, 2)

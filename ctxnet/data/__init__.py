@@ -8,7 +8,7 @@ default), :class:`Signalset3`, :class:`AuthorsCSV`, :class:`ContractionIntensity
 from ctxnet.data.augment import SignalAugment
 from ctxnet.data.authors_csv import AuthorsCSV
 from ctxnet.data.contraction_intensity import ContractionIntensity
-from ctxnet.data.dense import dense_windows
+from ctxnet.data.dense import check_disjoint, dense_windows
 from ctxnet.data.errors import DataError
 from ctxnet.data.folder import FolderDataset
 from ctxnet.data.io import atomic_path, atomic_write, current_umask
@@ -41,6 +41,7 @@ __all__ = [
     "ThreeDC",
     "Windows",
     "cut_windows",
+    "check_disjoint",
     "dense_windows",
     "ms_to_samples",
     "stratified_split",

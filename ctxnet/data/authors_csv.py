@@ -53,7 +53,8 @@ class AuthorsCSV(Source):
 
     def class_catalogue(self):
         root = self._resolved_root()
-        labels = [p.name for p in root.iterdir() if p.is_dir() and p.name != "rejected"]
+        labels = [p.name for p in root.iterdir() if p.is_dir() and p.name != "rejected"
+                  and not p.name.startswith(".")]  # .ipynb_checkpoints is no class
         return [(label, label) for label in sorted(labels, key=natural_key)]
 
     def index(self) -> list[Entry]:

@@ -3,13 +3,31 @@
 The protocol's windows do not overlap (the paper's), and a window-level CV puts the
 test windows of a recording *between* its training windows. Overlapping training windows
 (a start every 50-125 ms, as Cote-Allard et al. 2019 use) therefore may only be cut from a
-run of training windows that touch or overlap in the same recording: never across a gap,
-so that no sample of a test window (or of anything the caller left out) ever enters one.
+run of training windows that touch in the same recording: never across a gap, so that no
+sample of a test window (or of anything the caller left out) ever enters one. Windows that
+overlap one another are refused (:func:`check_disjoint`): two training windows on either
+side of a test window would then overlap, and a run joined across them would hold it.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+
+def check_disjoint(positions: np.ndarray, length: int) -> None:
+    """Refuse windows of ``length`` samples at ``positions`` (recording, first sample) that
+    overlap one another in a recording: dense windows need the protocol's disjoint ones."""
+    positions = np.asarray(positions, dtype=np.int64).reshape(-1, 2)
+    order = np.lexsort((positions[:, 1], positions[:, 0]))
+    recording, start = positions[order, 0], positions[order, 1]
+    overlap = np.flatnonzero((recording[1:] == recording[:-1])
+                             & (start[1:] < start[:-1] + length))
+    if overlap.size:
+        k = overlap[0]
+        raise ValueError(f"dense_step: windows overlap (recording {recording[k]}, starts "
+                         f"{start[k]} and {start[k + 1]}, {length} samples each), so dense ones "
+                         "could cross a test window between them; use non-overlapping windows "
+                         "(data.step_ms: null) or dense_step: null")
 
 
 def dense_windows(X: np.ndarray, positions: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray]:
@@ -29,8 +47,13 @@ def dense_windows(X: np.ndarray, positions: np.ndarray, step: int) -> tuple[np.n
     -------
     windows : ndarray (m, T, C)
         Every window of length T starting at ``run_start + k * step`` that lies inside one
-        run (a maximal set of windows of one recording each starting at or before the end of
-        the previous one). A run's own windows are included where the step meets them.
+        run (a maximal set of windows of one recording each starting right at the end of the
+        previous one). A run's own windows are included where the step meets them.
+
+    Raises
+    ------
+    ValueError
+        If windows of ``X`` overlap one another (:func:`check_disjoint`).
     source : ndarray (m,), int
         For each dense window, the index in ``X`` of the run's first window: its labels
         (class, repetition) are the run's, since one recording holds one class.
@@ -57,11 +80,12 @@ def dense_windows(X: np.ndarray, positions: np.ndarray, step: int) -> tuple[np.n
         raise ValueError(f"dense windows: X must be (n, T, C) with positions (n, 2); got "
                          f"{X.shape} and {positions.shape}")
     length = X.shape[1]
+    check_disjoint(positions, length)
     order = np.lexsort((positions[:, 1], positions[:, 0]))
     out, source = [], []
     first = 0
     while first < len(order):
-        last = first  # extend the run while the next window starts inside or right after it
+        last = first  # extend the run while the next window starts right after it
         while (last + 1 < len(order)
                and positions[order[last + 1], 0] == positions[order[first], 0]
                and positions[order[last + 1], 1] <= positions[order[last], 1] + length):

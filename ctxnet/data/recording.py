@@ -176,6 +176,8 @@ def cut_windows(signal: np.ndarray, window_samples: int, step_samples: int) -> n
            [6., 7., 8., 9.]])
     """
     n = max(0, 1 + (len(signal) - window_samples) // step_samples)
+    if n == 0:  # sliding_window_view refuses a signal shorter than its window
+        return np.empty((0, window_samples, *signal.shape[1:]), dtype=signal.dtype)
     view = np.lib.stride_tricks.sliding_window_view(signal, window_samples, axis=0)
     return view[::step_samples][:n].transpose(0, 2, 1)
 

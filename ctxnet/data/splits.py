@@ -15,6 +15,8 @@ import warnings
 import numpy as np
 from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold, train_test_split
 
+from ctxnet.data.io import natural_key
+
 #: The validations: ``windows`` (the paper's) and ``repetitions``.
 CV_MODES = ("windows", "repetitions")
 
@@ -117,5 +119,5 @@ def stratified_split(y: np.ndarray, fraction: float, seed: int,
 
 
 def _natural(value):
-    text = str(value)
-    return (0, int(text)) if text.isdigit() else (1, text)
+    """Repetitions in their natural order (``2 < 10``, ``rep2 < rep10``), whatever their type."""
+    return natural_key(str(value))

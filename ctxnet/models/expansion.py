@@ -22,7 +22,7 @@ from sklearn.utils.validation import (
     validate_data,
 )
 
-from ctxnet.data import SignalAugment, dense_windows
+from ctxnet.data import SignalAugment, check_disjoint, dense_windows
 from ctxnet.features import column_channels
 
 
@@ -129,6 +129,7 @@ class TrainingSet:
             if self.positions.shape != (len(self.X), 2):
                 raise ValueError(f"positions must have shape ({len(self.X)}, 2), got "
                                  f"{self.positions.shape}")
+            check_disjoint(self.positions, self.X.shape[1])  # before any training
         self.objects = self.to_objects(self.X)
 
     def to_objects(self, X) -> np.ndarray:

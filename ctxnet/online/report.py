@@ -63,6 +63,7 @@ def summarise_rows(part: pd.DataFrame, latencies: pd.Series) -> dict:
         "vetoed_rest_per_min": float(part.vetoed_rest.sum()) / minutes if minutes else np.nan,
         "latency_median_ms": float(latencies.median()) if len(latencies) else float("nan"),
         "latency_p99_ms": float(latencies.quantile(0.99)) if len(latencies) else float("nan"),
+        # The median over sequences of each sequence's median (every sequence weighs the same).
         "detection_delay_ms": float(part.median_detection_delay_ms.median()),
     }
 

@@ -96,7 +96,7 @@ def perform_sequence(controller, n_steps: int, contraction: Callable[[int, int],
     return out
 
 
-def _overlapping(start: int, stop: int, intervals) -> int | None:
+def first_overlap(start: int, stop: int, intervals) -> int | None:
     """The first interval that the segment ``[start, stop)`` overlaps, or None."""
     for k, (begin, end, *_) in enumerate(intervals):
         if start < end and begin < stop:
@@ -135,7 +135,7 @@ def score_outcome(outcome: Outcome, intended: Sequence[tuple[int, str]], fs: flo
     decisions = [e for e in events if e.kind == DECISION]
     performed = [(e.box, e.movement) for e in decisions]
     def contraction_of(e: Event) -> int | None:  # the contraction a segment belongs to
-        return _overlapping(e.start, e.stop, outcome.contractions)
+        return first_overlap(e.start, e.stop, outcome.contractions)
 
     onset_of = {e.start: e for e in events if e.kind == ONSET}
     segments = [e for e in events if e.kind in (OFFSET, TIMEOUT) and e.start in onset_of]

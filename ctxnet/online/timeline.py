@@ -10,20 +10,22 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ctxnet.online.events import DECISION, OFFSET, REJECTED, TIMEOUT, VETOED
+from ctxnet.online.simulate import first_overlap
 
 
 def wrong_decisions(outcome, intended) -> set[int]:
     """Indices (into ``outcome.events``) of decisions that were not the intended step.
 
-    A decision is right when its segment started in a contraction of step k and it made
-    the intended (box, movement) of step k; one started at rest is always wrong.
+    A decision is right when its segment overlaps a contraction of step k (an early onset
+    in the rest before included, as :func:`ctxnet.online.simulate.score_outcome` counts it)
+    and it made the intended (box, movement) of step k; one of rest only is always wrong.
     """
     wrong = set()
     for i, e in enumerate(outcome.events):
         if e.kind != DECISION:
             continue
-        step = next((k for begin, end, k, _ in outcome.contractions if begin <= e.start < end),
-                    None)
+        k = first_overlap(e.start, e.stop, outcome.contractions)
+        step = None if k is None else outcome.contractions[k][2]
         if step is None or (e.box, e.movement) != tuple(intended[step]):
             wrong.add(i)
     return wrong

@@ -25,7 +25,7 @@ from joblib import Parallel, delayed
 from threadpoolctl import threadpool_limits
 
 from ctxnet.criteria import SequenceDraws, movement_sequences, score_binding, score_plain
-from ctxnet.data import check_folds, kfold_splits, repetition_folds
+from ctxnet.data import check_disjoint, check_folds, kfold_splits, repetition_folds
 from ctxnet.protocol.config import ProtocolConfig
 from ctxnet.recognizers import ClassifierBank, PlainRecognizer, PrefixCache
 
@@ -95,13 +95,16 @@ def fit_params(recognizer, X, index, groups=None) -> dict:
     """Keyword arguments of ``recognizer.fit`` for the objects ``index`` besides ``X, y``.
 
     ``groups`` (repetitions) where given; ``positions`` for a recognizer whose
-    ``uses_positions`` is true (dense windows), from ``X["positions"]``.
+    ``uses_positions`` is true (dense windows), from ``X["positions"]``, after checking
+    that none of the subject's windows overlap (with overlapping windows a dense window
+    cut between two training windows could copy the test window they overlap).
     """
     params = {} if groups is None else {"groups": np.asarray(groups)[index]}
     if getattr(recognizer, "uses_positions", False):
         if not isinstance(X, dict) or "positions" not in X:
             raise ValueError(f"{type(recognizer).__name__} cuts dense training windows and "
                              "needs the windows' positions, which this data has not given")
+        check_disjoint(X["positions"], X["windows"].shape[1])  # all, the test part's too
         params["positions"] = X["positions"][index]
     return params
 
