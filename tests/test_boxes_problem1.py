@@ -100,3 +100,26 @@ def test_problem1_structure_free_of_global_binding():
     x = solutions[1]
     assert x.score == max(score(1, (0, *r)) for r in combinations(range(1, 5), 3))
     assert n_admissible(s, "y", nested=True) == 3 * comb(4, 1)
+
+
+def siblings_structure():
+    return BoxStructure.from_dict({
+        "problem": 1, "classes": list("abcd"), "primary": ["p0", "p1", "p2", "p3"],
+        "secondary": ["x", "y"],
+        "boxes": {"A": {"opened_by": "p0", "interior": ["x", "y"]},
+                  "B": {"opened_by": "x", "parent": "A", "interior": ["p1"]},
+                  "D": {"opened_by": "y", "parent": "A", "interior": ["p2"]}},
+    })
+
+
+@pytest.mark.parametrize("name", [*NAMES, "siblings"])
+def test_sibling_nested_boxes_take_distinct_opening_classes(name):
+    s = siblings_structure() if name == "siblings" else load(name)
+    solutions = solve_boxes(s, lambda box, classes: -sum(classes))  # all want the same classes
+    for parent in {b.parent for b in s.boxes[1:] if b.order >= 2}:
+        opening = [solutions[b.index].closing_class for b in s.boxes
+                   if b.parent == parent and b.order >= 2]
+        assert len(set(opening)) == len(opening)
+        assert set(opening) <= set(solutions[parent].classes) - {solutions[parent].closing_class}
+    if name == "siblings":  # the first takes the best class, the second the best one left
+        assert [solutions[s.box_index(n)].closing_class for n in ("B", "D")] == [1, 2]

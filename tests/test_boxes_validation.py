@@ -220,3 +220,23 @@ def test_shipped_configs_say_they_are_reconstructions():
         text = (ROOT / "conf" / "structure" / f"{name}.yaml").read_text()
         assert "RECONSTRUCTION" in text and "figure" in text
     assert "SYNTHETIC" in (ROOT / "conf" / "structure" / "twelve_class.yaml").read_text()
+
+
+def test_an_infeasible_or_misfit_binding_is_refused_where_class_sets_are_read():
+    from itertools import permutations
+
+    from ctxnet.boxes import BindingError
+    from ctxnet.boxes.render import describe
+
+    s = BoxStructure.from_yaml(Path(__file__).resolve().parents[1] / "conf" / "structure"
+                               / "signalset3.yaml")
+    feasible_set = set(s.feasible_bindings())
+    infeasible = next(b for b in permutations(range(6)) if b not in feasible_set)
+    with pytest.raises(BindingError, match="infeasible"):
+        s.class_sets(infeasible)
+    with pytest.raises(BindingError, match="infeasible"):
+        describe(s, infeasible)
+    with pytest.raises(BindingError, match="has 7 entries; structure 'signalset3' has 6"):
+        s.box_classes((0, 1, 2, 3, 4, 5, 0))
+    feasible = s.feasible_bindings()[0]
+    assert s.class_sets(feasible) == set(s.box_classes(feasible))

@@ -93,7 +93,7 @@ def admissible_class_sets(structure: BoxStructure, box: int | str,
 
 
 def nested_admissible(structure: BoxStructure, box: int | str, parent_classes: tuple[int, ...],
-                      parent_closing: int) -> list[tuple[int, tuple[int, ...]]]:
+                      parent_closing: int, taken=()) -> list[tuple[int, tuple[int, ...]]]:
     """Nested extension: pairs ``(opening class, class set)`` for a box of order >= 2.
 
     Parameters
@@ -102,13 +102,16 @@ def nested_admissible(structure: BoxStructure, box: int | str, parent_classes: t
         Class set chosen for the parent box.
     parent_closing : int
         The parent's closing class (it cannot open a nested box).
+    taken : iterable of int
+        Parent classes that already open a sibling box: inside the parent one class
+        means one movement, so they cannot open this one.
     """
     b = structure.box(box)
     if b.order < 2:
         raise ValueError(f"box {b.name!r} has order {b.order}: its opening class is known")
     if parent_closing not in parent_classes:
         raise ValueError(f"parent closing class {parent_closing} not in {parent_classes}")
-    return [(j, s) for j in sorted(parent_classes) if j != parent_closing
+    return [(j, s) for j in sorted(set(parent_classes) - {parent_closing, *taken})
             for s in admissible_class_sets(structure, b, j)]
 
 
@@ -126,8 +129,8 @@ def n_admissible(structure: BoxStructure, box: int | str, nested: bool = False) 
 
 
 def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
-              opening_class: int | None = None, parent: BoxSolution | None = None
-              ) -> BoxSolution:
+              opening_class: int | None = None, parent: BoxSolution | None = None,
+              taken=()) -> BoxSolution:
     """Exhaustive solution of problem 1 for one box.
 
     Parameters
@@ -141,7 +144,8 @@ def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
         Fix j_l (otherwise the primary class for order-1 boxes).
     parent : BoxSolution, optional
         Solution of the parent box; for an order >= 2 box without ``opening_class`` the
-        opening class is chosen too (nested extension).
+        opening class is chosen too (nested extension), other than the ``taken`` ones
+        (see :func:`nested_admissible`).
 
     Returns
     -------
@@ -154,7 +158,12 @@ def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
     if opening_class is None and b.order >= 2:
         if parent is None:
             _opening_class(structure, b, None)  # raises the explanatory error
-        candidates = nested_admissible(structure, b, parent.classes, parent.closing_class)
+        candidates = nested_admissible(structure, b, parent.classes, parent.closing_class,
+                                       taken)
+        if not candidates:
+            raise ValueError(f"box {b.name!r}: its parent's classes {parent.classes} have no "
+                             f"opening class left (closing {parent.closing_class}, taken by "
+                             f"sibling boxes {sorted(taken)}); the parent needs more movements")
     else:
         j = _opening_class(structure, b, opening_class)
         candidates = [(j, s) for s in admissible_class_sets(structure, b, j)]
@@ -171,13 +180,22 @@ def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
 def solve_boxes(structure: BoxStructure, objective: BoxObjective) -> dict[int, BoxSolution]:
     """Problem 1 for every box, parents first; nested boxes use the nested extension.
 
+    Sibling nested boxes (opened by movements of one parent) take distinct opening
+    classes, since inside the parent one class means one movement: greedily, in box
+    order, each choosing the best of the classes its earlier siblings left.
+
     Returns
     -------
     dict
         Box index -> :class:`BoxSolution` for boxes ``1..L``.
     """
     solutions: dict[int, BoxSolution] = {}
+    opened: dict[int, set[int]] = {}  # parent box -> opening classes its nested boxes took
     for b in structure.boxes[1:]:
-        solutions[b.index] = solve_box(structure, b.index, objective,
-                                       parent=solutions.get(b.parent))
+        nested = b.order >= 2
+        solution = solve_box(structure, b.index, objective, parent=solutions.get(b.parent),
+                             taken=opened.get(b.parent, ()) if nested else ())
+        if nested:
+            opened.setdefault(b.parent, set()).add(solution.closing_class)
+        solutions[b.index] = solution
     return solutions

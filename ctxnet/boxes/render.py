@@ -27,6 +27,8 @@ def describe(structure: BoxStructure, binding: Sequence[int] | None = None) -> s
     Classes are printed 1-based (class 1 is the API's class 0).
     """
     s = structure
+    if binding is not None and s.problem == 2:
+        s.bind(binding)  # refuses one that is not a feasible permutation, naming the box
     lines = [f"{s.name}: {s.n_classes} classes, {len(s.movements)} movements, "
              f"{len(s.boxes) - 1} boxes (max order {max(b.order for b in s.boxes)}), "
              f"problem {s.problem}"]

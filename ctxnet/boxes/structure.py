@@ -195,7 +195,11 @@ class BoxStructure:
         return [self.class_of(m, binding) for m in movements]
 
     def box_classes(self, binding: Sequence[int]) -> tuple[tuple[int, ...], ...]:
-        """Sorted class set of every box under ``binding`` (no feasibility check)."""
+        """Sorted class set of every box under ``binding`` (of the right length; no
+        feasibility check: the searches' inner loop, whose bindings are feasible)."""
+        if len(binding) != self.n_classes:
+            raise BindingError(f"binding {tuple(binding)} has {len(binding)} entries; "
+                               f"structure {self.name!r} has {self.n_classes} classes")
         return tuple(tuple(sorted(self.box_class_list(b.index, binding))) for b in self.boxes)
 
     def paths(self) -> list[list[int]]:
@@ -250,10 +254,7 @@ class BoxStructure:
         BindingError
             If ``binding`` is not a permutation or makes a box repeat a class.
         """
-        values = self._check_permutation(binding)
-        conflict = self._box_conflict(values)
-        if conflict:
-            raise BindingError(f"binding {values} is infeasible: {conflict}")
+        values = self._check_feasible(binding)
         transitions = []
         for b in self.boxes:
             table = {self.class_of(m, values): Transition(m, b.children.get(m), False)
@@ -303,12 +304,20 @@ class BoxStructure:
         binding, or over all feasible bindings: the box classifiers a protocol must train.
         """
         bindings: Iterable[Sequence[int]] = (
-            self.feasible_bindings() if binding is None else [self._check_permutation(binding)]
+            self.feasible_bindings() if binding is None else [self._check_feasible(binding)]
         )
         result: set[tuple[int, ...]] = set()
         for values in bindings:
             result.update(self.box_classes(values))
         return result
+
+    def _check_feasible(self, binding: Sequence[int]) -> tuple[int, ...]:
+        """``binding`` as a tuple; BindingError unless a permutation no box repeats a class of."""
+        values = self._check_permutation(binding)
+        conflict = self._box_conflict(values)
+        if conflict:
+            raise BindingError(f"binding {values} is infeasible: {conflict}")
+        return values
 
     def _raise_infeasible(self) -> None:
         violation = feasible.hall_violation(self._permitted)

@@ -8,8 +8,11 @@ of this module: each inner part is given as a *lookup* ``class_set -> prediction
 prediction per validation object), the objective scores a binding by lookup with
 :func:`ctxnet.criteria.scoring.score_binding`, and the search is exhaustive up to
 ``max_exhaustive`` feasible bindings, the evolutionary algorithm beyond
-(:func:`ctxnet.boxes.optimise`). Ties keep the first binding found (the optimiser's
-deterministic order).
+(:func:`ctxnet.boxes.optimise`). Ties keep the first binding found: in exhaustive search
+the lexicographically smallest, in the evolutionary one the first the seeded run met. So
+on tied inner SqCov (common with small validation parts) the two methods may choose
+different bindings, and ``max_exhaustive`` decides which rule applies; each is
+deterministic for a given seed.
 """
 
 from __future__ import annotations

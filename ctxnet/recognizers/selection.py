@@ -100,9 +100,11 @@ def _count_within(s: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
 def mutual_info_classif_fast(X, y, n_neighbors: int = 3, random_state=None) -> np.ndarray:
     """Mutual information between each continuous feature and a class label.
 
-    Same numbers as ``sklearn.feature_selection.mutual_info_classif(X, y,
+    The numbers of ``sklearn.feature_selection.mutual_info_classif(X, y,
     discrete_features=False, n_neighbors=n_neighbors, copy=True,
-    random_state=random_state)``, including its scaling of each feature by its std,
+    random_state=random_state)`` to floating-point rounding (sums in another order:
+    differences up to about 1e-15, which could only swap two features whose scores tie
+    to that precision), including its scaling of each feature by its std,
     its ``1e-10`` tie-breaking noise (drawn in the same order from the same
     generator) and its brute-force/KDTree boundary arithmetic, but vectorised.
 
