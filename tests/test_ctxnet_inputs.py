@@ -339,3 +339,40 @@ def test_a_loso_candidate_outside_the_jobs_is_refused(windows):
     with pytest.raises(ValueError, match=r"^features.td_loso: pretrained_encoder='loso' is "
                                          r"filled in by LOSO pretraining"):
         clf.fit(windows.X, windows.y)
+
+
+def test_an_ensemble_is_scored_per_class_set_as_it_decides():
+    import torch
+
+    from ctxnet.models.heads import box_masks
+    from ctxnet.models.network import Ensemble
+    from ctxnet.models.octx import set_predictions
+
+    probs = torch.tensor([[[0.02, 0.01, 0.97]], [[0.30, 0.50, 0.20]]])  # 2 members, 1 window
+    masks = box_masks([(0, 1), (0, 1, 2)], 3)
+    assert set_predictions(probs.log(), masks).tolist() == [[0, 2]]  # the pooled rule: 1 in {0, 1}
+
+    class Fixed(torch.nn.Module):
+        def __init__(self, logits):
+            super().__init__()
+            self.logits, self.masks = logits, masks
+
+        def forward(self, x):
+            return self.logits.expand(len(x), -1)[:, None, :].masked_fill(~masks, float("-inf"))
+
+    rng = torch.Generator().manual_seed(0)
+    logits = torch.randn(3, 50, 3, generator=rng)
+    for i in range(50):
+        ensemble = Ensemble([Fixed(logits[m, i]) for m in range(3)])
+        decided = ensemble(torch.zeros(1, 1)).argmax(dim=-1)[0].tolist()
+        assert set_predictions(logits[:, i:i + 1], masks)[0].tolist() == decided
+
+
+def test_the_inner_joint_ensemble_needs_the_selection_networks_it_scores():
+    from ctxnet.models.inputs import check_ensemble_inputs
+
+    candidates = {"td": object(), "dwt": object()}
+    with pytest.raises(ValueError, match="reuse_selection=false leaves out of it"):
+        check_ensemble_inputs("inner", candidates, None, reuse_selection=False)
+    check_ensemble_inputs(True, candidates, None, reuse_selection=False)
+    check_ensemble_inputs("inner", candidates, None, reuse_selection=True)

@@ -236,3 +236,54 @@ def test_label_smoothing_changes_the_training_not_the_validation_loss():
     first = [row["val_loss"] for row in result.history]
     assert also.history[0]["val_acc"] == result.history[0]["val_acc"]
     assert also.history[0]["val_loss"] > first[0]  # a one-hot target is cheaper to fit
+
+
+@pytest.mark.parametrize("value", [0, 2.7, "Selected", True])
+def test_a_final_epochs_that_would_train_otherwise_is_refused_before_training(value):
+    from ctxnet.models import CtxNetClassifier
+
+    with pytest.raises(ValueError, match=r"model.final_epochs=.*: use null \(early stopping\)"):
+        CtxNetClassifier(final_epochs=value).check_settings()
+    for fine in (None, "selected", 3):
+        CtxNetClassifier(final_epochs=fine).check_settings()
+
+
+def test_a_trainer_epoch_count_beside_the_settings_is_refused():
+    from ctxnet.models import CtxNetClassifier
+
+    with pytest.raises(ValueError, match=r"trainer_params.*without \['max_epochs'\] \(set model"):
+        CtxNetClassifier(trainer_params={"max_epochs": 5}).check_settings()
+    CtxNetClassifier(trainer_params={"accelerator": "cpu"}).check_settings()
+
+
+def test_the_random_states_kept_around_a_candidate_include_the_gpus_where_there_are_any():
+    import torch
+
+    from ctxnet.models.training import rng_states, set_rng_states
+
+    states = rng_states()
+    assert len(states) == 4 and (states[3] is None) == (not torch.cuda.is_available())
+    first = torch.rand(3)
+    set_rng_states(states)
+    assert torch.equal(torch.rand(3), first)
+
+
+def test_the_validation_metrics_are_those_of_the_whole_split_with_several_boxes():
+    import numpy as np
+    import torch
+
+    from ctxnet.models.datamodule import WindowDataModule
+    from ctxnet.models.heads import box_masks, joint_loss
+
+    rng = np.random.default_rng(0)
+    X, y = rng.standard_normal((2000, 6)).astype(np.float32), np.sort(rng.integers(0, 4, 2000))
+    data = WindowDataModule(X, y, val_fraction=0.3, batch_size=16, seed=0)
+    batches = list(data.val_dataloader())
+    assert len(batches) == 1 and len(batches[0][1]) == len(data.val_index) > 256
+    masks = box_masks([range(4), (0, 1), (2, 3), (1, 2)], 4)
+    logits = torch.randn(len(data.val_index), 4, 4).masked_fill(~masks[None], float("-inf"))
+    whole = joint_loss(logits, batches[0][1].long(), masks, torch.ones(4))
+    halves = [joint_loss(logits[s], batches[0][1][s].long(), masks, torch.ones(4))
+              for s in (slice(0, 300), slice(300, None))]
+    assert not torch.isclose(whole, (300 * halves[0] + (len(logits) - 300) * halves[1])
+                             / len(logits))  # why one batch: per-box means do not pool

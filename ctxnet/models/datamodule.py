@@ -18,6 +18,10 @@ from torch.utils.data import BatchSampler, DataLoader, RandomSampler, TensorData
 
 from ctxnet.data import stratified_split
 
+#: The most validation objects scored in one batch; a larger split is scored in batches of
+#: this size, its metrics then the batch-weighted means (boxes with per-batch means).
+VAL_BATCH = 8192
+
 
 @dataclass
 class Standardizer:
@@ -140,10 +144,13 @@ class WindowDataModule(L.LightningDataModule):
                           sampler=batches, generator=generator)
 
     def val_dataloader(self) -> DataLoader | list:
+        """The early-stopping split in one batch (up to :data:`VAL_BATCH` objects), so that
+        ``val_loss`` and ``val_acc`` are the joint loss and accuracy of the whole split:
+        a batch-weighted mean of per-batch per-box means is not one where boxes differ."""
         if not len(self.val_index):
             return []
         return DataLoader(self._dataset(self.X[self.val_index], self.y[self.val_index]),
-                          batch_size=max(self.batch_size, 256))
+                          batch_size=max(self.batch_size, min(len(self.val_index), VAL_BATCH)))
 
     @property
     def has_validation(self) -> bool:

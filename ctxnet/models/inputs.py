@@ -271,11 +271,13 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
     return int(input_folds)
 
 
-def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None) -> None:
+def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None,
+                          reuse_selection: bool = True) -> None:
     """``ensemble_inputs`` checked: false, true or :data:`INNER`; not false only with
     candidates whose names can name the parts of the joint extractor (a
     :class:`sklearn.pipeline.FeatureUnion`), :data:`INNER` only with every selection fold
-    compared (``input_folds=None``)."""
+    compared (``input_folds=None``) and with ``reuse_selection`` (its score counts the
+    winner's selection networks, which the final ensemble then holds)."""
     if not (isinstance(ensemble_inputs, bool) or ensemble_inputs == INNER):
         raise ValueError(f"ensemble_inputs must be true, false or {INNER!r}, "
                          f"not {ensemble_inputs!r}")
@@ -289,6 +291,10 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None) -> None
         raise ValueError(f"ensemble_inputs={INNER!r} scores the joint ensemble on every "
                          f"selection fold, which input_folds={input_folds} leaves untrained "
                          "for the losing candidates: set input_folds=null")
+    if ensemble_inputs == INNER and not reuse_selection:
+        raise ValueError(f"ensemble_inputs={INNER!r} scores the winner's selection networks "
+                         "in the joint ensemble, which reuse_selection=false leaves out of "
+                         "it: set reuse_selection=true or ensemble_inputs=true")
     reserved = set(FeatureUnion([]).get_params(deep=False))
     for name in candidates:
         if "__" in name or name in reserved:
@@ -315,7 +321,8 @@ def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
                                   pretrained_encoder=estimator.pretrained_encoder,
                                   validation=fit_validation(groups))
     input_folds = check_input_folds(estimator.input_folds, candidates, n_select)
-    check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds)
+    check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds,
+                          bool(estimator.reuse_selection))
     return entered_candidates(candidates, groups), input_folds
 
 

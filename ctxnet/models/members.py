@@ -21,6 +21,15 @@ from ctxnet.models.network import Ensemble, InputColumns, remask
 from ctxnet.models.training import epochs_run
 
 
+def check_final_epochs(value) -> None:
+    """Refuse a ``final_epochs`` that would train nothing, or another count than given."""
+    whole = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not (value is None or value == "selected" or (whole and value >= 1)):
+        raise ValueError(f"model.final_epochs={value!r}: use null (early stopping), "
+                         "'selected' (the selection trainings' median best epoch) or a whole "
+                         "number of epochs >= 1")
+
+
 class FinalMembersMixin:
     """The final training stage of a fit and its ensemble."""
 

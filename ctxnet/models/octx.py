@@ -39,7 +39,7 @@ import torch
 
 from ctxnet.criteria import BindingChoice, inner_draws, resolve_method, search_binding
 from ctxnet.data import kfold_splits, stratified_split
-from ctxnet.models.heads import box_masks, masked_argmax
+from ctxnet.models.heads import box_masks, masked_argmax, masked_log_softmax
 
 
 def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int,
@@ -71,7 +71,9 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
         ``train_logits(train, val, fold) -> (n_val, C)``: all-class logits on the objects
         ``val`` of a network trained on the objects ``train`` only (index arrays into the
         training part; the caller holds the objects, so it can also cut dense windows or
-        augment copies of exactly the ``train`` objects).
+        augment copies of exactly the ``train`` objects); or ``(M, n_val, C)``, one row per
+        member of an ensemble, scored as :class:`~ctxnet.models.network.Ensemble` decides:
+        each member's probabilities inside a class set, averaged.
     inner_folds, val_fraction : see :func:`inner_splits`
     n_repeats, random_state, max_exhaustive, search_params : as for the sklearn OCtx.
     groups : array-like or None
@@ -100,12 +102,22 @@ def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1
         if stop_below is not None and best_reachable(
                 structure, lookups, y_val, draws[:k], len(splits)) <= stop_below:
             return None
-        logits = torch.as_tensor(np.asarray(train_logits(train, val, k)))
-        preds = masked_argmax(logits[:, None, :], masks).numpy()  # (n_val, n_sets)
+        preds = set_predictions(torch.as_tensor(np.asarray(train_logits(train, val, k))), masks)
         lookups.append({s: preds[:, i] for i, s in enumerate(class_sets)}.__getitem__)
         y_val.append(y[val])
     return search_binding(structure, lookups, y_val, draws, max_exhaustive=max_exhaustive,
                           search_params=search_params, seed=random_state, n_fits=len(lookups))
+
+
+def set_predictions(logits: torch.Tensor, masks: torch.Tensor) -> np.ndarray:
+    """``(n, n_sets)``: the class every set's classifier decides from all-class ``logits``
+    ``(n, C)``, or from an ensemble's ``(M, n, C)`` as
+    :class:`~ctxnet.models.network.Ensemble` decides (each member's probabilities inside
+    the set, averaged)."""
+    if logits.ndim == 3:
+        logp = masked_log_softmax(logits[:, :, None, :], masks)  # (M, n, n_sets, C)
+        return torch.logsumexp(logp, dim=0).argmax(dim=-1).numpy()
+    return masked_argmax(logits[:, None, :], masks).numpy()
 
 
 #: Added to every bound: float rounding of a mean of n SqCov values stays far below it.

@@ -78,11 +78,9 @@ class OCtxSelectionMixin:
         members = [(self._data.objects, self._selection_networks),
                    *((run.objects, run.networks) for run in others.values())]
 
-        def joint_logits(train, val, fold):
-            probs = torch.stack([torch.softmax(batched_logits(
-                networks[fold], objects[val], masked=False)[:, 0, :], dim=-1)
-                for objects, networks in members])
-            return torch.log(probs.mean(dim=0))
+        def joint_logits(train, val, fold):  # per member: the ensemble's average per set
+            return torch.stack([batched_logits(networks[fold], objects[val], masked=False)[:, 0]
+                                for objects, networks in members])
 
         joint = choose_binding_masked(structure, y, joint_logits, **self._search(groups))
         joined = joint.score > self.choice_.score

@@ -24,6 +24,10 @@ VAL_SPLITS = ("repetitions", "windows", "auto")
 MIN_SPLIT_REPETITIONS = 3
 
 
+#: Lightning Trainer arguments that would set the training's length behind the settings'.
+EPOCH_KEYS = frozenset({"max_epochs"})  # max_steps, max_time: a stop inside it, allowed
+
+
 class SettingError(ValueError):
     """A training setting that cannot work, named by its config key (``trainer.max_epochs``,
     ``model.<others>``: what the user changes); ``setting``, ``value`` and ``must`` let a
@@ -138,7 +142,9 @@ class TrainSettings:
                   "channel_dropout": 0 <= self.channel_dropout < 1,
                   "smooth_val_loss": not self.smooth_val_loss or self.label_smoothing > 0,
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
-                  "ema_epochs": 0 <= self.ema_epochs < math.inf}
+                  "ema_epochs": 0 <= self.ema_epochs < math.inf,
+                  # The schedule's length is max_epochs: a trainer's own count would run past it.
+                  "trainer_params": not set(self.trainer_params or {}) & EPOCH_KEYS}
         wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
                   "max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
@@ -147,7 +153,9 @@ class TrainSettings:
                   "channel_dropout": "in [0, 1) (0: off)",
                   "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
-                  "ema_epochs": "finite and >= 0 (0: off)"}
+                  "ema_epochs": "finite and >= 0 (0: off)",
+                  "trainer_params": f"without {sorted(EPOCH_KEYS)} (set model.max_epochs or "
+                                    "model.final_epochs)"}
         for name, ok in checks.items():
             if not ok:
                 raise SettingError(name, getattr(self, name), wanted[name])

@@ -43,9 +43,11 @@ _LIGHTNING_LOGGERS = ("lightning.pytorch", "lightning.fabric", "pytorch_lightnin
 
 
 def rng_states() -> tuple:
-    """Python's, NumPy's legacy global and torch's random states (see :func:`set_rng_states`)."""
+    """Python's, NumPy's legacy global and torch's random states, the GPUs' too where CUDA
+    is available (see :func:`set_rng_states`)."""
+    cuda = torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None
     return (random.getstate(), np.random.get_state(),  # noqa: NPY002
-            torch.random.get_rng_state())
+            torch.random.get_rng_state(), cuda)
 
 
 def set_rng_states(states: tuple) -> None:
@@ -53,6 +55,8 @@ def set_rng_states(states: tuple) -> None:
     random.setstate(states[0])
     np.random.set_state(states[1])  # noqa: NPY002
     torch.random.set_rng_state(states[2])
+    if states[3] is not None:
+        torch.cuda.set_rng_state_all(states[3])
 
 
 @contextmanager

@@ -38,7 +38,7 @@ from ctxnet.models.expansion import (
 )
 from ctxnet.models.heads import box_masks
 from ctxnet.models.inputs import Candidate, check_window_last, checked_inputs
-from ctxnet.models.members import FinalMembersMixin
+from ctxnet.models.members import FinalMembersMixin, check_final_epochs
 from ctxnet.models.network import box_weights, build_network
 from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
 from ctxnet.models.prediction import BoxPredictionMixin
@@ -281,6 +281,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
+        check_final_epochs(self.final_epochs)
         taken = data_arguments(self.encoder)
         if WINDOW_SHAPE in taken:
             check_window_last(self.features, self.encoder_name)
