@@ -209,6 +209,10 @@ def test_a_sharded_multirun_and_the_report_give_the_single_run_tables(first_run,
     proc = evaluate(*SMALL, "report_only=true", f"out_dir={out}")
     assert "1 planned cell(s) missing" in proc.stdout and "A2: 1 missing (nb/octx/" in proc.stdout
     assert len(pd.read_csv(out / "results.csv")) == len(pd.read_csv(first_run / "results.csv")) - 1
+    # A report of some subjects covers those only.
+    evaluate(*SMALL, "report_only=true", "subjects=[A1]", f"out_dir={out}")
+    assert set(pd.read_csv(out / "results.csv").subject) == {"A1"}
+    assert "Average ranks over 1 subject(s)" in (out / "tables.md").read_text()
 
 
 def test_report_only_needs_a_run(tmp_path):

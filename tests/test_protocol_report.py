@@ -68,3 +68,20 @@ def test_latex_tables_escape_the_dataset_and_classifier_names():
     _, tex, _ = render_tables(frame, ["plain", "octx"], dataset="contraction_intensity")
     assert r"\caption{Classification quality for contraction\_intensity subject A1" in tex
     assert "\nmy\\_clf & $" in tex and "contraction_intensity" not in tex
+
+
+def test_marks_and_ranks_keep_the_headers_numbering_when_a_classifier_lacks_a_method():
+    from ctxnet.protocol.report import rank_cells, subject_cells
+
+    rng = np.random.default_rng(1)
+    rows = [dict(dataset="d", subject=f"S{s}", classifier=c, method=m, fold=f,
+                 sqcov=(0.9 if m == "octx" else 0.5) + 0.01 * rng.random(), zo=rng.random())
+            for s in range(8) for c in ("nb", "svl") for m in ("plain", "rctx", "octx")
+            for f in range(8) if not (c == "svl" and m == "plain")]
+    cells = subject_cells(pd.DataFrame(rows), ["plain", "rctx", "octx"])
+    svl = cells[(cells.classifier == "svl") & (cells.criterion == "sqcov")
+                & (cells.method == "octx")]
+    assert set(svl.marks) == {"2"}  # better than 2 RCtx, not "1" (Plain, absent)
+    ranks = rank_cells(cells, ["plain", "rctx", "octx"])
+    assert set(ranks.classifier) == {"nb", "all"}  # svl lacks Plain: no rank row of its own
+    assert set(ranks[ranks.classifier == "all"].n_blocks) == {8}

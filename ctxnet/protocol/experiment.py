@@ -126,7 +126,8 @@ def report(source, structure, *, classifiers, methods, out_dir, protocol: Protoc
                for f in planned_folds(protocol, windows.for_subject(s))
                for c in classifiers for m in methods if not store.done(s, c, m, f)]
     results = store.collect()
-    results = results[results.classifier.isin(classifiers) & results.method.isin(methods)]
+    results = results[results.classifier.isin(classifiers) & results.method.isin(methods)
+                      & results.subject.astype(str).isin(subjects)]  # the run's selection only
     if results.empty:
         raise ValueError(f"{out}: no finished cell of classifiers {list(classifiers)} and "
                          f"methods {list(methods)}")

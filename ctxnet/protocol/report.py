@@ -48,7 +48,8 @@ def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05)
             values = {m: part[part.method == m].sort_values("fold")[crit].to_numpy()
                       for m in methods}
             values = {m: v for m, v in values.items() if len(v)}
-            marks = significance_marks(list(values), pairwise_tests(values, correction, alpha))
+            # Numbered as the table's header (1 Plain, 2 RCtx, 3 OCtx), present or not.
+            marks = significance_marks(list(methods), pairwise_tests(values, correction, alpha))
             for m, v in values.items():
                 rows.append({"subject": subject, "classifier": clf, "criterion": crit,
                              "method": m, "mean": float(v.mean()),
@@ -70,13 +71,14 @@ def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> p
         for crit in CRITERIA:
             means = part[part.criterion == crit].pivot_table(
                 index=["subject", "classifier"], columns="method", values="mean", sort=False)
-            means = means[[m for m in methods if m in means.columns]].dropna()
+            # Ranks over the table's methods (M = best): a classifier lacking one has no row.
+            means = means.reindex(columns=list(methods)).dropna()
             if means.empty:
                 continue
             ranks = block_ranks(means).mean()
             tests = pairwise_tests({m: means[m].to_numpy() for m in means.columns},
                                    correction, alpha)
-            marks = significance_marks(list(means.columns), tests)
+            marks = significance_marks(list(methods), tests)
             for m in means.columns:
                 rows.append({"classifier": clf, "criterion": crit, "method": m,
                              "rank": float(ranks[m]), "marks": marks[m], "n_blocks": len(means),
