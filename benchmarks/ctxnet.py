@@ -92,6 +92,23 @@ def tag_of(obj) -> str:
     return hashlib.blake2b(text.encode(), digest_size=6).hexdigest()
 
 
+def context_tag(cfg) -> str:
+    """A tag of what a setting's cells depend on besides their file names: the data (its
+    root too), the structure, the protocol and the seed (not the code version: clear the
+    cache after a change that moves results)."""
+    data = {k: v for k, v in OmegaConf.to_container(cfg.data, resolve=True).items()
+            if k != "subjects"}  # the cells' files are per subject
+    return tag_of([data, *(OmegaConf.to_container(cfg[key], resolve=True)
+                           for key in ("structure", "protocol")), cfg.get("seed")])
+
+
+def setting_folder(setting: str, cfg, data) -> str:
+    """The cache folder of a setting: its name, with ``@<tag>`` where ``--override`` changed
+    its data, structure, protocol or seed (cells of another context never mix)."""
+    tag = context_tag(cfg)
+    return setting if tag == context_tag(compose_setting(setting, [], data)) else f"{setting}@{tag}"
+
+
 def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     """Every cell of one setting (its composed configuration ``cfg``): the baselines per
     feature set and CtxNet, for every subject; and its wall time.
@@ -110,6 +127,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
                          OmegaConf.to_container(cfg.encoder, resolve=True),
                          OmegaConf.to_container(cfg.trainer, resolve=True)]
                         + ([] if pretrain is None else [pretrain]))  # earlier tags unchanged
+    folder = cache / setting_folder(setting, cfg, args.data)
     windows = instantiate(cfg.data, subjects=cfg.subjects).windows()
     extractors = {name: feature_config(name) for name in args.feature_sets}
     factory = RecognizerFactory({"ctxnet": params})
@@ -117,7 +135,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     # only for the subjects whose CtxNet cells are not in the cache yet.
     loso = None if pretrain is None else LosoFactories(
         factory, pretrain, instantiate(cfg.data, subjects=None),
-        instantiate(extractors[args.feature_sets[0]]), protocol.seed)
+        instantiate(extractors[args.feature_sets[0]]), protocol.seed, cv=protocol.cv)
     nets, baselines = [], []  # (cache file, features label, SubjectCells)
     for subject in tqdm(windows.subjects, desc=f"{setting}: features", leave=False):
         part = windows.for_subject(subject)
@@ -126,7 +144,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
         by_features = {name: subject_inputs(instantiate(node), part.X, part.positions())
                        for name, node in extractors.items()}
         for name, inputs in by_features.items():
-            baselines += [(cache / setting / f"sklearn_{name}_{classifier}_{n}_{subject}.csv",
+            baselines += [(folder / f"sklearn_{name}_{classifier}_{n}_{subject}.csv",
                            name, SubjectCells(structure, inputs, part.y,
                                               [(classifier, "octx", f) for f in range(n)],
                                               RecognizerFactory(), subject, part.repetition))
@@ -134,7 +152,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
         if args.baselines_only:  # no CtxNet unit, so no pretraining either
             continue
         # CtxNet reads its windows (or these features) from the first feature set's inputs.
-        file = cache / setting / f"ctxnet_{ctxnet_tag}_{n}_{subject}.csv"
+        file = folder / f"ctxnet_{ctxnet_tag}_{n}_{subject}.csv"
         nets.append((file, "ctxnet",
                      SubjectCells(structure, by_features[args.feature_sets[0]], part.y,
                                   [("ctxnet", "octx", f) for f in range(n)],
@@ -248,6 +266,9 @@ def main() -> None:
     args.override = [f"model@networks.ctxnet={args.model}", *args.override]
     if args.subjects:  # after the setting's own list (synthetic: A1, A9), so any subject works
         args.override.append(f"subjects=[{','.join(args.subjects)}]")
+    if args.folds is not None and args.folds < 1:
+        parser.error(f"--folds {args.folds}: give a number of outer folds >= 1, or leave it out "
+                     "for all")
     unknown = set(args.settings.split(",")) - set(SETTINGS)
     if unknown:
         parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")
@@ -271,8 +292,9 @@ def main() -> None:
         print(f"\n{setting}: baselines by mean OCtx SqCov\n{s['ranking'].round(4).to_string()}")
         print(f"\nper-subject SqCov ({setting})\n{s['per_subject'].round(3).to_string()}\n",
               flush=True)
-    # A baselines-only run keeps its own file: cells.csv stays the last full run's.
-    name = "baseline_cells.csv" if args.baselines_only else "cells.csv"
+    # A baselines-only or subset run keeps its own file: cells.csv stays the last full run's.
+    name = ("baseline_cells.csv" if args.baselines_only
+            else "subset_cells.csv" if args.folds or args.subjects else "cells.csv")
     pd.concat(all_cells, ignore_index=True).to_csv(cache / name, index=False)
     print(f"load average at the end: {os.getloadavg()[0]:.1f}\n")
     if args.baselines_only:

@@ -111,3 +111,22 @@ def test_the_ctxnet_benchmark_ranks_the_baselines_alone(tmp_path):
     assert "(a) one MLP training" not in proc.stdout and "CtxNet SqCov" not in proc.stdout
     line = next(x for x in proc.stdout.splitlines() if x.startswith("synthetic: best baseline"))
     assert line.split()[3] == "NB" and line.split()[5].rstrip(",") in {"td", "tdpsd"}
+
+
+def test_cells_of_another_protocol_seed_or_data_go_to_their_own_cache_folder():
+    from benchmarks.ctxnet import compose_setting, setting_folder
+
+    default = compose_setting("synthetic", [])
+    assert setting_folder("synthetic", default, REPO.parent / "shared/data") == "synthetic"
+    assert setting_folder("synthetic", compose_setting("synthetic", ["subjects=[A1]"]),
+                          REPO.parent / "shared/data") == "synthetic"  # per-subject files
+    folders = {setting_folder("synthetic", compose_setting("synthetic", [o]),
+                              REPO.parent / "shared/data")
+               for o in ("seed=7", "protocol.n_repeats=2", "data.noise=0.5")}
+    assert len(folders) == 3 and all(f.startswith("synthetic@") for f in folders)
+
+
+def test_the_ctxnet_benchmark_refuses_zero_folds(monkeypatch, capsys):
+    status, _, err = ctxnet_benchmark(monkeypatch, capsys, "--settings", "synthetic",
+                                      "--folds", "0", "--skip-timing")
+    assert status == 2 and "--folds 0: give a number of outer folds >= 1" in err
