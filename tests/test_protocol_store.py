@@ -137,3 +137,15 @@ def test_a_cell_written_before_the_later_columns_reads_as_no_choice(tmp_path):
     assert CellStore.read(tmp_path / "A1" / "cell.json") == {**row, "inputs": "",
                                                               "inner_sqcov": None,
                                                               "input_scores": ""}
+
+
+def test_a_record_without_any_cell_yields_to_the_corrected_settings(tmp_path):
+    from ctxnet.protocol.store import CellStore
+
+    CellStore(tmp_path, {"features": {"level": 9}})  # a run that failed before its first cell
+    store = CellStore(tmp_path, {"features": {"level": 3}})  # corrected: accepted
+    cell = store.path("A1", "nb", "octx", 0)
+    cell.parent.mkdir(parents=True)
+    cell.write_text("{}")
+    with pytest.raises(ValueError, match=r"holds results of other settings \(features"):
+        CellStore(tmp_path, {"features": {"level": 4}})

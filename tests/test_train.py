@@ -274,6 +274,7 @@ def test_an_out_dir_of_another_training_is_refused_before_any_work(tmp_path):
     assert record["method"] == "octx" and "subjects" not in record["data"]
     run_training(composed(overrides=[*small, "subjects=[A2]"]), out, "nb")  # same settings
     assert (out / "A2" / "model.joblib").exists()
+    assert list(pd.read_csv(out / "metrics.csv").subject) == ["A1", "A2"]  # both runs'
     before = (out / "A1" / "metrics.json").read_bytes()
     with pytest.raises(ValueError, match=r"run\.json: this out_dir holds results of other "
                                          r"settings \(method: 'octx' -> 'rctx'\)"):
@@ -282,6 +283,18 @@ def test_an_out_dir_of_another_training_is_refused_before_any_work(tmp_path):
     (out / "run.json").unlink()
     with pytest.raises(ValueError, match=r"holds a metrics\.csv but no run\.json"):
         run_training(composed(overrides=small), out, "nb")
+
+
+def test_a_run_that_failed_before_any_result_does_not_block_the_corrected_one(tmp_path):
+    from ctxnet.jobs.train import run_training
+
+    out = tmp_path / "out"
+    small = ["model=nb", *TINY, "protocol.n_repeats=2", "subjects=[A1]"]
+    with pytest.raises(ValueError, match="nope"):
+        run_training(composed(overrides=[*small, "data.classes=[nope]"]), out, "nb")
+    assert (out / "run.json").exists() and not list(out.glob("*/metrics.json"))
+    run_training(composed(overrides=small), out, "nb")  # the typo corrected: accepted
+    assert (out / "A1" / "metrics.json").exists()
 
 
 def test_pretraining_a_classical_model_is_refused(tmp_path):

@@ -21,7 +21,7 @@ import pandas as pd
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import SequenceDraws, movement_sequences
-from ctxnet.data import atomic_path, atomic_write, stratified_split
+from ctxnet.data import atomic_path, atomic_write, natural_key, stratified_split
 from ctxnet.jobs.factory import (
     check_network_methods,
     ctxnet_recognizer,
@@ -185,7 +185,10 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
 def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, protocol,
                    out_dir, test_fraction: float = 0.2, pool_source=None,
                    tag: str = "") -> pd.DataFrame:
-    """:func:`train_subject` for every selected subject; writes ``<out_dir>/metrics.csv``.
+    """:func:`train_subject` for every selected subject; writes ``<out_dir>/metrics.csv``
+    with every subject trained in ``out_dir`` (its run record guarantees one setting):
+    this run's, and those of earlier runs or parallel sweep jobs into it. Returns this
+    run's rows.
 
     ``pool_source`` (all subjects of the dataset) is read only for LOSO pretraining;
     ``tag`` starts every printed line.
@@ -207,8 +210,11 @@ def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, p
               f"({row['fit_seconds']:.1f} s)", flush=True)
         rows.append(row)
     frame = pd.DataFrame(rows)
-    Path(out_dir).mkdir(parents=True, exist_ok=True)
-    atomic_write(Path(out_dir) / "metrics.csv", frame.to_csv(index=False))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    trained = sorted(out.glob("*/metrics.json"), key=lambda p: natural_key(p.parent.name))
+    every = pd.DataFrame([json.loads(p.read_text()) for p in trained]) if trained else frame
+    atomic_write(out / "metrics.csv", every.to_csv(index=False))
     return frame
 
 
@@ -244,7 +250,8 @@ def guard_out_dir(cfg, out_dir) -> None:
     if (out / "metrics.csv").exists() and not run_file.exists():
         raise ValueError(f"{out}: holds a metrics.csv but no run.json (a training of "
                          "unknown settings); choose another out_dir or delete it")
-    guard_run_record(run_file, {"job": "train", **recorded_settings(cfg, RECORDED)})
+    guard_run_record(run_file, {"job": "train", **recorded_settings(cfg, RECORDED)},
+                     empty=not any(out.glob("*/metrics.json")))
 
 
 def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> pd.DataFrame:

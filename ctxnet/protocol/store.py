@@ -3,7 +3,10 @@
 ``run.json`` (the *run record*) holds the ctxnet version and the settings that determine the
 numbers. A later run into the same folder must agree with it, or it is refused with a
 message naming what differs (key, old value, new value), so results of other settings or
-other code are never mixed. Settings that cannot change a number (thread counts, progress
+of another ctxnet release are never mixed (a change of the code within one version, as in
+a development checkout, is not detected: start a new out_dir after one that moves
+results). A record in a folder that holds no result yet (a run that failed before its
+first one) yields to the new settings. Settings that cannot change a number (thread counts, progress
 bars, logging intervals, ``protocol.reuse``) are left out of the record, so changing them
 never blocks a resume. Some parts of the record are *merged* rather than compared whole:
 ``networks`` (one entry per network that was run; a resume may drop a network or add one,
@@ -78,7 +81,7 @@ def without_neutral(tree, prefix: str = ""):
 
 
 def guard_run_record(run_file: Path, settings: dict, merged: tuple[str, ...] = (),
-                     write: bool = True) -> dict:
+                     write: bool = True, empty: bool = False) -> dict:
     """Check ``settings`` against the record in ``run_file`` (if any); write the union.
 
     Parameters
@@ -92,6 +95,9 @@ def guard_run_record(run_file: Path, settings: dict, merged: tuple[str, ...] = (
         present in both the record and ``settings`` must agree; the record keeps the union.
     write : bool
         Write the (merged) record.
+    empty : bool
+        The folder holds no result yet: a record of other settings or code (a run that
+        failed before its first result, a typo corrected) is replaced, not refused.
 
     Returns
     -------
@@ -108,7 +114,7 @@ def guard_run_record(run_file: Path, settings: dict, merged: tuple[str, ...] = (
     record = {VERSION_KEY: __version__, **without_neutral(json.loads(json.dumps(
         settings, default=str)))}
     advice = "choose another out_dir or delete it to start again"
-    if run_file.exists():
+    if run_file.exists() and not empty:
         try:
             old = json.loads(run_file.read_text())
             if not isinstance(old, dict):
@@ -155,6 +161,7 @@ class CellStore:
     def __init__(self, out_dir: Path, settings: dict, write: bool = True):
         self.root = Path(out_dir) / "cells"
         self.record = guard_run_record(Path(out_dir) / "run.json", settings,
+                                       empty=write and not any(self.root.glob("*/*__*.json")),
                                        merged=("networks",), write=write)
 
     def path(self, subject: str, classifier: str, method: str, fold: int) -> Path:
