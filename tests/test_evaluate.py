@@ -420,3 +420,12 @@ def test_a_read_only_out_dir_is_named(tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().err.strip().endswith(f"{tmp_path} is not writable; choose "
                                                     "another out_dir")
     errors.check_out_dir(["out_dir=${hydra:runtime.cwd}/x"])  # interpolations: Hydra's
+
+
+def test_network_settings_without_a_network_are_said_to_change_nothing():
+    from ctxnet.jobs.evaluate import unused_network_overrides
+
+    overrides = ["classifiers=[nb]", "encoder=cnn1d", "trainer.max_epochs=1",
+                 "networks.ctxnet.lr=5", "+model@networks.ctxnet=ctxnet_td", "protocol.n_folds=3"]
+    assert unused_network_overrides(overrides) == [
+        "encoder", "trainer.max_epochs", "networks.ctxnet.lr", "model@networks.ctxnet"]

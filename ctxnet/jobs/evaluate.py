@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pandas as pd
+from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
@@ -29,6 +30,17 @@ def name_list(cfg, key: str) -> list[str]:
     return [str(v) for v in value]
 
 
+#: Config groups that only a network in ``classifiers`` reads.
+NETWORK_GROUPS = ("encoder", "trainer", "networks", "model@networks")
+
+
+def unused_network_overrides(overrides) -> list[str]:
+    """The command-line ``overrides`` (Hydra's ``key=value`` strings) that set what only a
+    network reads: said, not refused, since a sweep may vary ``classifiers`` beside them."""
+    keys = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
+    return [k for k in keys if k.split(".", 1)[0] in NETWORK_GROUPS]
+
+
 def run_evaluation(cfg) -> pd.DataFrame:
     """Every selected subject x classifier x method x fold of ``cfg`` (``conf/evaluate.yaml``).
 
@@ -53,6 +65,11 @@ def run_evaluation(cfg) -> pd.DataFrame:
     params = {name: network_params(node, cfg.encoder, cfg.trainer)
               for name, node in networks.items()}
     pretrain = pretrain_settings(cfg.get("pretrain"))
+    if not networks and HydraConfig.initialized():
+        unused = unused_network_overrides(HydraConfig.get().overrides.task)
+        if unused:
+            print(f"note: classifiers={classifiers} names no network, so {', '.join(unused)} "
+                  "change nothing; add ctxnet to classifiers to use them", flush=True)
     check_network_methods(params, methods, pretraining=pretrain is not None, cv=protocol.cv)
     if pretrain is not None:
         if not networks:
