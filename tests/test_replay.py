@@ -112,3 +112,9 @@ def test_threedc_replay_streams_no_motion_as_rest(tmp_path):
     assert results.n_contractions.sum() >= results.n_steps.sum()
     summary = pd.read_csv(tmp_path / "summary.csv")
     assert list(summary.force) == ["all"]
+
+
+@pytest.mark.parametrize("classifier", ["rf", "svl"])
+def test_the_replays_seed_reaches_its_base_classifier(classifier):
+    model = replay.base_classifier(replay_config([f"classifier={classifier}", "seed=5"]))
+    assert model.get_params()["random_state"] == 5

@@ -73,6 +73,13 @@ def load_sources(cfg) -> tuple[list, list[int], list[str], list]:
     return recs, labels, names, rest
 
 
+def base_classifier(cfg):
+    """The run's ``classifier`` (conf/classifier/), seeded with the run's ``seed``: a built
+    estimator keeps its own ``random_state`` in the box pipelines, so the seed is set here."""
+    seeded = {"random_state": cfg.seed} if "random_state" in cfg.classifier else {}
+    return instantiate(cfg.classifier, **seeded)
+
+
 def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs):
     """Controller from training recordings only, and the chosen thresholds' report.
 
@@ -86,7 +93,7 @@ def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs):
     step = None if settings["step_ms"] is None else ms_to_samples(settings["step_ms"], fs)
     windows = window_recordings(train, train_labels, names, window, step)
     if cfg.recognizer is None:
-        recognizer = ContextRecognizer(structure, base_estimator=instantiate(cfg.classifier),
+        recognizer = ContextRecognizer(structure, base_estimator=base_classifier(cfg),
                                        binding=cfg.binding, random_state=cfg.seed)
     else:  # e.g. CtxNet: any estimator with the state machine, given the structure
         recognizer = instantiate(cfg.recognizer, structure=structure.to_dict(),
