@@ -429,3 +429,17 @@ def test_network_settings_without_a_network_are_said_to_change_nothing():
                  "networks.ctxnet.lr=5", "+model@networks.ctxnet=ctxnet_td", "protocol.n_folds=3"]
     assert unused_network_overrides(overrides) == [
         "encoder", "trainer.max_epochs", "networks.ctxnet.lr", "model@networks.ctxnet"]
+
+
+def test_dense_windows_from_overlapping_windows_are_refused_before_any_data_is_read():
+    from omegaconf import OmegaConf
+
+    from ctxnet.jobs.evaluate import check_dense_windows
+
+    overlapping = OmegaConf.create({"step_ms": 250, "window_ms": 500})
+    with pytest.raises(ValueError, match=r"data.step_ms=250 is below data.window_ms=500, so "
+                                         r"the windows overlap, and networks.ctxnet.dense_step"):
+        check_dense_windows(overlapping, {"ctxnet": {"dense_step": 100}})
+    check_dense_windows(overlapping, {"ctxnet": {"dense_step": None}})
+    check_dense_windows(OmegaConf.create({"step_ms": None, "window_ms": 500}),
+                        {"ctxnet": {"dense_step": 100}})

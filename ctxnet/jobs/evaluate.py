@@ -41,6 +41,21 @@ def unused_network_overrides(overrides) -> list[str]:
     return [k for k in keys if k.split(".", 1)[0] in NETWORK_GROUPS]
 
 
+def check_dense_windows(data_cfg, params: dict) -> None:
+    """Refuse, before any data is read, a network cutting dense windows
+    (``dense_step``) from overlapping protocol windows (``data.step_ms`` below
+    ``data.window_ms``), as every fit would (:func:`ctxnet.data.check_disjoint`)."""
+    step, window = data_cfg.get("step_ms"), data_cfg.get("window_ms")
+    if step is None or window is None or step >= window:
+        return
+    for name, network in params.items():
+        if network.get("dense_step") is not None:
+            raise ValueError(f"data.step_ms={step} is below data.window_ms={window}, so the "
+                             f"windows overlap, and networks.{name}.dense_step would cut dense "
+                             "windows that could copy a test window; use data.step_ms: null "
+                             "or dense_step: null")
+
+
 def run_evaluation(cfg) -> pd.DataFrame:
     """Every selected subject x classifier x method x fold of ``cfg`` (``conf/evaluate.yaml``).
 
@@ -65,6 +80,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
     params = {name: network_params(node, cfg.encoder, cfg.trainer)
               for name, node in networks.items()}
     pretrain = pretrain_settings(cfg.get("pretrain"))
+    check_dense_windows(cfg.data, params)
     if not networks and HydraConfig.initialized():
         unused = unused_network_overrides(HydraConfig.get().overrides.task)
         if unused:
