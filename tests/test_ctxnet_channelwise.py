@@ -125,9 +125,9 @@ def test_columns_it_cannot_group_are_refused():
 
 
 def test_unusable_inputs_are_refused_before_any_training(subject, monkeypatch):  # noqa: F811
-    import ctxnet.models.wrapper as wrapper
+    import ctxnet.models.stages as stages
 
-    monkeypatch.setattr(wrapper, "train_network", lambda *a, **k: pytest.fail("trained"))
+    monkeypatch.setattr(stages, "train_network", lambda *a, **k: pytest.fail("trained"))
     vectors = TimeDomainFeatures().fit_transform(subject.X)
     with pytest.raises(ValueError, match="^encoder channelwise groups feature columns"):
         tiny_channelwise().set_params(features=None).fit(vectors, subject.y)

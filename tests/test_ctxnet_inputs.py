@@ -12,7 +12,7 @@ from ctxnet.boxes import BoxStructure
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TDPSDFeatures, TimeDomainFeatures
 from ctxnet.jobs import RecognizerFactory
-from ctxnet.models import CtxNetClassifier, selection, wrapper
+from ctxnet.models import CtxNetClassifier, selection, stages
 from ctxnet.models.inputs import InputChoice, choose_inputs
 from ctxnet.models.network import batched_logits, remask
 from ctxnet.models.octx import choose_binding_masked
@@ -156,11 +156,11 @@ def test_one_candidate_is_the_same_fit_as_the_extractor_itself(windows):
 def test_input_folds_compares_on_the_first_folds_and_the_winner_fits_as_if_alone(windows,
                                                                               monkeypatch):
     extractors = {"dwt": DWTFeatures(), "td": TimeDomainFeatures()}
-    stages, train = [], wrapper.train_network
-    monkeypatch.setattr(wrapper, "train_network",
-                        lambda *args, **kw: stages.append(args[6]) or train(*args, **kw))
+    names, train = [], stages.train_network
+    monkeypatch.setattr(stages, "train_network",
+                        lambda *args, **kw: names.append(args[6]) or train(*args, **kw))
     cheap = tiny(features=dict(extractors), input_folds=1).fit(windows.X, windows.y)
-    assert stages == ["select0", "select0", "select1", "final"]  # 2 candidates x fold 0, then
+    assert names == ["select0", "select0", "select1", "final"]  # 2 candidates x fold 0, then
     scores = cheap.input_choice_.scores                           # the winner's fold 1
     assert cheap.input_choice_.name == max(scores, key=lambda n: (scores[n], n == "dwt"))
     alone = tiny(features=extractors[cheap.input_choice_.name]).fit(windows.X, windows.y)

@@ -92,6 +92,8 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
     in ``train.py``, whose network is the ``model`` group itself); ``pretraining``: the
     job's LOSO pretraining fills in candidates' ``pretrained_encoder: loso``.
     """
+    if not networks:
+        return {}  # nothing to check, and no torch import for a scikit-learn-only run
     from ctxnet.models import CtxNetClassifier
     from ctxnet.models.encoders import check_encoder
     from ctxnet.models.inputs import check_candidates, entered_candidates, feature_candidates

@@ -212,17 +212,29 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
     return entered
 
 
+def warm_start_error(where: str, settings: TrainSettings) -> str:
+    """Why shrink-and-perturb settings are refused where no encoder weights are loaded."""
+    return (f"{where}: encoder_shrink={settings.encoder_shrink}, encoder_perturb="
+            f"{settings.encoder_perturb} shrink and perturb pretrained encoder weights, and "
+            "none are loaded: give pretrained_encoder (a candidate's may be loso, with "
+            "pretrain=loso), or leave them at 1 and 0")
+
+
 def check_candidates(features, binding, settings: TrainSettings,
                      pretraining: bool = False, encoder=None,
                      pretrained_encoder=None, validation: str | None = None) -> dict | None:
     """:func:`feature_candidates`, refused unless OCtx's selection runs to choose among them;
     each candidate's settings checked over the fit's ``settings`` (the error names it), its
     ``encoder_params`` against ``encoder`` (if given) and against the estimator's
-    ``pretrained_encoder`` weights, which a changed encoder cannot take.
+    ``pretrained_encoder`` weights, which a changed encoder cannot take; shrink-and-perturb
+    settings (the estimator's or a candidate's) where no encoder weights would be loaded.
     ``pretraining``: a job that fills in ``pretrained_encoder="loso"`` checks them; with the
     fit's ``validation`` (:func:`enters`), an unfilled ``"loso"`` is refused only in the
     candidates the fit enters (the jobs pretrain no other)."""
     candidates = feature_candidates(features)
+    if (settings.warm_start and pretrained_encoder is None
+            and not any(c.pretrained_encoder is not None for c in (candidates or {}).values())):
+        raise ValueError(warm_start_error("model", settings))
     if candidates is not None and binding != "optimised":
         raise ValueError(f"features: candidates {list(candidates)} are chosen by OCtx's inner "
                          f"validation, which needs binding='optimised' (got {binding!r}); "
@@ -237,6 +249,10 @@ def check_candidates(features, binding, settings: TrainSettings,
                              f"{err.must}") from None
         except (TypeError, ValueError) as err:
             raise ValueError(f"features.{name}: {err}") from None
+        if (replace(settings, **candidate.settings).warm_start
+                and candidate.pretrained_encoder is None and pretrained_encoder is None):
+            raise ValueError(warm_start_error(f"features.{name}",
+                                              replace(settings, **candidate.settings)))
         if encoder is not None:
             check_encoder_params(encoder, candidate.encoder_params,
                                  f"features.{name}.encoder_params")

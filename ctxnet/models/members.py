@@ -4,7 +4,8 @@ A mixin of :class:`ctxnet.models.CtxNetClassifier`: ``n_members`` final networks
 stopped, or a fixed schedule on all training objects, ``final_epochs``), then, at no extra
 training, OCtx's selection networks re-masked for the winning binding (``reuse_selection``)
 and the other candidate input sets' selection networks, each reading its own features
-(``ensemble_inputs``). It uses the wrapper's ``_train``, ``_settings`` and the fit's state
+(``ensemble_inputs``). It uses ``_train`` and ``_settings``
+(:class:`ctxnet.models.stages.TrainingStagesMixin`) and the fit's state
 (``_selection_networks``, ``_selection_epochs``, ``_other_inputs``, ``_data``,
 ``_encoder_overrides``). Members built with a candidate's own ``encoder_params`` are
 listed in ``member_encoder_params_`` (None: all the estimator's encoder), for the file.

@@ -153,14 +153,25 @@ def encoder_state(path) -> dict:
     return blob
 
 
-def load_encoder_weights(encoder, state, name: str) -> None:
-    """Load ``state`` (a ``state_dict`` or a path, see :func:`encoder_state`) into ``encoder``."""
+def load_encoder_weights(encoder, state, name: str, shrink: float = 1.0,
+                         perturb: float = 0.0) -> None:
+    """Load ``state`` (a ``state_dict`` or a path, see :func:`encoder_state`) into ``encoder``.
+
+    ``shrink`` and ``perturb``: shrink-and-perturb (Ash & Adams 2020), every parameter
+    ``shrink`` x the loaded value + ``perturb`` x the value ``encoder`` held before (its
+    fresh initialisation); buffers (a BatchNorm's statistics) are loaded as they are.
+    """
     source = state if isinstance(state, (str, Path)) else None
+    fresh = {key: value.detach().clone() for key, value in encoder.named_parameters()}
     try:
         encoder.load_state_dict(encoder_state(source) if source is not None else state)
     except RuntimeError as exc:  # another encoder or shape: name the file and the encoder
         raise CheckpointError(f"pretrained_encoder={source or '<state_dict>'}: does not fit "
                               f"encoder {name!r} ({brief(exc)})") from None
+    if shrink != 1 or perturb != 0:
+        with torch.no_grad():
+            for key, value in encoder.named_parameters():
+                value.mul_(shrink).add_(fresh[key], alpha=perturb)
 
 
 def rebuild(cls, blob):

@@ -63,8 +63,9 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     **params
         CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
         one plain network is trained (``binding``, ``structure``, ``n_members``,
-        ``reuse_selection``, ``input_folds``, ``encoder_lr_scale`` and ``channel_dropout``
-        are ignored: the pool is pretrained on its feature vectors). With
+        ``reuse_selection``, ``input_folds``, ``encoder_lr_scale``, ``encoder_shrink``,
+        ``encoder_perturb`` and ``channel_dropout`` are ignored: the pool is pretrained from
+        random weights on its feature vectors). With
         ``features`` (``X`` then raw windows) the pool's features are computed first;
         pretraining uses the windows as they are (no dense windows, no augmented copies)
         and early stopping. The other training settings (``mixup``, ``label_smoothing``,
@@ -78,7 +79,8 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     params = {k: v for k, v in params.items()
               if k not in ("structure", "binding", "n_members", "reuse_selection", "dense_step",
                            "augment", "n_copies", "final_epochs", "input_folds",
-                           "encoder_lr_scale",  # the fine-tune's rate, not pretraining's
+                           # the fine-tune's rate and warm start, not pretraining's
+                           "encoder_lr_scale", "encoder_shrink", "encoder_perturb",
                            "channel_dropout")}  # needs the electrodes of the pool's columns
     features = params.pop("features", None)
     if features is not None:

@@ -3,8 +3,9 @@
 The selection trains one plain network (a shared all-class head) per inner fold, finds the
 best binding on their inner-validation logits (:func:`ctxnet.models.octx.choose_binding_masked`)
 and, with candidate input sets (:mod:`ctxnet.models.inputs`), does both once per candidate
-and keeps the winner. A mixin of the wrapper: it uses the wrapper's ``_prepare`` (the fit's
-training set), ``_train`` (one training), ``_say`` (a verbose line) and ``_resolve_binding``
+and keeps the winner. A mixin of the wrapper: it uses ``_prepare`` (the fit's training
+set), ``_train`` (one training) and ``_say`` (a verbose line) of
+:class:`ctxnet.models.stages.TrainingStagesMixin`, and the wrapper's ``_resolve_binding``
 (the binding mode).
 """
 

@@ -81,6 +81,11 @@ class TrainSettings:
     encoder_lr_scale : float
         The encoder's learning rate as a share of ``lr``: 1 the same, below 1 a gentler
         fine-tune of a pretrained encoder, 0 a frozen one.
+    encoder_shrink, encoder_perturb : float
+        Shrink-and-perturb of pretrained encoder weights before the fine-tune (Ash & Adams
+        2020): every encoder parameter becomes ``encoder_shrink`` x the pretrained value +
+        ``encoder_perturb`` x its fresh (seeded) initialisation; 1 and 0: loaded as they are
+        (:func:`ctxnet.models.persistence.load_encoder_weights`). Only with pretrained weights.
     ema_epochs : float
         Time constant in epochs of an exponential moving average of the weights, which is
         what is validated, kept and returned (0: off;
@@ -120,6 +125,8 @@ class TrainSettings:
     label_smoothing: float = 0.0
     smooth_val_loss: bool = False
     encoder_lr_scale: float = 1.0
+    encoder_shrink: float = 1.0
+    encoder_perturb: float = 0.0
     ema_epochs: float = 0.0
     log_scale: bool = True
     optimizer: Callable = DEFAULT_OPTIMIZER
@@ -142,6 +149,8 @@ class TrainSettings:
                   "channel_dropout": 0 <= self.channel_dropout < 1,
                   "smooth_val_loss": not self.smooth_val_loss or self.label_smoothing > 0,
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
+                  "encoder_shrink": 0 < self.encoder_shrink <= 1,
+                  "encoder_perturb": 0 <= self.encoder_perturb < math.inf,
                   "ema_epochs": 0 <= self.ema_epochs < math.inf,
                   # The schedule's length is max_epochs: a trainer's own count would run past it.
                   "trainer_params": not set(self.trainer_params or {}) & EPOCH_KEYS}
@@ -153,12 +162,19 @@ class TrainSettings:
                   "channel_dropout": "in [0, 1) (0: off)",
                   "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
+                  "encoder_shrink": "in (0, 1] (1: the pretrained weights as they are)",
+                  "encoder_perturb": "finite and >= 0 (0: no fresh initialisation added)",
                   "ema_epochs": "finite and >= 0 (0: off)",
                   "trainer_params": f"without {sorted(EPOCH_KEYS)} (set model.max_epochs or "
                                     "model.final_epochs)"}
         for name, ok in checks.items():
             if not ok:
                 raise SettingError(name, getattr(self, name), wanted[name])
+
+    @property
+    def warm_start(self) -> bool:
+        """Whether shrink-and-perturb changes pretrained weights (not 1 and 0)."""
+        return self.encoder_shrink != 1 or self.encoder_perturb != 0
 
     @classmethod
     def of(cls, estimator, seed: int) -> TrainSettings:

@@ -12,11 +12,10 @@ behave identically for both recognizers.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted, column_or_1d
 
 from ctxnet.features import column_channels
@@ -28,23 +27,18 @@ from ctxnet.models.encoders import (
     data_arguments,
     encoder_name,
     encoder_spec,
-    merged_encoder_params,
 )
-from ctxnet.models.expansion import (
-    TrainingSet,
-    check_expansion,
-    check_labels,
-    check_objects,
-)
+from ctxnet.models.expansion import check_expansion, check_labels, check_objects
 from ctxnet.models.heads import box_masks
 from ctxnet.models.inputs import Candidate, check_window_last, checked_inputs
 from ctxnet.models.members import FinalMembersMixin, check_final_epochs
-from ctxnet.models.network import box_weights, build_network
-from ctxnet.models.persistence import load_classifier, load_encoder_weights, save_classifier
+from ctxnet.models.network import box_weights
+from ctxnet.models.persistence import load_classifier, save_classifier
 from ctxnet.models.prediction import BoxPredictionMixin
 from ctxnet.models.selection import OCtxSelectionMixin
 from ctxnet.models.settings import TrainSettings
-from ctxnet.models.training import reproducible, stage_line, train_network
+from ctxnet.models.stages import TrainingStagesMixin
+from ctxnet.models.training import reproducible
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
@@ -54,8 +48,8 @@ CHANNELS_UNKNOWN = ("model.channel_dropout needs the electrode of every input co
                     "${features}), or set it to 0")
 
 
-class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin,
-                       BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
+class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixin,
+                       BoxPredictionMixin, BoxRecognizerMixin, ClassifierMixin, BaseEstimator):
     """Shared encoder with masked per-box heads, trained jointly (see ``ctxnet.models``).
 
     Parameters
@@ -101,11 +95,12 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         Log-transform strictly positive multi-decade features (e.g. the DWT MAV) before
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
     noise, gain, channel_dropout, mixup, label_smoothing, smooth_val_loss, encoder_lr_scale,
-    ema_epochs
+    encoder_shrink, encoder_perturb, ema_epochs
         Training augmentation (never at prediction: input noise, gain jitter, electrodes
         dropped, which needs ``features`` or windows as ``X``, mixup), label
         smoothing (and whether of the validation loss), the encoder's rate as a share of
-        ``lr`` (0: frozen), a moving average of the weights (0: off): see
+        ``lr`` (0: frozen), shrink-and-perturb of pretrained encoder weights (1 and 0:
+        off), a moving average of the weights (0: off): see
         :class:`ctxnet.models.TrainSettings`.
     features : scikit-learn transformer of windows, mapping of them, or None
         Compute the encoder's input features inside (e.g. ``DWTFeatures()`` or a
@@ -205,6 +200,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
                  acc_ties=_DEFAULTS.acc_ties, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
                  mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
+                 encoder_shrink=_DEFAULTS.encoder_shrink,
+                 encoder_perturb=_DEFAULTS.encoder_perturb,
                  ema_epochs=_DEFAULTS.ema_epochs, label_smoothing=_DEFAULTS.label_smoothing,
                  smooth_val_loss=_DEFAULTS.smooth_val_loss,
                  channel_dropout=_DEFAULTS.channel_dropout, features=None, dense_step=None,
@@ -237,6 +234,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         self.gain = gain
         self.mixup = mixup
         self.encoder_lr_scale = encoder_lr_scale
+        self.encoder_shrink = encoder_shrink
+        self.encoder_perturb = encoder_perturb
         self.ema_epochs = ema_epochs
         self.label_smoothing = label_smoothing
         self.smooth_val_loss = smooth_val_loss
@@ -288,42 +287,6 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         if COLUMN_CHANNELS in taken and self.features is None:
             raise ValueError(NEEDS_FEATURES)
         return settings
-
-    _overrides: dict = {}  # a candidate input set's own training settings, during its fit
-
-    def _settings(self, stage_seed: int) -> TrainSettings:
-        settings = TrainSettings.of(self, stage_seed)
-        return replace(settings, **self._overrides) if self._overrides else settings
-
-    def _train(self, masks, weights, per_box_mean, stage, seed, head=None, index=None,
-               settings=None):
-        """One training on the objects ``index`` of the fit's :class:`TrainingSet` (all: None)."""
-        data = self._data
-        index = np.arange(len(data.y)) if index is None else np.asarray(index)
-        settings = settings or self._settings(seed)
-        if self._log_group is not None and settings.log_dir is not None:  # one per candidate
-            settings = replace(settings, log_dir=str(Path(settings.log_dir) / self._log_group))
-        objects = data.objects[index]
-        network = build_network(self.encoder, merged_encoder_params(
-            self.encoder_params, self._encoder_overrides), objects.shape[1:],
-                                head or self.head, masks, window_shape=data.X.shape[1:],
-                                column_channels=data.channels if COLUMN_CHANNELS
-                                in data_arguments(self.encoder) else None)
-        if self._encoder_init is not None:
-            load_encoder_weights(network.encoder, self._encoder_init, self.encoder_name)
-        result = train_network(
-            network, objects, data.y[index], weights, per_box_mean, settings, stage,
-            None if data.groups is None else data.groups[index], data.expander(index, seed),
-            data.channels if settings.channel_dropout else None)
-        self.stage_histories_[stage] = result.history
-        self._say(stage_line(stage, result, max(1, self._inner_folds()), int(self.n_members)))
-        return result
-
-    def _say(self, line: str) -> None:
-        """Print ``line`` with ``verbose``, after its prefix when it is a string."""
-        if self.verbose:
-            prefix = self.verbose if isinstance(self.verbose, str) else ""
-            print(prefix + line, flush=True)
 
     def fit(self, X, y, groups=None, positions=None):
         """Fit on ``X`` (features or windows, see :attr:`input_kind`) and classes ``y``.
@@ -381,24 +344,6 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, BoxPredictionMixin
         self.n_features_in_ = int(np.prod(self.window_shape_))
         self.reset()
         return self
-
-    def _prepare(self, inputs, candidate: Candidate, name=None) -> None:
-        """The fit's :class:`TrainingSet` on ``candidate``'s extractor (fitted here; None: X
-        as given), its settings, encoder weights and ``encoder_params`` over the estimator's.
-
-        ``name`` names a candidate input set: its trainings log under ``<log_dir>/<name>/``.
-        """
-        self._overrides = dict(candidate.settings)
-        self._encoder_init = (self.pretrained_encoder if candidate.pretrained_encoder is None
-                              else candidate.pretrained_encoder)
-        self._encoder_overrides = dict(candidate.encoder_params)
-        X, y, groups, positions, augment = inputs
-        extractor = candidate.extractor
-        self.features_ = None if extractor is None else clone(extractor).fit(X)
-        self._data = TrainingSet(X, y, groups, positions, self.features_, self.dense_step,
-                                 augment, int(self.n_copies))
-        self._selection_networks, self._selection_epochs = [], []
-        self.stage_histories_, self._log_group = {}, name
 
     # -- persistence -----------------------------------------------------------------------
     def save(self, path) -> Path:

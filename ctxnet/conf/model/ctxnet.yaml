@@ -38,6 +38,8 @@ label_smoothing: 0.0     # label smoothing inside every box (the training loss);
 smooth_val_loss: false   # the validation loss smoothed too (what monitor val_loss watches)
 encoder_lr_scale: 1.0    # the encoder's learning rate as a share of lr: 0.1 a gentler fine-tune
                          # of a pretrained encoder (pretrain=loso), 0 frozen; 1: the same
+encoder_shrink: 1.0      # shrink-and-perturb of pretrained encoder weights: each parameter
+encoder_perturb: 0.0     # shrink x pretrained + perturb x its fresh initialisation; 1, 0: off
 ema_epochs: 0.0          # a moving average of the weights, time constant in epochs, is what
                          # is validated, kept and returned; 0: off
 features: null           # null: the encoder's input as given (evaluate.py: conf/features/ for
