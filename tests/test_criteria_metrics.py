@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from ctxnet.criteria import zo_sqcov
 from ctxnet.protocol import block_ranks, pairwise_tests, significance_marks
+from ctxnet.protocol.stats import holm
 
 
 def test_hand_made_sequences():
@@ -56,6 +57,29 @@ def test_pairwise_tests_and_marks():
     assert (tests["p_adj"] >= tests["p"] - 1e-15).all()
     marks = significance_marks(["plain", "rctx", "octx"], tests)
     assert marks == {"plain": "-", "rctx": "1", "octx": "1,2"}
+
+
+# p-values of a few pairwise tests, ties, zeros and ones among them (a grid, so ties occur)
+P_VALUES = st.lists(st.sampled_from([0.0, 1e-4, 0.001, 0.01, 0.0125, 0.016, 0.02, 0.025, 0.04,
+                                     0.05, 0.3, 0.5, 1.0]) | st.floats(0, 1), min_size=1,
+                    max_size=15)
+
+
+@given(P_VALUES, st.sampled_from([0.01, 0.05, 0.1]))
+def test_holm_is_statsmodels_holm(p, alpha):
+    """The step-down computed here gives statsmodels' rejections and adjusted values."""
+    import gc
+
+    from statsmodels.stats.multitest import multipletests
+
+    reject, adjusted = holm(np.array(p), alpha)
+    gc.freeze()  # statsmodels' Holm collects garbage: over the unfrozen objects only, quickly
+    try:
+        expected_reject, expected, _, _ = multipletests(np.array(p), alpha=alpha, method="holm")
+    finally:
+        gc.unfreeze()
+    assert reject.tolist() == expected_reject.tolist()
+    np.testing.assert_allclose(adjusted, expected, rtol=1e-12, atol=0)
 
 
 def test_identical_methods_are_not_significant():

@@ -2,7 +2,10 @@
 
 Tests come from SciPy (``scipy.stats.wilcoxon``) and corrections from statsmodels
 (``multipletests``): Holm by default, as the paper says; the authors' experiments used
-Hommel, so the method is a parameter.
+Hommel, so the method is a parameter. Holm's step-down is computed here
+(:func:`holm`, the same values as statsmodels', tested): statsmodels' Holm branch runs a
+full garbage collection on every call, about 0.1 s in a process that holds torch, and a
+report makes one call per table cell.
 """
 
 from __future__ import annotations
@@ -59,6 +62,37 @@ def wilcoxon_p(a: np.ndarray, b: np.ndarray) -> float:
     return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
 
 
+def holm(p: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
+    """Holm's step-down correction: rejections at FWER ``alpha`` and adjusted p-values.
+
+    The k-th smallest of m p-values is compared with alpha / (m - k + 1) until the first
+    that exceeds it; its adjusted value is the running maximum of (m - k + 1) p, at most 1.
+
+    >>> reject, adjusted = holm(np.array([0.01, 0.04, 0.03]), 0.05)
+    >>> reject.tolist(), adjusted.round(2).tolist()
+    ([True, False, False], [0.03, 0.06, 0.06])
+    """
+    p = np.asarray(p, float)
+    m = len(p)
+    order = np.argsort(p, kind="stable")
+    factors = np.arange(m, 0, -1)
+    ranked = p[order]
+    above = ranked > alpha / factors
+    first = int(np.argmax(above)) if above.any() else m
+    reject, adjusted = np.empty(m, bool), np.empty(m)
+    reject[order] = np.arange(m) < first
+    adjusted[order] = np.minimum(np.maximum.accumulate(ranked * factors), 1.0)
+    return reject, adjusted
+
+
+def corrected(p: np.ndarray, alpha: float, correction: str) -> tuple[np.ndarray, np.ndarray]:
+    """Rejections and adjusted p-values of ``correction`` (:data:`CORRECTIONS`)."""
+    if correction == "holm":
+        return holm(p, alpha)
+    reject, adjusted, _, _ = multipletests(p, alpha=alpha, method=correction)
+    return reject, adjusted
+
+
 def pairwise_tests(
     values: dict[str, np.ndarray], correction: str = "holm", alpha: float = 0.05
 ) -> pd.DataFrame:
@@ -81,7 +115,7 @@ def pairwise_tests(
     frame = pd.DataFrame(rows, columns=["a", "b", "p"])
     if frame.empty:
         return frame.assign(p_adj=[], significant=[], better=[])
-    reject, p_adj, _, _ = multipletests(frame["p"].to_numpy(), alpha=alpha, method=correction)
+    reject, p_adj = corrected(frame["p"].to_numpy(), alpha, correction)
     frame["p_adj"] = p_adj
     frame["significant"] = reject
     means = {m: float(np.mean(v)) for m, v in values.items()}
