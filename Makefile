@@ -30,10 +30,12 @@ demo: $(STAMP)
 	@echo "train.py CtxNet (OCtx, MLP encoder): $(DEMO_OUT)/ctxnet/{metrics.csv,*/curve.png}"
 
 # Two pytest workers (pytest-xdist): the suite's processes fill both cores (session 16: 5.7
-# min against 8.1-8.9 min in one process, 2-core VM); TEST_WORKERS=0 runs it in one.
+# min against 8.1-8.9 min in one process, 2-core VM); TEST_WORKERS=0 runs it in one. Work
+# stealing: a worker left without tests takes some of the other's, so the long end-to-end
+# tests do not end the run on one core.
 TEST_WORKERS ?= 2
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) $(if $(filter 0,$(TEST_WORKERS)),,--dist worksteal)
 
 # LibEMG pins numpy<2: its streaming test runs in a virtual environment of its own (numpy
 # 1.26), so the main one keeps numpy 2; the same file checks that features are bit-identical.
