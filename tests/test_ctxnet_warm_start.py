@@ -92,6 +92,26 @@ def test_a_candidates_warm_start_needs_its_own_or_the_estimators_weights():
     loso = {"features": {"td": td, "td_sp": {"features": td, "encoder_shrink": 0.5,
                                              "pretrained_encoder": "loso"}}}
     assert check_network_methods({"ctxnet": loso}, ["octx"], pretraining=True)
+    # One input set: the jobs' LOSO pretraining gives the estimator its own weights.
+    one = {"features": td, "encoder_shrink": 0.5}
+    assert check_network_methods({"ctxnet": one}, ["octx"], pretraining=True)
+    with pytest.raises(ValueError, match=r"^networks.ctxnet: model: encoder_shrink=0.5"):
+        check_network_methods({"ctxnet": one}, ["octx"])
+
+
+def test_a_saved_warm_started_fit_reloads_and_clones_without_its_warm_start(part, tmp_path):
+    """The weights it shaped are in the file: the loaded estimator predicts the same, and a
+    clone of it fits without pretrained weights (as train.py's saved model does)."""
+    from sklearn.base import clone
+
+    X, y = part
+    pretrained = encoder_of(CtxNetClassifier(**NET, random_state=9).fit(X, y))
+    clf = CtxNetClassifier(**{**NET, "max_epochs": 1}, pretrained_encoder=pretrained,
+                           encoder_shrink=0.5, encoder_perturb=0.1).fit(X, y)
+    loaded = CtxNetClassifier.load(clf.save(tmp_path / "model.ckpt"))
+    assert (loaded.encoder_shrink, loaded.encoder_perturb) == (1.0, 0.0)
+    np.testing.assert_array_equal(loaded.predict(X), clf.predict(X))
+    assert clone(loaded).fit(X, y).predict(X[:3]).shape == (3,)
 
 
 def test_the_pretraining_itself_starts_from_random_weights():

@@ -232,7 +232,8 @@ def check_candidates(features, binding, settings: TrainSettings,
     fit's ``validation`` (:func:`enters`), an unfilled ``"loso"`` is refused only in the
     candidates the fit enters (the jobs pretrain no other)."""
     candidates = feature_candidates(features)
-    if (settings.warm_start and pretrained_encoder is None
+    filled_in = pretraining and candidates is None  # the jobs give the estimator its weights
+    if (settings.warm_start and pretrained_encoder is None and not filled_in
             and not any(c.pretrained_encoder is not None for c in (candidates or {}).values())):
         raise ValueError(warm_start_error("model", settings))
     if candidates is not None and binding != "optimised":

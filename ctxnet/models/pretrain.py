@@ -64,8 +64,9 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
         CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
         one plain network is trained (``binding``, ``structure``, ``n_members``,
         ``reuse_selection``, ``input_folds``, ``encoder_lr_scale``, ``encoder_shrink``,
-        ``encoder_perturb`` and ``channel_dropout`` are ignored: the pool is pretrained from
-        random weights on its feature vectors). With
+        ``encoder_perturb`` and ``channel_dropout`` are ignored: the fine-tune's rate and
+        warm start are not the pretraining's, and the pool is pretrained on its feature
+        vectors). With
         ``features`` (``X`` then raw windows) the pool's features are computed first;
         pretraining uses the windows as they are (no dense windows, no augmented copies)
         and early stopping. The other training settings (``mixup``, ``label_smoothing``,
