@@ -75,6 +75,26 @@ class WeightAverage:
         self.swapped = not self.swapped
 
 
+#: Whom mixup blends a training window with (:class:`CtxNetModule`'s ``mixup_pairs``).
+MIXUP_PAIRS = ("any", "same_class")
+
+
+def same_class_partners(y: torch.Tensor) -> torch.Tensor:
+    """A random partner of every object among the objects of its class (a permutation
+    within each class, so an object alone in its class is its own partner).
+
+    >>> y = torch.tensor([0, 1, 0, 1, 1, 2])
+    >>> partners = same_class_partners(y)
+    >>> bool((y[partners] == y).all()), sorted(partners.tolist())
+    (True, [0, 1, 2, 3, 4, 5])
+    """
+    partner = torch.arange(len(y), device=y.device)
+    for c in torch.unique(y):
+        members = torch.nonzero(y == c).flatten()
+        partner[members] = members[torch.randperm(len(members), device=y.device)]
+    return partner
+
+
 class CtxNetModule(L.LightningModule):
     """Trains a :class:`CtxNetwork` with the joint loss of :func:`ctxnet.models.heads.joint_loss`.
 
@@ -108,6 +128,11 @@ class CtxNetModule(L.LightningModule):
         ``s = max(u, 1 - u)``, ``u ~ Beta(mixup, mixup)``, and learnt with the blended
         targets of :func:`~ctxnet.models.heads.joint_loss` (0: off; the training accuracy
         counts the dominant class).
+    mixup_pairs : {"any", "same_class"}
+        Whom a window is blended with: any window of its batch, or (``"same_class"``) one of
+        its own class in the batch (itself where it is the only one), so that the targets
+        stay as they are: windows of different recordings of one class are blended, and no
+        class boundary is blurred (:func:`same_class_partners`).
     label_smoothing : float
         Label smoothing inside every box in the training loss
         (:func:`~ctxnet.models.heads.joint_loss`; 0: off).
@@ -162,7 +187,8 @@ class CtxNetModule(L.LightningModule):
                  scheduler=None, validation=None, publish_metrics: bool = True,
                  mixup: float = 0.0, encoder_lr_scale: float = 1.0, ema_epochs: float = 0.0,
                  label_smoothing: float = 0.0, smooth_val_loss: bool = False,
-                 channel_dropout: float = 0.0, channels: torch.Tensor | None = None):
+                 channel_dropout: float = 0.0, channels: torch.Tensor | None = None,
+                 mixup_pairs: str = "any"):
         super().__init__()
         self.network = network
         self.optimizer, self.scheduler = optimizer, scheduler
@@ -210,14 +236,16 @@ class CtxNetModule(L.LightningModule):
         alpha = self.hparams.mixup
         u = torch.distributions.Beta(alpha, alpha).sample((len(y),)).to(y.device)
         share = torch.maximum(u, 1.0 - u)
-        partner = torch.randperm(len(y), device=y.device)
+        same_class = self.hparams.mixup_pairs == "same_class"
+        partner = (same_class_partners(y) if same_class
+                   else torch.randperm(len(y), device=y.device))
 
         def augment(z: torch.Tensor) -> torch.Tensor:
             z = self._augment(z)
             s = share.view(-1, *([1] * (z.ndim - 1)))
             return s * z + (1.0 - s) * z[partner]
 
-        return augment, (y[partner], share)
+        return augment, None if same_class else (y[partner], share)  # a partner's class: y's
 
     def _step(self, batch, stage: str) -> torch.Tensor:
         x, y = batch

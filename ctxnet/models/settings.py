@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ctxnet.models.callbacks import ACC_TIES, AUTO_MONITOR, MONITORS
-from ctxnet.models.lightning import DEFAULT_OPTIMIZER
+from ctxnet.models.lightning import DEFAULT_OPTIMIZER, MIXUP_PAIRS
 
 #: ``val_split``: where ``groups`` are given, the early-stopping split holds out whole
 #: repetitions, a stratified share of windows all the same, or (``auto``) repetitions only
@@ -72,6 +72,9 @@ class TrainSettings:
     noise, gain, mixup, label_smoothing : float
         Training augmentation and label smoothing in every box
         (:class:`ctxnet.models.lightning.CtxNetModule`; 0: off).
+    mixup_pairs : {"any", "same_class"}
+        Whom mixup blends a window with: any window of its batch, or one of its own class
+        (the targets then stay as they are; :class:`ctxnet.models.lightning.CtxNetModule`).
     channel_dropout : float
         Training augmentation: each training object's electrodes dropped independently
         with this probability, every input of a dropped one at the training mean
@@ -122,6 +125,7 @@ class TrainSettings:
     gain: float = 0.0
     channel_dropout: float = 0.0
     mixup: float = 0.0
+    mixup_pairs: str = "any"
     label_smoothing: float = 0.0
     smooth_val_loss: bool = False
     encoder_lr_scale: float = 1.0
@@ -138,7 +142,7 @@ class TrainSettings:
 
     def __post_init__(self):
         choices = {"monitor": [*MONITORS, AUTO_MONITOR], "val_split": list(VAL_SPLITS),
-                   "acc_ties": list(ACC_TIES)}
+                   "acc_ties": list(ACC_TIES), "mixup_pairs": list(MIXUP_PAIRS)}
         checks = {**{name: getattr(self, name) in allowed for name, allowed in choices.items()},
                   "max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
@@ -148,6 +152,8 @@ class TrainSettings:
                   "label_smoothing": 0 <= self.label_smoothing < 1,
                   "channel_dropout": 0 <= self.channel_dropout < 1,
                   "smooth_val_loss": not self.smooth_val_loss or self.label_smoothing > 0,
+                  "mixup_pairs": (self.mixup_pairs in MIXUP_PAIRS
+                                  and (self.mixup_pairs == "any" or self.mixup > 0)),
                   "encoder_lr_scale": 0 <= self.encoder_lr_scale < math.inf,
                   "encoder_shrink": 0 < self.encoder_shrink <= 1,
                   "encoder_perturb": 0 <= self.encoder_perturb < math.inf,
@@ -161,6 +167,8 @@ class TrainSettings:
                   "label_smoothing": "in [0, 1) (0: off)",
                   "channel_dropout": "in [0, 1) (0: off)",
                   "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
+                  "mixup_pairs": f"one of {list(MIXUP_PAIRS)}, and 'any' where mixup is 0 "
+                                 "(nothing is blended)",
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
                   "encoder_shrink": "in (0, 1] (1: the pretrained weights as they are)",
                   "encoder_perturb": "finite and >= 0 (0: no fresh initialisation added)",

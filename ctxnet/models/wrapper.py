@@ -94,10 +94,11 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
     log_scale : bool
         Log-transform strictly positive multi-decade features (e.g. the DWT MAV) before
         z-scoring (:class:`ctxnet.models.datamodule.Standardizer`); no effect on windows.
-    noise, gain, channel_dropout, mixup, label_smoothing, smooth_val_loss, encoder_lr_scale,
-    encoder_shrink, encoder_perturb, ema_epochs
+    noise, gain, channel_dropout, mixup, mixup_pairs, label_smoothing, smooth_val_loss,
+    encoder_lr_scale, encoder_shrink, encoder_perturb, ema_epochs
         Training augmentation (never at prediction: input noise, gain jitter, electrodes
-        dropped, which needs ``features`` or windows as ``X``, mixup), label
+        dropped, which needs ``features`` or windows as ``X``, mixup with any window of the
+        batch or one of the same class), label
         smoothing (and whether of the validation loss), the encoder's rate as a share of
         ``lr`` (0: frozen), shrink-and-perturb of pretrained encoder weights (1 and 0:
         off), a moving average of the weights (0: off): see
@@ -199,7 +200,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
                  patience=_DEFAULTS.patience, monitor=_DEFAULTS.monitor,
                  acc_ties=_DEFAULTS.acc_ties, loss_weighting="box",
                  log_scale=_DEFAULTS.log_scale, noise=_DEFAULTS.noise, gain=_DEFAULTS.gain,
-                 mixup=_DEFAULTS.mixup, encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
+                 mixup=_DEFAULTS.mixup, mixup_pairs=_DEFAULTS.mixup_pairs,
+                 encoder_lr_scale=_DEFAULTS.encoder_lr_scale,
                  encoder_shrink=_DEFAULTS.encoder_shrink,
                  encoder_perturb=_DEFAULTS.encoder_perturb,
                  ema_epochs=_DEFAULTS.ema_epochs, label_smoothing=_DEFAULTS.label_smoothing,
@@ -233,6 +235,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         self.noise = noise
         self.gain = gain
         self.mixup = mixup
+        self.mixup_pairs = mixup_pairs
         self.encoder_lr_scale = encoder_lr_scale
         self.encoder_shrink = encoder_shrink
         self.encoder_perturb = encoder_perturb

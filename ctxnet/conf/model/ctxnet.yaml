@@ -34,6 +34,7 @@ channel_dropout: 0.0     # training augmentation: each electrode dropped with th
                          # (its inputs at the training mean); needs features: below or windows
 mixup: 0.0               # training augmentation: mixup of the standardised inputs, the
                          # Beta(mixup, mixup) shares also blending each box's targets; 0: off
+mixup_pairs: any         # any window of the batch, or same_class (the targets stay as they are)
 label_smoothing: 0.0     # label smoothing inside every box (the training loss); 0: off
 smooth_val_loss: false   # the validation loss smoothed too (what monitor val_loss watches)
 encoder_lr_scale: 1.0    # the encoder's learning rate as a share of lr: 0.1 a gentler fine-tune
