@@ -63,9 +63,11 @@ def test_any_blends_as_the_mixup_of_before():
 
 @pytest.mark.parametrize("params, message", [
     ({"mixup_pairs": "same_class"},
-     r"^model.mixup_pairs='same_class': must be one of \['any', 'same_class'\], and 'any' "
-     r"where mixup is 0"),
-    ({"mixup": 0.2, "mixup_pairs": "class"}, r"^model.mixup_pairs='class': must be one of"),
+     r"^model.mixup_pairs='same_class': must be 'any' where mixup is 0 \(nothing is blended; "
+     r"a candidate input set that blends takes its own, features.<name>.mixup_pairs\)"),
+    ({"mixup": 0.2, "mixup_pairs": "class"},
+     r"^model.mixup_pairs='class': must be one of \['any', 'same_class'\]$"),
+    ({"mixup": -1.0, "mixup_pairs": "same_class"}, r"^model.mixup=-1.0: must be >= 0"),
 ])
 def test_a_pairing_that_blends_nothing_or_is_unknown_is_refused(params, message):
     with pytest.raises(ValueError, match=message):

@@ -131,8 +131,9 @@ class CtxNetModule(L.LightningModule):
     mixup_pairs : {"any", "same_class"}
         Whom a window is blended with: any window of its batch, or (``"same_class"``) one of
         its own class in the batch (itself where it is the only one), so that the targets
-        stay as they are: windows of different recordings of one class are blended, and no
-        class boundary is blurred (:func:`same_class_partners`).
+        stay as they are: windows of one class are blended (of one recording or of
+        different ones, as the batch holds them), and no class boundary is blurred
+        (:func:`same_class_partners`).
     label_smoothing : float
         Label smoothing inside every box in the training loss
         (:func:`~ctxnet.models.heads.joint_loss`; 0: off).

@@ -142,7 +142,7 @@ class TrainSettings:
 
     def __post_init__(self):
         choices = {"monitor": [*MONITORS, AUTO_MONITOR], "val_split": list(VAL_SPLITS),
-                   "acc_ties": list(ACC_TIES), "mixup_pairs": list(MIXUP_PAIRS)}
+                   "acc_ties": list(ACC_TIES)}
         checks = {**{name: getattr(self, name) in allowed for name, allowed in choices.items()},
                   "max_epochs": self.max_epochs >= 0, "batch_size": self.batch_size >= 1,
                   "lr": self.lr > 0, "weight_decay": self.weight_decay >= 0,
@@ -167,8 +167,11 @@ class TrainSettings:
                   "label_smoothing": "in [0, 1) (0: off)",
                   "channel_dropout": "in [0, 1) (0: off)",
                   "smooth_val_loss": "false where label_smoothing is 0 (nothing to smooth)",
-                  "mixup_pairs": f"one of {list(MIXUP_PAIRS)}, and 'any' where mixup is 0 "
-                                 "(nothing is blended)",
+                  "mixup_pairs": (f"one of {list(MIXUP_PAIRS)}"
+                                  if self.mixup_pairs not in MIXUP_PAIRS else
+                                  "'any' where mixup is 0 (nothing is blended; a candidate "
+                                  "input set that blends takes its own, "
+                                  "features.<name>.mixup_pairs)"),
                   "encoder_lr_scale": "finite and >= 0 (1: as lr, 0: frozen)",
                   "encoder_shrink": "in (0, 1] (1: the pretrained weights as they are)",
                   "encoder_perturb": "finite and >= 0 (0: no fresh initialisation added)",
