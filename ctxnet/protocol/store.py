@@ -36,7 +36,8 @@ COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", 
 # Columns added since the first release, with the value of cells written before them
 # ("inputs": the candidate feature set a CtxNet with candidates chose; "" for all others;
 # "inner_sqcov": OCtx's inner-validation SqCov of its binding, empty where none was scored;
-# "input_scores": every candidate's, "name=score;...", "" without candidates).
+# "input_scores": every candidate's, "name=score;...", a pruned one's the score it could not
+# beat, "" without candidates).
 LATER_COLUMNS = {"inputs": "", "inner_sqcov": None, "input_scores": ""}
 VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
