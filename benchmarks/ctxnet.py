@@ -18,7 +18,10 @@ session 18, the same fits under window CV; ``ctxnet_ensemble``: the fused set on
 ``--override`` takes Hydra overrides of ``conf/evaluate.yaml``, e.g.
 ``networks.ctxnet.final_epochs=selected``, or ``pretrain=loso`` (with one input set,
 ``--model ctxnet_td``: every subject's encoder pretrained on the other subjects,
-:mod:`ctxnet.jobs.pretraining`). Goal: mean (1 - SqCov) of CtxNet <= 0.7 x that of the best
+:mod:`ctxnet.jobs.pretraining`); one of a key the benchmark never reads (``classifiers``,
+``methods``, ``n_jobs``, ``out_dir``, ``report_only``, ``correction``, ``alpha``:
+:data:`NOT_READ`) is refused, and one of ``features`` is noted (it does not change the
+baselines' ``--feature-sets``). Goal: mean (1 - SqCov) of CtxNet <= 0.7 x that of the best
 baseline.
 
 Part (a) times one MLP training on the first outer fold of contraction_intensity S1
@@ -240,6 +243,34 @@ def timing(args) -> float:
     return float(np.median(seconds))
 
 
+#: Keys of conf/evaluate.yaml the benchmark never reads, and what takes their place here.
+NOT_READ = {"classifiers": "the baselines are --classifiers", "methods": "every cell is OCtx",
+            "n_jobs": "the parallel folds are --n-jobs", "out_dir": "the cells go to --cache",
+            "report_only": "every run reports from its cache, computing what is missing",
+            "correction": "it runs no significance test",
+            "alpha": "it runs no significance test"}
+
+
+def override_key(override: str) -> str:
+    """The top-level config key an override sets (``+a.b=1``, ``model@networks.x=y``)."""
+    return override.split("=", 1)[0].lstrip("+~").split("@")[-1].split(".")[0]
+
+
+def check_overrides(overrides: list[str]) -> list[str]:
+    """Refuse overrides of keys the benchmark never reads (they would change nothing);
+    the notes to print for ``features`` ones, which reach part (a) and any
+    ``${features}`` in a network config but not the baselines' ``--feature-sets``."""
+    for override in overrides:
+        if override_key(override) in NOT_READ:
+            raise ValueError(f"--override {override}: the benchmark does not read "
+                             f"{override_key(override)} ({NOT_READ[override_key(override)]}); "
+                             "drop it")
+    return [f"note: --override {o} does not change the baselines' feature sets "
+            "(--feature-sets, each as conf/features/<name>.yaml); it reaches part (a) and a "
+            "network config's ${features} only"
+            for o in overrides if override_key(o) == "features"]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--settings", default=",".join(SETTINGS))
@@ -272,6 +303,12 @@ def main() -> None:
     unknown = set(args.settings.split(",")) - set(SETTINGS)
     if unknown:
         parser.error(f"unknown settings {sorted(unknown)}; choose from {sorted(SETTINGS)}")
+    try:
+        notes = check_overrides(args.override)
+    except ValueError as err:
+        parser.error(str(err))
+    for note in notes:
+        print(note, flush=True)
     # Every setting composed before any work: a bad --override fails now, not hours in.
     configs = {setting: compose_setting(setting, args.override, args.data)
                for setting in args.settings.split(",")}

@@ -76,6 +76,31 @@ def test_a_bad_override_is_named_before_any_work(override, named, tmp_path, monk
     assert not (tmp_path / "cache").exists()
 
 
+@pytest.mark.parametrize(("override", "message"), [
+    ("classifiers=[svl]", "--override classifiers=[svl]: the benchmark does not read "
+                          "classifiers (the baselines are --classifiers); drop it"),
+    ("methods=[plain]", "does not read methods (every cell is OCtx)"),
+    ("+alpha=0.01", "does not read alpha (it runs no significance test)"),
+    ("out_dir=/tmp/x", "does not read out_dir (the cells go to --cache)"),
+])
+def test_an_override_the_benchmark_never_reads_is_refused_before_any_work(
+        override, message, tmp_path, monkeypatch, capsys):
+    """It would change nothing, silently: one line naming it, status 2, nothing started."""
+    status, out, err = ctxnet_benchmark(monkeypatch, capsys, "--settings", "synthetic",
+                                        "--override", override, "--cache", str(tmp_path / "c"))
+    assert status == 2 and message in err.splitlines()[-1], err[-2000:]
+    assert "load average at start" not in out and not (tmp_path / "c").exists()
+
+
+def test_a_features_override_is_noted_as_not_reaching_the_baselines():
+    from benchmarks.ctxnet import check_overrides
+
+    notes = check_overrides(["model@networks.ctxnet=ctxnet_auto", "features=td",
+                             "features.threshold=0.1", "networks.ctxnet.mixup=0.2"])
+    assert len(notes) == 2 and all("does not change the baselines' feature sets" in n
+                                   for n in notes)
+
+
 def test_the_ctxnet_benchmark_runs_every_subject_in_one_pool_and_resumes_from_its_cache(
         tmp_path):
     """A shrunken run (synthetic A1, A9, one fold, one epoch): a cache file per (model,
