@@ -244,16 +244,14 @@ def check_candidates(features, binding, settings: TrainSettings,
         try:
             for key, value in candidate.settings.items():
                 read_setting(key, value)  # its kind; the range below, with the value as given
-            replace(settings, **candidate.settings)
+            own = replace(settings, **candidate.settings)  # its settings, range-checked
         except SettingError as err:  # the candidate's own key, not the estimator's
             raise ValueError(f"features.{name}.{err.setting}={err.value!r}: must be "
                              f"{err.must}") from None
         except (TypeError, ValueError) as err:
             raise ValueError(f"features.{name}: {err}") from None
-        if (replace(settings, **candidate.settings).warm_start
-                and candidate.pretrained_encoder is None and pretrained_encoder is None):
-            raise ValueError(warm_start_error(f"features.{name}",
-                                              replace(settings, **candidate.settings)))
+        if own.warm_start and candidate.pretrained_encoder is None and pretrained_encoder is None:
+            raise ValueError(warm_start_error(f"features.{name}", own))
         if encoder is not None:
             check_encoder_params(encoder, candidate.encoder_params,
                                  f"features.{name}.encoder_params")

@@ -164,13 +164,15 @@ def load_encoder_weights(encoder, state, name: str, shrink: float = 1.0,
     fresh initialisation); buffers (a BatchNorm's statistics) are loaded as they are.
     """
     source = state if isinstance(state, (str, Path)) else None
-    fresh = {key: value.detach().clone() for key, value in encoder.named_parameters()}
+    warm_start = shrink != 1 or perturb != 0
+    fresh = ({key: value.detach().clone() for key, value in encoder.named_parameters()}
+             if warm_start else None)  # the initialisation, before the load replaces it
     try:
         encoder.load_state_dict(encoder_state(source) if source is not None else state)
     except RuntimeError as exc:  # another encoder or shape: name the file and the encoder
         raise CheckpointError(f"pretrained_encoder={source or '<state_dict>'}: does not fit "
                               f"encoder {name!r} ({brief(exc)})") from None
-    if shrink != 1 or perturb != 0:
+    if warm_start:
         with torch.no_grad():
             for key, value in encoder.named_parameters():
                 value.mul_(shrink).add_(fresh[key], alpha=perturb)
