@@ -58,6 +58,7 @@ from ctxnet.conf import CONF_DIR
 from ctxnet.data import atomic_write
 from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, protocol_config
 from ctxnet.jobs.errors import report_user_errors
+from ctxnet.jobs.evaluate import override_key
 from ctxnet.jobs.pretraining import LosoFactories, pretrain_settings
 from ctxnet.models.inputs import entered_candidates, feature_candidates
 from ctxnet.protocol import SubjectCells, evaluate_subjects, fit_params, outer_folds, subject_inputs
@@ -251,20 +252,15 @@ NOT_READ = {"classifiers": "the baselines are --classifiers", "methods": "every 
             "alpha": "it runs no significance test"}
 
 
-def override_key(override: str) -> str:
-    """The top-level config key an override sets (``+a.b=1``, ``model@networks.x=y``)."""
-    return override.split("=", 1)[0].lstrip("+~").split("@")[-1].split(".")[0]
-
-
 def check_overrides(overrides: list[str]) -> list[str]:
     """Refuse overrides of keys the benchmark never reads (they would change nothing);
     the notes to print for ``features`` ones, which reach part (a) and any
     ``${features}`` in a network config but not the baselines' ``--feature-sets``."""
     for override in overrides:
-        if override_key(override) in NOT_READ:
-            raise ValueError(f"--override {override}: the benchmark does not read "
-                             f"{override_key(override)} ({NOT_READ[override_key(override)]}); "
-                             "drop it")
+        key = override_key(override)
+        if key in NOT_READ:
+            raise ValueError(f"--override {override}: the benchmark does not read {key} "
+                             f"({NOT_READ[key]}); drop it")
     return [f"note: --override {o} does not change the baselines' feature sets "
             "(--feature-sets, each as conf/features/<name>.yaml); it reaches part (a) and a "
             "network config's ${features} only"

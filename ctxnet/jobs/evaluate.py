@@ -30,15 +30,21 @@ def name_list(cfg, key: str) -> list[str]:
     return [str(v) for v in value]
 
 
-#: Config groups that only a network in ``classifiers`` reads.
-NETWORK_GROUPS = ("encoder", "trainer", "networks", "model@networks")
+#: Top-level config keys that only a network in ``classifiers`` reads.
+NETWORK_GROUPS = ("encoder", "trainer", "networks")
+
+
+def override_key(override: str) -> str:
+    """The top-level config key a Hydra override sets: ``networks`` for
+    ``+model@networks.ctxnet=x`` and ``networks.ctxnet.lr=5``, ``encoder`` for ``encoder=x``."""
+    return override.lstrip("+~").split("=", 1)[0].split("@")[-1].split(".")[0]
 
 
 def unused_network_overrides(overrides) -> list[str]:
     """The command-line ``overrides`` (Hydra's ``key=value`` strings) that set what only a
     network reads: said, not refused, since a sweep may vary ``classifiers`` beside them."""
-    keys = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
-    return [k for k in keys if k.split(".", 1)[0] in NETWORK_GROUPS]
+    return [o.lstrip("+~").split("=", 1)[0] for o in overrides
+            if override_key(o) in NETWORK_GROUPS]
 
 
 def check_dense_windows(data_cfg, params: dict) -> None:
