@@ -76,6 +76,12 @@ def test_the_pretrain_group_becomes_settings(node, expected):
     (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_inputs"],
      "pretrain=loso pretrains one encoder per input set, but networks.ctxnet.features has "
      "candidate sets ['dwt_td', 'td'] and none asks for it"),
+    # The pretraining's own settings, named as the pretrain key that set them (a candidate
+    # network's pretraining too), not as the network's model key.
+    (["classifiers=[ctxnet]", "pretrain.lr=-1"], "pretrain.lr=-1.0: must be > 0"),
+    (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_loso", "pretrain.patience=0"],
+     "pretrain.patience=0: must be null or >= 1"),
+    (["classifiers=[ctxnet]", "+pretrain.lrate=0.1"], "pretrain.lrate is not a CtxNet setting"),
 ])
 def test_settings_it_cannot_use_are_refused_before_any_work(tmp_path, overrides, message):
     cfg = composed("data.n_subjects=2", "pretrain=loso", "methods=[octx]",
@@ -217,3 +223,22 @@ def test_a_candidate_the_runs_validation_leaves_out_is_not_pretrained(monkeypatc
     with pytest.raises(ValueError, match=r"and none entered under protocol.cv=windows asks"):
         LosoFactories(RecognizerFactory({"ctxnet": {**net, "features": instantiate(only)}}),
                       PRETRAIN, source, TimeDomainFeatures(), verbose=False, cv="windows")
+
+
+def test_a_candidate_network_with_the_joint_ensemble_pretrains():
+    """ensemble_inputs joins the candidates' networks in the fine-tune's ensemble: the
+    one-network pretraining (one input set, no candidates) leaves it out, as it leaves
+    out the other fine-tune-only settings."""
+    from ctxnet.models.pretrain import FINE_TUNE_ONLY, pretraining_classifier
+
+    td = TimeDomainFeatures()
+    for joint in (True, "inner"):
+        net = {**NET, "ensemble_inputs": joint,
+               "features": {"td": td, "td_loso": {"features": td, "pretrained_encoder": "loso"}}}
+        made = LosoFactories(RecognizerFactory({"ctxnet": net}), PRETRAIN,
+                             SyntheticEMG(**SOURCE), td, verbose=False)("A1").networks["ctxnet"]
+        assert made["ensemble_inputs"] == joint
+        assert isinstance(made["features"]["td_loso"]["pretrained_encoder"], dict)
+    pool = pretraining_classifier({**NET, **dict.fromkeys(FINE_TUNE_ONLY, "x"), "features": td})
+    assert pool.get_params()["ensemble_inputs"] is False and pool.features is None
+    assert pool.binding == "plain" and pool.log_scale is False

@@ -98,7 +98,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
             raise ValueError(f"pretrain=loso pretrains networks, but classifiers="
                              f"{classifiers} names none; add ctxnet, or use pretrain=none "
                              "(it changes nothing for scikit-learn cells)")
-        check_pretrainable(params, cv=protocol.cv)
+        check_pretrainable(params, cv=protocol.cv, pretrain=pretrain)
     factory = RecognizerFactory(params)
     if networks:
         # Pretraining is a network's setting: recorded with it (only when on, so earlier

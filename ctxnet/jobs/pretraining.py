@@ -32,16 +32,26 @@ def pretrain_settings(node) -> dict | None:
 
 
 def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
-                       candidates_too: bool = True, cv: str | None = None) -> None:
+                       candidates_too: bool = True, cv: str | None = None,
+                       pretrain: dict | None = None) -> None:
     """Refuse LOSO pretraining for a network with candidate feature sets none of which asks
     for it (``pretrained_encoder: loso``): the candidates' inputs differ in width, so each
     pretrained one names itself; with the run's ``cv`` (``protocol.cv``), none of those
     entered under it (``validation``). ``candidates_too=False`` (``train.py``, which
-    pretrains one input set) refuses candidate sets altogether."""
+    pretrains one input set) refuses candidate sets altogether. ``pretrain``
+    (:func:`pretrain_settings`) is checked too: each pretraining network's settings as
+    :func:`ctxnet.models.pretrain.loso_pretrain` will build them, a bad value named as
+    the ``pretrain.<key>`` that set it."""
     from ctxnet.models.encoders import WINDOW_SHAPE, data_arguments, encoder_name
     from ctxnet.models.inputs import enters, feature_candidates, is_loso
 
     for name, params in networks.items():
+        if pretrain is not None:
+            candidates = feature_candidates(params.get("features")) or {}
+            owns = [{**params, **c.settings, "features": c.extractor}
+                    for c in candidates.values() if is_loso(c) and enters(c, cv)]
+            for own in owns or [params]:
+                check_pretraining_settings(own, pretrain, f"{group}{name}")
         encoder = params.get("encoder", "mlp")
         reads = data_arguments(encoder)  # the pool's encoder sees feature vectors alone
         if reads:
@@ -66,6 +76,29 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
                              f"and none{under} asks for it; mark one {{features: ..., "
                              "pretrained_encoder: loso} (model option ctxnet_loso), give one "
                              "input set (ctxnet_td) or use pretrain=none")
+
+
+def check_pretraining_settings(params: dict, pretrain: dict, network: str) -> None:
+    """Refuse a ``pretrain`` group that the pretraining network of ``params`` (one network's
+    CtxNetClassifier parameters, or one candidate's) would refuse, before any data is read:
+    a key that is no CtxNet setting, or a value out of range, named as ``pretrain.<key>``
+    (a bad value of the network's own, kept by the pretraining, as ``network``'s)."""
+    from ctxnet.models import CtxNetClassifier
+    from ctxnet.models.pretrain import pretraining_classifier
+    from ctxnet.models.settings import SettingError
+
+    known = CtxNetClassifier().get_params()
+    unknown = sorted(set(pretrain) - set(known))
+    if unknown:
+        raise ValueError(f"pretrain.{unknown[0]} is not a CtxNet setting; the pretrain group "
+                         "takes CtxNetClassifier parameters (max_epochs, patience, "
+                         "batch_size, lr, ...)")
+    try:
+        pretraining_classifier({**params, "random_state": 0, **pretrain}).check_settings()
+    except SettingError as err:
+        if err.setting not in pretrain:
+            raise ValueError(f"{network} (its LOSO pretraining): {err}") from None
+        raise ValueError(f"pretrain.{err.setting}={err.value!r}: must be {err.must}") from None
 
 
 def input_kinds(networks) -> set[str]:
@@ -139,7 +172,7 @@ class LosoFactories:
 
     def __init__(self, factory: RecognizerFactory, pretrain: dict, pool_source, extractor,
                  seed: int = 0, verbose: bool = True, cv: str = "windows"):
-        check_pretrainable(factory.networks, cv=cv)
+        check_pretrainable(factory.networks, cv=cv, pretrain=pretrain)
         self.factory, self.pretrain, self.pool_source = factory, dict(pretrain), pool_source
         self.extractor, self.seed, self.verbose, self.cv = extractor, seed, verbose, cv
         self.pool_ = None

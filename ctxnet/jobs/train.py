@@ -271,7 +271,8 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
                                          pretraining=spec.pretrain is not None,
                                          cv=cfg.protocol.get("cv"))["model"]
         if spec.pretrain is not None:
-            check_pretrainable({"model": spec.network}, group="", candidates_too=False)
+            check_pretrainable({"model": spec.network}, group="", candidates_too=False,
+                               pretrain=spec.pretrain)
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")

@@ -48,6 +48,27 @@ def standardize_per_subject(X: np.ndarray, subjects: np.ndarray, log_scale: bool
     return out
 
 
+#: CtxNetClassifier parameters of the fine-tune that the pretraining network ignores: the
+#: binding and the final ensemble, the dense windows and augmented copies (the pool is
+#: pretrained on its feature vectors), the candidates' choice and joint ensemble, the
+#: fine-tune's encoder rate and warm start, and ``channel_dropout`` (it needs the electrodes
+#: of the pool's columns).
+FINE_TUNE_ONLY = ("structure", "binding", "n_members", "reuse_selection", "dense_step",
+                  "augment", "n_copies", "final_epochs", "input_folds", "ensemble_inputs",
+                  "encoder_lr_scale", "encoder_shrink", "encoder_perturb", "channel_dropout")
+
+
+def pretraining_classifier(params: dict) -> CtxNetClassifier:
+    """The unfitted plain network :func:`loso_pretrain` trains for a network's ``params``
+    (the pretraining settings already over them): the :data:`FINE_TUNE_ONLY` keys and
+    ``features`` dropped (the pool arrives as standardised feature vectors), so the jobs
+    can check its settings before any data is read."""
+    kept = {k: v for k, v in params.items()
+            if k not in (*FINE_TUNE_ONLY, "features", "log_scale")}
+    # Already on a common scale: the pooled z-scoring is close to the identity.
+    return CtxNetClassifier(binding="plain", log_scale=False, **kept)
+
+
 def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     """Pretrain an encoder on every subject but ``target``.
 
@@ -62,11 +83,9 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
         The subject that must not be seen.
     **params
         CtxNetClassifier parameters (``encoder``, ``encoder_params``, ``max_epochs``...);
-        one plain network is trained (``binding``, ``structure``, ``n_members``,
-        ``reuse_selection``, ``input_folds``, ``encoder_lr_scale``, ``encoder_shrink``,
-        ``encoder_perturb`` and ``channel_dropout`` are ignored: the fine-tune's rate and
-        warm start are not the pretraining's, and the pool is pretrained on its feature
-        vectors). With
+        one plain network is trained (the keys of :data:`FINE_TUNE_ONLY` are ignored:
+        the fine-tune's binding, ensemble, rate and warm start are not the pretraining's,
+        and the pool is pretrained on its feature vectors). With
         ``features`` (``X`` then raw windows) the pool's features are computed first;
         pretraining uses the windows as they are (no dense windows, no augmented copies)
         and early stopping. The other training settings (``mixup``, ``label_smoothing``,
@@ -77,18 +96,10 @@ def loso_pretrain(X, y, subjects, target, **params) -> Pretrained:
     if not keep.any():
         raise ValueError(f"LOSO pretraining for {target!r}: no other subject to pretrain on")
     X_pool, y_pool, s_pool = np.asarray(X)[keep], np.asarray(y)[keep], subjects[keep]
-    params = {k: v for k, v in params.items()
-              if k not in ("structure", "binding", "n_members", "reuse_selection", "dense_step",
-                           "augment", "n_copies", "final_epochs", "input_folds",
-                           # the fine-tune's rate and warm start, not pretraining's
-                           "encoder_lr_scale", "encoder_shrink", "encoder_perturb",
-                           "channel_dropout")}  # needs the electrodes of the pool's columns
-    features = params.pop("features", None)
+    features = params.get("features")
     if features is not None:
         X_pool = clone(features).fit_transform(X_pool)
-    log_scale = params.pop("log_scale", True)
-    X_pool = standardize_per_subject(X_pool, s_pool, log_scale)
-    # Already on a common scale: the pooled z-scoring is close to the identity.
-    clf = CtxNetClassifier(binding="plain", log_scale=False, **params).fit(X_pool, y_pool)
+    X_pool = standardize_per_subject(X_pool, s_pool, params.get("log_scale", True))
+    clf = pretraining_classifier(params).fit(X_pool, y_pool)
     state = {k: v.clone() for k, v in clf.network_.encoder.state_dict().items()}
     return Pretrained(state, clf, sorted(set(s_pool.tolist())))
