@@ -125,7 +125,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     start = time.perf_counter()
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
-    params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+    params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer, "networks.ctxnet.")
     pretrain = pretrain_settings(cfg.get("pretrain"))
     ctxnet_tag = tag_of([OmegaConf.to_container(cfg.networks.ctxnet, resolve=True),
                          OmegaConf.to_container(cfg.encoder, resolve=True),
@@ -229,7 +229,8 @@ def timing(args) -> float:
     cfg = compose_setting("ci-windows", [*args.override, "subjects=[S1]"], args.data)
     structure = BoxStructure.from_dict(cfg.structure)
     protocol = protocol_config(cfg.protocol)
-    params = timed_params(network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer))
+    params = timed_params(network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer,
+                                         "networks.ctxnet."))
     part = instantiate(cfg.data, subjects=cfg.subjects).windows()
     inputs = subject_inputs(instantiate(cfg.features), part.X, part.positions())
     train, _ = outer_folds(part.y, protocol)[0]
@@ -309,7 +310,7 @@ def main() -> None:
     configs = {setting: compose_setting(setting, args.override, args.data)
                for setting in args.settings.split(",")}
     for cfg in configs.values():
-        network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+        network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer, "networks.ctxnet.")
     cache = Path(args.cache)
     print(f"load average at start: {os.getloadavg()[0]:.1f}", flush=True)
     if not args.skip_timing and not args.baselines_only:

@@ -15,12 +15,14 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ctxnet.boxes import BoxStructure
 from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.heads import joint_loss
 from ctxnet.models.lightning import WeightAverage
 from ctxnet.models.network import build_network
 from ctxnet.models.settings import TrainSettings
 from ctxnet.models.training import reproducible, train_network
+from tests.conftest import CONF
 
 MASKS = torch.tensor([[1, 1, 1, 1], [1, 1, 0, 0]], dtype=torch.bool)
 
@@ -246,6 +248,45 @@ def test_a_final_epochs_that_would_train_otherwise_is_refused_before_training(va
         CtxNetClassifier(final_epochs=value).check_settings()
     for fine in (None, "selected", 3):
         CtxNetClassifier(final_epochs=fine).check_settings()
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("head", "perbox", r"model.head='perbox' is unknown; choose from per_box, shared"),
+    ("loss_weighting", "boxes", r"model.loss_weighting='boxes' is unknown; choose from box"),
+    ("loss_weighting", [1.0, -1.0], r"model.loss_weighting=\[1.0, -1.0\]: use one of"),
+    ("loss_weighting", [0, 0], r"not all 0"), ("loss_weighting", [1, math.nan], "finite"),
+    ("n_members", 0, r"model.n_members=0: must be a whole number >= 1"),
+    ("n_members", 2.5, r"model.n_members=2.5"), ("n_members", True, r"model.n_members=True"),
+    ("augment", {"scal": 0.3}, r"model.augment.scal is not a SignalAugment setting; choose "
+                               r"from scale, channel_gain, noise, rotate"),
+    ("augment", {"scale": -1}, r"SignalAugment: scale must be a finite number >= 0")])
+def test_a_model_option_that_a_fit_would_refuse_is_refused_before_it(key, value, message):
+    """check_settings (what the jobs call before any data is read) refuses them: they used
+    to fail after the selection trainings (head, loss_weighting, n_members=0: a bare
+    IndexError) or at the fit's start with a bare TypeError (a misspelt augment key)."""
+    from ctxnet.models import CtxNetClassifier
+
+    with pytest.raises(ValueError, match=message):
+        CtxNetClassifier(**{key: value}).check_settings()
+    for fine in ({"head": "shared"}, {"loss_weighting": "steps"}, {"loss_weighting": [1, 0.5]},
+                 {"n_members": np.int64(2)}, {"augment": {"scale": 0.2}}):
+        CtxNetClassifier(**fine).check_settings()
+
+
+def test_box_weights_of_the_wrong_length_are_refused_before_any_training(monkeypatch):
+    import ctxnet.models.stages as stages
+    from ctxnet.models import CtxNetClassifier
+
+    def never(*args, **kwargs):
+        raise AssertionError("a training ran before the box weights were checked")
+
+    monkeypatch.setattr(stages, "train_network", never)
+    X, y = np.random.default_rng(0).normal(size=(60, 4)), np.arange(60) % 6
+    structure = str(CONF / "structure" / "signalset3.yaml")
+    n_boxes = len(BoxStructure.from_yaml(structure).boxes)
+    with pytest.raises(ValueError, match=rf"expected {n_boxes} box weights, one per box"):
+        CtxNetClassifier(structure=structure, binding="optimised",
+                         loss_weighting=[1.0, 2.0]).fit(X, y)
 
 
 def test_a_trainer_epoch_count_beside_the_settings_is_refused():

@@ -245,6 +245,13 @@ def test_statistics_settings_are_checked_before_any_cell(tmp_path, stats, messag
     ({"inner_folds": 1}, r"protocol.inner_folds=1: must be an integer, at least 2"),
     ({"n_folds": 2.5}, r"protocol.n_folds=2.5: must be an integer"),
     ({"selection_ratio": 0.0}, r"protocol.selection_ratio=0.0: must be in \(0, 1\]"),
+    # The evolutionary search's settings: a misspelt key used to fail at the first OCtx
+    # cell, after its inner fits, with a bare TypeError.
+    ({"search_params": {"popsize": 10}}, r"^protocol.search_params.popsize is not a "
+                                          r"parameter of the evolutionary search; choose from "
+                                          r"population, generations"),
+    ({"search_params": {"population": 0}}, r"^protocol.search_params: EA parameter "
+                                            r"'population' must be a positive integer"),
 ])
 def test_protocol_settings_that_cannot_work_are_refused(settings, message):
     with pytest.raises(ValueError, match=message):

@@ -281,3 +281,16 @@ def test_live_command_names_a_bad_controller_folder(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert f"{tmp_path / 'none' / 'controller.json'}: missing" in proc.stderr
+
+
+def test_live_command_refuses_an_unknown_event_kind(tmp_path):
+    """A misspelt --kinds used to filter out every event: nothing printed, nothing sent."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "ctxnet.online.live", "--controller",
+                           str(tmp_path / "none"), "--streamer", "myo_streamer",
+                           "--kinds", "decisions,box_opened"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "--kinds: unknown event kind(s) ['decisions']; choose from onset" in proc.stderr

@@ -98,6 +98,25 @@ def test_unknown_trial_is_refused_before_any_work(contraction_root, tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("overrides, message", [
+    (["replay.sequences=[9]"], r"replay.sequences=\[9\]: the structure has 4 movement "
+                               r"sequences, 0-3; \[9\] is not one of them"),
+    (["replay.sequences=[0,9]"], r"\[9\] is not one of them"),  # it was dropped silently
+    (["replay.sequences=[]"], r"replay.sequences=\[\]: .* name at least one"),
+    (["replay.sequences=[1,2]", "replay.timeline.sequence=0"],
+     r"replay.timeline.sequence=0 is not among replay.sequences=\[1, 2\] sequences")])
+def test_sequences_the_structure_lacks_are_refused_before_any_data_is_read(
+        tmp_path, overrides, message, monkeypatch):
+    def unread(cfg):
+        raise AssertionError("the data was read before the sequences were checked")
+
+    monkeypatch.setattr(replay, "load_sources", unread)
+    cfg = replay_config(["subjects=[S1]", f"out_dir={tmp_path / 'out'}", *overrides])
+    with pytest.raises(ValueError, match=message):
+        replay.run_replay(cfg)
+    assert not (tmp_path / "out").exists()
+
+
 def test_threedc_replay_streams_no_motion_as_rest(tmp_path):
     root = shared_path("3dc")
     cfg = replay_config(["data=threedc", f"data.root={root}", "subjects=[P1]",

@@ -65,6 +65,32 @@ def test_encoder_and_trainer_configs_reach_the_network(encoder, config_name):
         assert params["trainer_params"]["accelerator"] == "gpu"
 
 
+@pytest.mark.parametrize("override, message", [
+    ("+model.max_epochs=5", r"^model.max_epochs is set by trainer.max_epochs: set it there"),
+    ("+model.encoder=cnn1d", r"^model.encoder is set by the encoder group \(encoder=<name>"),
+    ("+model.encoder_params={hidden:[8]}", r"^model.encoder_params is set by the encoder "),
+    ("+model.trainer_params={max_epochs:5}", r"^model.trainer_params is set by the trainer "),
+    ("+model.n_repeats=5", r"^model.n_repeats is set by protocol.n_repeats"),
+    ("+model.random_state=3", r"^model.random_state is set by the protocol's seed"),
+    ("+model.structure=signalset1", r"^model.structure is set by the structure group"),
+])
+def test_a_model_key_another_group_sets_is_refused(override, message):
+    """Such keys used to be overridden without a word (max_epochs, encoder: the network
+    got the trainer's 150 epochs and the MLP) or to collide in a bare TypeError
+    (n_repeats, random_state: the cell passes its own)."""
+    cfg = composed(overrides=[override])
+    with pytest.raises(ValueError, match=message):
+        network_params(cfg.model, cfg.encoder, cfg.trainer)
+    evaluate = composed("evaluate", [override.replace("model.", "networks.ctxnet.")])
+    with pytest.raises(ValueError, match=message.replace("model", "networks.ctxnet", 1)):
+        network_params(evaluate.networks.ctxnet, evaluate.encoder, evaluate.trainer,
+                       "networks.ctxnet.")
+    # Without the groups (the Python API: a plain mapping), epochs and encoder are the
+    # model's own keys.
+    assert network_params({"max_epochs": 5, "encoder": "cnn1d"}) == {"max_epochs": 5,
+                                                                      "encoder": "cnn1d"}
+
+
 def test_sweep_composes_with_the_joblib_launcher():
     for encoder in ("mlp", "cnn1d", "tcn"):
         cfg = composed(overrides=[f"encoder={encoder}"], hydra_config=True)

@@ -83,7 +83,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
     settings = recorded_settings(cfg, ("data", "structure", "features"))
     networks = {name: node for name, node in (cfg.get("networks") or {}).items()
                 if name in classifiers}
-    params = {name: network_params(node, cfg.encoder, cfg.trainer)
+    params = {name: network_params(node, cfg.encoder, cfg.trainer, f"networks.{name}.")
               for name, node in networks.items()}
     pretrain = pretrain_settings(cfg.get("pretrain"))
     check_dense_windows(cfg.data, params)

@@ -118,18 +118,44 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
     return checked
 
 
-def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None) -> dict:
+#: CtxNetClassifier parameters that another config group, the method or the protocol sets
+#: (where to set them): a ``model`` key of that name would be overridden without a word, or
+#: collide with the value passed for the cell.
+OWNED_KEYS = {
+    "structure": "the structure group (structure=<name>)",
+    "binding": "the method (method=... in train.py, methods=[...] in evaluate.py)",
+    "n_repeats": "protocol.n_repeats", "max_exhaustive": "protocol.max_exhaustive",
+    "search_params": "protocol.search_params", "random_state": "the protocol's seed"}
+#: The same, where the ``encoder`` and ``trainer`` groups are given (every Hydra job).
+GROUP_KEYS = {"encoder": "the encoder group (encoder=<name>, encoder.params.<key>=...)",
+              "encoder_params": "the encoder group (encoder.params.<key>=...)",
+              "max_epochs": "trainer.max_epochs",
+              "trainer_params": "the trainer group (trainer.<argument>=..., "
+                                "+trainer.<argument>=... for a new one)"}
+
+
+def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None, group: str = "model.") -> dict:
     """CtxNetClassifier parameters from the Hydra groups ``model``, ``encoder``, ``trainer``.
 
-    ``model`` holds the classifier's own keys (``_target_`` and ``structure`` dropped;
-    ``optimizer``, ``scheduler`` and ``callbacks`` may be ``_target_``/``_partial_``
-    nodes, instantiated here); ``encoder`` is a ``_target_`` node (an ``nn.Module`` class
-    taking the object shape first, as a partial) or a registry ``name`` with ``params``;
-    ``trainer`` gives ``max_epochs`` and the other :class:`lightning.Trainer` arguments.
+    ``model`` holds the classifier's own keys (``_target_`` dropped; ``optimizer``,
+    ``scheduler`` and ``callbacks`` may be ``_target_``/``_partial_`` nodes, instantiated
+    here); ``encoder`` is a ``_target_`` node (an ``nn.Module`` class taking the object
+    shape first, as a partial) or a registry ``name`` with ``params``; ``trainer`` gives
+    ``max_epochs`` and the other :class:`lightning.Trainer` arguments. A ``model`` key
+    that another group, the method or the protocol sets (:data:`OWNED_KEYS`,
+    :data:`GROUP_KEYS` where those groups are given) is refused, named as ``group`` +
+    key (``networks.<name>.`` in ``evaluate.py``), with where to set it instead.
     """
+    model = _plain(model_cfg)
+    encoder, trainer = _plain(encoder_cfg), _plain(trainer_cfg)
+    owned = {**OWNED_KEYS, **{k: v for k, v in GROUP_KEYS.items()
+                              if (encoder if k.startswith("encoder") else trainer)}}
+    clash = [k for k in model if k in owned]
+    if clash:
+        raise ValueError(f"{group}{clash[0]} is set by {owned[clash[0]]}: set it there, "
+                         "not in the model config")
     params = {k: _instantiated(v) if k in _INSTANTIATED else v
-              for k, v in _plain(model_cfg).items() if k not in ("_target_", "structure")}
-    encoder = _plain(encoder_cfg)
+              for k, v in model.items() if k != "_target_"}
     if encoder:
         if "_target_" in encoder:
             params["encoder"] = _instantiated(encoder)
@@ -137,7 +163,6 @@ def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None) -> dict:
         else:
             params["encoder"] = encoder["name"]
             params["encoder_params"] = encoder.get("params") or None
-    trainer = _plain(trainer_cfg)
     if trainer:
         if "max_epochs" in trainer:
             params["max_epochs"] = trainer.pop("max_epochs")

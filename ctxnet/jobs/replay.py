@@ -162,6 +162,25 @@ def check_selection(cfg, recs) -> None:
                              f"data has {sorted(have, key=str)}")
 
 
+def check_sequences(cfg, n_sequences: int) -> None:
+    """Refuse sequence indices the structure does not have, and a timeline sequence the run
+    does not replay, before any data is read (an index out of range used to be dropped
+    without a word, or to end the run with a false message after every fit)."""
+    wanted, pick = cfg.replay.sequences, cfg.replay.timeline.sequence
+    valid = [str(i) for i in range(n_sequences)]
+    if wanted is not None:
+        bad = [v for v in wanted if str(v) not in valid]
+        if bad or not len(wanted):
+            raise ValueError(f"replay.sequences={list(wanted)}: the structure has "
+                             f"{n_sequences} movement sequences, 0-{n_sequences - 1}"
+                             + (f"; {bad} is not one of them" if bad else "; name at least one"))
+    if pick is not None and str(pick) not in (valid if wanted is None
+                                              else [str(v) for v in wanted]):
+        among = "the structure's" if wanted is None else f"replay.sequences={list(wanted)}"
+        raise ValueError(f"replay.timeline.sequence={pick!r} is not among {among} sequences "
+                         f"(0-{n_sequences - 1}); pick one of them or null (the longest)")
+
+
 def replay_subject(cfg, structure, subject, recs, labels, names, rest, want_timeline):
     """Rows, events, chosen thresholds and the timeline replay of one subject."""
     fs = recs[0].fs
@@ -258,6 +277,7 @@ def run_replay(cfg: DictConfig) -> pd.DataFrame:
         raise ValueError(f"replay.thresholds must be one of {THRESHOLDS}, not "
                          f"{cfg.replay.thresholds!r}")
     structure = BoxStructure.from_dict(cfg.structure)
+    check_sequences(cfg, len(movement_sequences(structure)))
     recs, labels, names, rest = load_sources(cfg)
     if len(names) != structure.n_classes:
         raise ValueError(f"data.classes selects {len(names)} classes {names}, structure "

@@ -10,7 +10,7 @@ never expanded.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import cached_property
 
 import numpy as np
@@ -32,6 +32,10 @@ def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAug
     ``augment`` may be a :class:`SignalAugment`, a dict of its settings or ``None``.
     """
     if isinstance(augment, dict):
+        unknown = sorted(set(augment) - {f.name for f in fields(SignalAugment)})
+        if unknown:
+            raise ValueError(f"model.augment.{unknown[0]} is not a SignalAugment setting; "
+                             f"choose from {', '.join(f.name for f in fields(SignalAugment))}")
         augment = SignalAugment(**augment)
     if augment is not None and not isinstance(augment, SignalAugment):
         raise ValueError(f"augment must be a SignalAugment, a dict of its settings or None, "

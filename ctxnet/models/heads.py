@@ -102,10 +102,15 @@ class SharedHead(MaskedHead):
 HEADS = {"per_box": PerBoxHeads, "shared": SharedHead}
 
 
+def check_head(kind) -> None:
+    """Refuse a head name that is not in :data:`HEADS`."""
+    if not isinstance(kind, str) or kind not in HEADS:
+        raise ValueError(f"model.head={kind!r} is unknown; choose from {', '.join(HEADS)}")
+
+
 def build_head(kind: str, in_dim: int, masks: torch.Tensor) -> MaskedHead:
     """``per_box`` or ``shared`` head over ``masks``."""
-    if kind not in HEADS:
-        raise ValueError(f"unknown head {kind!r}; choose from {', '.join(HEADS)}")
+    check_head(kind)
     return HEADS[kind](in_dim, masks)
 
 

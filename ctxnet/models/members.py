@@ -31,6 +31,14 @@ def check_final_epochs(value) -> None:
                          "number of epochs >= 1")
 
 
+def check_n_members(value) -> None:
+    """Refuse an ensemble size that is not a whole number >= 1."""
+    whole = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not (whole and value >= 1):
+        raise ValueError(f"model.n_members={value!r}: must be a whole number >= 1 (the final "
+                         "networks trained on the whole training part)")
+
+
 class FinalMembersMixin:
     """The final training stage of a fit and its ensemble."""
 

@@ -187,10 +187,8 @@ def box_weights(weighting, structure=None, n_boxes: int = 1) -> tuple[torch.Tens
     protocol's movement sequences they decide (what SqCov rewards); a sequence of floats:
     those weights per box (averaged per box).
     """
+    check_loss_weighting(weighting)
     if isinstance(weighting, str):
-        if weighting not in LOSS_WEIGHTINGS:
-            raise ValueError(f"loss_weighting must be one of {LOSS_WEIGHTINGS} or a sequence "
-                             f"of box weights, not {weighting!r}")
         if weighting == "steps" and structure is not None and n_boxes > 1:
             from ctxnet.criteria.sequences import movement_sequences
 
@@ -201,10 +199,30 @@ def box_weights(weighting, structure=None, n_boxes: int = 1) -> tuple[torch.Tens
             return counts / counts.mean(), True
         return torch.ones(n_boxes), weighting != "window"
     weights = torch.as_tensor([float(w) for w in weighting])
-    if weights.shape != (n_boxes,) or (weights < 0).any() or weights.sum() <= 0:
-        raise ValueError(f"loss_weighting: expected {n_boxes} non-negative box weights, "
-                         f"got {list(weighting)}")
+    if weights.shape != (n_boxes,):
+        raise ValueError(f"model.loss_weighting={list(weighting)}: expected {n_boxes} box "
+                         f"weights, one per box (the initial box first), got {len(weights)}")
     return weights, True
+
+
+def check_loss_weighting(weighting) -> None:
+    """Refuse a ``loss_weighting`` that is neither a name of :data:`LOSS_WEIGHTINGS` nor a
+    sequence of finite non-negative box weights with a positive sum (its length, one per
+    box, is checked by :func:`box_weights`, which knows the boxes)."""
+    if isinstance(weighting, str):
+        if weighting not in LOSS_WEIGHTINGS:
+            raise ValueError(f"model.loss_weighting={weighting!r} is unknown; choose from "
+                             f"{', '.join(LOSS_WEIGHTINGS)} or a list of box weights")
+        return
+    try:
+        weights = [float(w) for w in weighting]
+    except (TypeError, ValueError):
+        weights = None
+    if (weights is None or any(isinstance(w, bool) for w in weighting)
+            or not all(math.isfinite(w) and w >= 0 for w in weights) or sum(weights) <= 0):
+        raise ValueError(f"model.loss_weighting={weighting!r}: use one of "
+                         f"{', '.join(LOSS_WEIGHTINGS)} or a list of finite non-negative box "
+                         "weights, not all 0")
 
 
 @torch.no_grad()

@@ -29,10 +29,10 @@ from ctxnet.models.encoders import (
     encoder_spec,
 )
 from ctxnet.models.expansion import check_expansion, check_labels, check_objects
-from ctxnet.models.heads import box_masks
+from ctxnet.models.heads import box_masks, check_head
 from ctxnet.models.inputs import Candidate, check_window_last, checked_inputs
-from ctxnet.models.members import FinalMembersMixin, check_final_epochs
-from ctxnet.models.network import box_weights
+from ctxnet.models.members import FinalMembersMixin, check_final_epochs, check_n_members
+from ctxnet.models.network import box_weights, check_loss_weighting
 from ctxnet.models.persistence import load_classifier, save_classifier
 from ctxnet.models.prediction import BoxPredictionMixin
 from ctxnet.models.selection import OCtxSelectionMixin
@@ -284,6 +284,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
         check_final_epochs(self.final_epochs)
+        check_n_members(self.n_members)
+        check_head(self.head)
+        check_loss_weighting(self.loss_weighting)
+        check_expansion(self.dense_step, self.augment, self.n_copies, self.input_kind)
         taken = data_arguments(self.encoder)
         if WINDOW_SHAPE in taken:
             check_window_last(self.features, self.encoder_name)
@@ -317,6 +321,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         if structure is not None:
             check_class_range(y, structure)
         n_classes = structure.n_classes if structure is not None else int(y.max()) + 1
+        # Before any training: a list of box weights of the wrong length is refused here.
+        weights, per_box_mean = box_weights(self.loss_weighting, structure,
+                                            1 if plain else len(structure.boxes))
         self.structure_, self.classes_ = structure, np.arange(n_classes)
         self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
@@ -331,7 +338,6 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
             self._bind(structure, binding)
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))
-            weights, per_box_mean = box_weights(self.loss_weighting, structure, len(masks))
             self._fit_final(masks, weights, per_box_mean, seed)
         self.window_shape_ = tuple(int(s) for s in X.shape[1:])
         # The map the encoders were built with (the probe is column by column and seeded, so

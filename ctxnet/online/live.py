@@ -26,6 +26,7 @@ import socket
 import sys
 
 from ctxnet.online.controller import Controller
+from ctxnet.online.events import KINDS
 from ctxnet.online.libemg_source import LibEMGSource, feed
 from ctxnet.online.serialize import ControllerFileError
 
@@ -85,6 +86,11 @@ def main(argv=None) -> int:
     parser.add_argument("--kinds", default="decision,box_opened,box_closed,rejected,vetoed",
                         help="event kinds to report (comma-separated; 'all' for every kind)")
     args = parser.parse_args(argv)
+    kinds = None if args.kinds == "all" else set(args.kinds.split(","))
+    if kinds is not None and kinds - set(KINDS):
+        # A misspelt kind would filter out every event: nothing sent, and no error.
+        parser.error(f"--kinds: unknown event kind(s) {sorted(kinds - set(KINDS))}; choose "
+                     f"from {', '.join(KINDS)} or 'all'")
     try:
         json.loads(args.streamer_args)
     except json.JSONDecodeError as exc:
@@ -94,7 +100,6 @@ def main(argv=None) -> int:
     except ControllerFileError as exc:
         parser.exit(2, f"{parser.prog}: error: {exc}\n")
     handler, process = open_handler(args)
-    kinds = None if args.kinds == "all" else set(args.kinds.split(","))
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM) if args.udp else None
     try:
         src = LibEMGSource(handler, args.modality, from_start=args.from_start)

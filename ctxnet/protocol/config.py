@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
+from ctxnet.boxes import EAParams
 from ctxnet.data import CV_MODES, repetition_folds
 
 METHODS = ("plain", "rctx", "octx")
@@ -64,6 +65,21 @@ class ProtocolConfig:
         if not 0 < self.selection_ratio <= 1:
             raise ValueError(f"protocol.selection_ratio={self.selection_ratio!r}: must be in "
                              "(0, 1] (the share of features kept)")
+        self._check_search_params()
+
+    def _check_search_params(self) -> None:
+        """The evolutionary search's settings, checked before any work (a misspelt key used
+        to fail at the first OCtx cell, after its inner fits); unused where the search is
+        exhaustive, but a key none would read is refused all the same."""
+        known = [f.name for f in fields(EAParams)]
+        unknown = sorted(set(self.search_params or {}) - set(known))
+        if unknown:
+            raise ValueError(f"protocol.search_params.{unknown[0]} is not a parameter of the "
+                             f"evolutionary search; choose from {', '.join(known)}")
+        try:
+            EAParams(**(self.search_params or {}))
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"protocol.search_params: {err}") from None
 
     def n_outer_folds(self, groups=None, y=None) -> int:
         """Number of outer folds: ``n_folds``, or the repetitions in ``groups`` that hold
