@@ -131,6 +131,19 @@ def test_zero_or_negative_window_lengths_are_refused(key, value):
     assert SyntheticEMG(step_ms=None).step_ms is None  # null keeps its meaning
 
 
+@pytest.mark.parametrize("key", ["step_ms", "window_ms"])
+def test_a_length_shorter_than_one_sample_is_refused(key):
+    """0.2 ms at 2000 Hz rounds to 0 samples: the step used to become the window length
+    (non-overlapping windows) without a word."""
+    source = SyntheticEMG(n_subjects=1, n_trials=1, trial_seconds=1, **{key: 0.2})
+    with pytest.raises(DataError, match=rf"data.{key}=0.2 is 0 samples at 2000 Hz; give at "
+                                        r"least one sample \(0.5 ms\)"):
+        source.windows()
+    windows = SyntheticEMG(n_subjects=1, n_trials=1, trial_seconds=1, window_ms=100,
+                           step_ms=0.5).windows()  # one sample: windows start every sample
+    assert list(windows.start[:3]) == [0, 1, 2]
+
+
 @pytest.mark.parametrize("subjects", [[], "A1"])
 def test_an_empty_or_bare_subject_selection_is_named(subjects):
     with pytest.raises(DataError, match=re.escape(f"subjects={subjects!r}: name the subjects "

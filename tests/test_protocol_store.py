@@ -128,6 +128,23 @@ def test_a_resume_after_the_recordings_changed_is_refused_for_that_subject(tmp_p
         store.check_inputs("A1", "0" * 64, write=False)
 
 
+def test_an_input_record_beside_no_cell_yields_to_the_new_windows(tmp_path):
+    """A run stopped before a subject's first cell leaves its inputs.json alone: a rerun on
+    other windows goes on (as run.json yields in a folder without results), and the
+    record becomes the new windows'; a report (no writing) neither refuses nor records."""
+    store = CellStore(tmp_path, {"protocol": {}})
+    store.check_inputs("A1", "a" * 64)
+    store.check_inputs("A1", "b" * 64, write=False)
+    assert json.loads((tmp_path / "cells" / "A1" / "inputs.json").read_text())["sha256"] == (
+        "a" * 64)
+    store.check_inputs("A1", "b" * 64)
+    assert json.loads((tmp_path / "cells" / "A1" / "inputs.json").read_text())["sha256"] == (
+        "b" * 64)
+    (tmp_path / "cells" / "A1" / "nb__plain__00.json").write_text("{}")  # now a cell exists
+    with pytest.raises(ValueError, match="other input windows"):
+        store.check_inputs("A1", "c" * 64)
+
+
 def test_a_cell_written_before_the_later_columns_reads_as_no_choice(tmp_path):
     row = {"dataset": "d", "subject": "A1", "classifier": "nb", "method": "octx", "fold": 0,
            "sqcov": 0.5, "zo": 0.0, "seed": 0, "binding": "1-2", "fit_seconds": 1.0,

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ctxnet.models.datamodule as datamodule
 import ctxnet.models.octx as models_octx
@@ -188,3 +190,32 @@ def test_a_signal_shorter_than_a_window_gives_no_window():
     from ctxnet.data.recording import cut_windows
 
     assert cut_windows(np.zeros((3, 2)), 4, 2).shape == (0, 4, 2)
+
+
+@settings(max_examples=60, deadline=None)
+@given(counts=st.lists(st.integers(2, 60), min_size=2, max_size=6),
+       fraction=st.floats(0.05, 0.5), seed=st.integers(0, 2**16))
+def test_a_window_split_holds_out_every_class(counts, fraction, seed):
+    """The promise of stratified_split: a partition with every class on both sides where
+    it holds anything out, even where proportional allocation gives a small class none."""
+    y = np.repeat(np.arange(len(counts)), counts)
+    train, held = stratified_split(y, fraction, seed)
+    assert np.array_equal(np.sort(np.concatenate([train, held])), np.arange(len(y)))
+    if len(held):
+        assert set(y[held]) == set(y) and set(y[train]) == set(y)
+    elif len(y) > 2 * len(counts):
+        raise AssertionError("nothing held out although every class could give one")
+
+
+def test_a_grouped_inner_fold_that_lacks_a_class_is_refused_naming_it():
+    """Four repetitions, class 2 missing from the fourth: the grouped folds (seed 0) put it
+    alone in a test fold that could not be scored (it used to fail inside a fit, blaming
+    the test part); another fold count leaves every test fold scorable."""
+    counts = [[2, 5, 2], [3, 4, 3], [1, 1, 5], [4, 5, 0]]  # windows per (repetition, class)
+    y = np.concatenate([np.repeat(np.arange(3), row) for row in counts])
+    groups = np.concatenate([np.full(sum(row), str(r + 1)) for r, row in enumerate(counts)])
+    with pytest.raises(ValueError, match=r"^inner cross-validation: fold \d of 3 \(repetition"
+                                         r"\(s\) \['4'\]\) has no window of class\(es\) \[2\]"):
+        kfold_splits(y, 3, 0, "inner cross-validation", groups)
+    for _, test in kfold_splits(y, 2, 0, "inner cross-validation", groups):
+        assert set(y[test]) == {0, 1, 2}

@@ -208,9 +208,10 @@ def window_recordings(
                 f"({sorted(lengths)[:5]}); set window_ms to cut them"
             )
         window_samples = lengths.pop()
-    step = step_samples or window_samples
+    step = window_samples if step_samples is None else step_samples  # 0 is no default
     if window_samples < 1 or step < 1:
-        raise DataError(f"dataset {dataset!r}: window and step must be positive samples")
+        raise DataError(f"dataset {dataset!r}: window ({window_samples}) and step ({step}) "
+                        "must be at least one sample each")
     parts, ys, subjects, forces, trials, repetitions, starts = [], [], [], [], [], [], []
     for rec, label in zip(recordings, labels, strict=True):
         if rec.n_samples < window_samples:

@@ -268,6 +268,12 @@ class Source:
         recs, labels, names = self.recordings()
         win = None if self.window_ms is None else ms_to_samples(self.window_ms, self.fs)
         step = None if self.step_ms is None else ms_to_samples(self.step_ms, self.fs)
+        for key, ms, samples in (("window_ms", self.window_ms, win),
+                                 ("step_ms", self.step_ms, step)):
+            if samples is not None and samples < 1:  # a positive length that rounds to 0
+                raise DataError(f"dataset {self.name!r}: data.{key}={ms!r} is {samples} "
+                                f"samples at {self.fs:g} Hz; give at least one sample "
+                                f"({1000 / self.fs:g} ms)")
         out = window_recordings(
             recs, labels, names, win, step, dataset=self.name,
             channel_names=(self.channel_names or [])[: recs[0].n_channels],

@@ -59,14 +59,28 @@ def kfold_splits(y: np.ndarray, n_folds: int, seed: int, what: str,
 
     With ``groups`` (repetitions) a repetition is never on both sides
     (``StratifiedGroupKFold``); without, the folds are the paper's window-level ones.
+    Grouped folds can leave a class out of a test fold (repetitions that lack it, e.g. a
+    recording left out as too short, landing together): that fold could not be scored,
+    so it is refused here, naming its repetitions.
     """
     check_folds(y, n_folds, what, groups)
     index = np.zeros(len(y))
     if groups is None:
         splitter = StratifiedKFold(int(n_folds), shuffle=True, random_state=seed)
         return list(splitter.split(index, y))
+    groups = np.asarray(groups)
     splitter = StratifiedGroupKFold(int(n_folds), shuffle=True, random_state=seed)
-    return list(splitter.split(index, y, np.asarray(groups)))
+    folds = list(splitter.split(index, y, groups))
+    classes = np.unique(y)
+    for k, (_, test) in enumerate(folds):
+        lacking = np.setdiff1d(classes, y[test])
+        if lacking.size:
+            reps = sorted(set(groups[test].tolist()), key=_natural)
+            raise ValueError(f"{what}: fold {k + 1} of {n_folds} (repetition(s) {reps}) has "
+                             f"no window of class(es) {lacking.tolist()}, so it cannot be "
+                             "scored; lower the number of folds or leave out the repetitions "
+                             "that lack a class")
+    return folds
 
 
 def repetition_folds(groups, y) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -95,11 +109,14 @@ def stratified_split(y: np.ndarray, fraction: float, seed: int,
                      groups=None) -> tuple[np.ndarray, np.ndarray]:
     """Indices (train, held out) with ``fraction`` of every class held out.
 
-    At least one object per class is held out (so tiny training parts still validate);
-    ``fraction <= 0``, a class with a single object, or too few objects to leave one per
-    class on both sides hold nothing out. With ``groups`` whole repetitions are held out:
-    ``round(fraction x repetitions)`` of them, at least one and never all, drawn with
-    ``seed``; a single repetition holds nothing out.
+    At least one object per class is held out (so tiny training parts still validate):
+    where the stratified draw leaves a small class out (imbalanced classes), one object of
+    it, drawn with ``seed``, moves to the held-out part (every other draw is kept as it
+    is); ``fraction <= 0``, a class with a single object, or too few objects to leave one
+    per class on both sides hold nothing out. With ``groups`` whole repetitions are held
+    out: ``round(fraction x repetitions)`` of them, at least one and never all, drawn with
+    ``seed``; a single repetition holds nothing out, and a held-out repetition may lack a
+    class (a recording left out as too short).
     """
     index = np.arange(len(y))
     if groups is not None:
@@ -115,6 +132,12 @@ def stratified_split(y: np.ndarray, fraction: float, seed: int,
     if fraction <= 0 or counts.min() < 2 or len(y) - n_held < len(counts):
         return index, index[:0]
     train, held = train_test_split(index, test_size=n_held, stratify=y, random_state=seed)
+    y = np.asarray(y)
+    lacking = np.setdiff1d(np.unique(y), y[held])
+    if lacking.size:  # proportional allocation gave a small class no held-out object
+        rng = np.random.default_rng(seed)
+        moved = [rng.choice(train[y[train] == c]) for c in lacking]
+        train, held = np.setdiff1d(train, moved), np.concatenate([held, moved])
     return np.sort(train), np.sort(held)
 
 

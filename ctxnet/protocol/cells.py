@@ -25,7 +25,7 @@ from joblib import Parallel, delayed
 from threadpoolctl import threadpool_limits
 
 from ctxnet.criteria import SequenceDraws, movement_sequences, score_binding, score_plain
-from ctxnet.data import check_disjoint, check_folds, kfold_splits, repetition_folds
+from ctxnet.data import check_disjoint, kfold_splits, repetition_folds
 from ctxnet.protocol.config import ProtocolConfig
 from ctxnet.recognizers import ClassifierBank, PlainRecognizer, PrefixCache
 
@@ -122,10 +122,11 @@ def outer_folds(y: np.ndarray, cfg: ProtocolConfig,
             raise ValueError("protocol.cv=repetitions needs each window's repetition "
                              "(the source's trial); none was given")
         folds = repetition_folds(groups, y)
-        if cfg.inner_folds >= 2:  # OCtx's inner folds must fit into each training part
-            for train, _ in folds:
-                check_folds(y[train], cfg.inner_folds, "repetition-wise inner cross-validation",
-                            np.asarray(groups)[train])
+        if cfg.inner_folds >= 2:  # OCtx's inner folds, as its fits cut them, must be scorable
+            for k, (train, _) in enumerate(folds):
+                kfold_splits(y[train], cfg.inner_folds, cfg.seed,
+                             f"repetition-wise inner cross-validation of outer fold {k + 1}",
+                             np.asarray(groups)[train])
         return folds
     return kfold_splits(y, cfg.n_folds, cfg.seed, "outer cross-validation")
 
@@ -253,7 +254,10 @@ def evaluate_subjects(parts: Sequence[SubjectCells], cfg: ProtocolConfig, n_jobs
     """
     jobs, slots = [], []
     for i, part in enumerate(parts):
-        folds = outer_folds(part.y, cfg, part.groups)
+        try:
+            folds = outer_folds(part.y, cfg, part.groups)
+        except ValueError as err:
+            raise ValueError(f"subject {part.subject}: {err}") from None
         rctx = subject_rctx_binding(part.structure, cfg.seed, part.subject)
         fit_groups = part.groups if cfg.cv == "repetitions" else None
         by_fold: dict[int, list[tuple[str, str]]] = {}

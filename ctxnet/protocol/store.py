@@ -169,9 +169,12 @@ class CellStore:
         return self.root / str(subject) / f"{classifier}__{method}__{fold:02d}.json"
 
     def check_inputs(self, subject, digest: str, write: bool = True) -> None:
-        """Refuse a subject whose cells were computed from other windows; record new ones."""
+        """Refuse a subject whose cells were computed from other windows; record new ones.
+
+        A record beside no cell (a run stopped before the subject's first cell) yields to
+        the new windows, as ``run.json`` does in a folder without results."""
         path = self.root / str(subject) / "inputs.json"
-        if path.exists():
+        if path.exists() and any(path.parent.glob("*__*.json")):
             try:
                 old = json.loads(path.read_text()).get("sha256")
             except (OSError, UnicodeDecodeError, ValueError, AttributeError):
