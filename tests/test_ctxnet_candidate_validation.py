@@ -98,3 +98,26 @@ def test_the_auto_smooth_option_adds_label_smoothing_under_repetitions_only():
         "features": None, "label_smoothing": 0.1, "validation": "repetitions"}
     assert node.features.dwt_td == auto.features.dwt_td and node.features.td == auto.features.td
     assert node.features.td_smooth.features == auto.features.td
+
+
+def test_the_auto_linear_option_adds_a_linear_candidate_under_repetitions_only():
+    """Session 28's V: the time-domain set through the encoder without hidden layers, so
+    that each box head is a logistic regression of the features; under window CV the
+    candidate is never entered (ctxnet_auto's fits)."""
+    import torch
+
+    from ctxnet.models.encoders import build_encoder
+    from ctxnet.models.inputs import feature_candidates
+
+    auto, _ = composed_ctxnet("ctxnet_auto")
+    node, clf = composed_ctxnet("ctxnet_auto_linear")
+    assert {k for k in node if node[k] != auto[k]} == {"features"}
+    assert clf.monitor == "auto" and list(clf.features) == ["dwt_td", "td", "td_linear"]
+    assert {**clf.features["td_linear"], "features": None} == {
+        "features": None, "encoder_params": {"hidden": []}, "validation": "repetitions"}
+    assert node.features.td_linear.features == auto.features.td
+    encoder = build_encoder(clf.encoder, (32,), {**(clf.encoder_params or {}), "hidden": []})
+    assert not any(isinstance(m, torch.nn.Linear) for m in encoder.modules())  # no hidden layer
+    candidates = feature_candidates(clf.features)
+    assert list(entered_candidates(candidates, None)) == ["dwt_td", "td"]
+    assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td", "td_linear"]
