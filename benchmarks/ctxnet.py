@@ -60,6 +60,7 @@ from ctxnet.jobs import RecognizerFactory, ctxnet_recognizer, network_params, pr
 from ctxnet.jobs.errors import report_user_errors
 from ctxnet.jobs.evaluate import override_key
 from ctxnet.jobs.pretraining import LosoFactories, pretrain_settings
+from ctxnet.models import CtxNetClassifier
 from ctxnet.models.inputs import entered_candidates, feature_candidates
 from ctxnet.protocol import SubjectCells, evaluate_subjects, fit_params, outer_folds, subject_inputs
 
@@ -113,6 +114,21 @@ def setting_folder(setting: str, cfg, data) -> str:
     return setting if tag == context_tag(compose_setting(setting, [], data)) else f"{setting}@{tag}"
 
 
+def ctxnet_cache_tag(cfg, params: dict, pretrain: dict | None, first_features: str) -> str:
+    """The tag of CtxNet's cache files: its network, encoder and trainer configs, the
+    pretraining where on, and the feature set it reads where it reads the features
+    computed by the benchmark (``model.features: null``: the first ``--feature-sets``).
+
+    A network that computes its own features reads the windows, the same for every set,
+    and its tag stays what it was before the feature set counted (earlier caches hold)."""
+    reads_features = CtxNetClassifier(**params).input_kind == "features"
+    return tag_of([OmegaConf.to_container(cfg.networks.ctxnet, resolve=True),
+                   OmegaConf.to_container(cfg.encoder, resolve=True),
+                   OmegaConf.to_container(cfg.trainer, resolve=True)]
+                  + ([] if pretrain is None else [pretrain])  # earlier tags unchanged
+                  + ([{"inputs": first_features}] if reads_features else []))
+
+
 def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     """Every cell of one setting (its composed configuration ``cfg``): the baselines per
     feature set and CtxNet, for every subject; and its wall time.
@@ -127,10 +143,7 @@ def run_setting(setting, cfg, args, cache: Path) -> tuple[pd.DataFrame, float]:
     protocol = protocol_config(cfg.protocol)
     params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer, "networks.ctxnet.")
     pretrain = pretrain_settings(cfg.get("pretrain"))
-    ctxnet_tag = tag_of([OmegaConf.to_container(cfg.networks.ctxnet, resolve=True),
-                         OmegaConf.to_container(cfg.encoder, resolve=True),
-                         OmegaConf.to_container(cfg.trainer, resolve=True)]
-                        + ([] if pretrain is None else [pretrain]))  # earlier tags unchanged
+    ctxnet_tag = ctxnet_cache_tag(cfg, params, pretrain, args.feature_sets[0])
     folder = cache / setting_folder(setting, cfg, args.data)
     windows = instantiate(cfg.data, subjects=cfg.subjects).windows()
     extractors = {name: feature_config(name) for name in args.feature_sets}

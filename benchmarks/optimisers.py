@@ -80,6 +80,9 @@ def main(argv=None) -> str:
     parser.add_argument("--robustness", type=int, default=10,
                         help="further weight matrices for the robustness row (0: skip)")
     args = parser.parse_args(argv)
+    if args.robustness < 0:  # before the EA runs, not after them
+        parser.error(f"--robustness {args.robustness}: give a number of weight matrices >= 0 "
+                     "(0: skip the row)")
     seeds = range(10)
 
     s1 = BoxStructure.from_yaml(CONF / "signalset1.yaml")

@@ -51,8 +51,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--root", default=str(REPO.parent / "shared/data/contraction_intensity"))
     parser.add_argument("--subject", default="S1")
-    parser.add_argument("--ref-folds", type=int, default=1)
+    parser.add_argument("--ref-folds", type=int, default=1,
+                        help="outer folds (1-10) the no-reuse reference runs on")
     args = parser.parse_args()
+    if not 1 <= args.ref_folds <= 10:  # before the reuse runs, not after them
+        parser.error(f"--ref-folds {args.ref_folds}: give 1-10 of the 10 outer folds")
 
     source = ContractionIntensity(root=args.root, subjects=[args.subject],
                                   classes=[2, 3, 4, 5, 6, 7])

@@ -151,7 +151,40 @@ def test_cells_of_another_protocol_seed_or_data_go_to_their_own_cache_folder():
     assert len(folders) == 3 and all(f.startswith("synthetic@") for f in folders)
 
 
+def test_a_network_reading_the_benchmarks_features_is_cached_by_their_set():
+    """--model ctxnet (features: null) reads the first --feature-sets: another set is
+    another cache file (its cells were reused, silently, for td after dwt). A network that
+    computes its own features reads the windows: one tag for every set, as before."""
+    from benchmarks.ctxnet import compose_setting, ctxnet_cache_tag
+    from ctxnet.jobs import network_params
+
+    def tags(model):
+        cfg = compose_setting("synthetic", [f"model@networks.ctxnet={model}"])
+        params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+        return {ctxnet_cache_tag(cfg, params, None, name) for name in ("dwt", "td")}
+
+    assert len(tags("ctxnet")) == 2
+    assert len(tags("ctxnet_auto")) == 1
+
+
 def test_the_ctxnet_benchmark_refuses_zero_folds(monkeypatch, capsys):
     status, _, err = ctxnet_benchmark(monkeypatch, capsys, "--settings", "synthetic",
                                       "--folds", "0", "--skip-timing")
     assert status == 2 and "--folds 0: give a number of outer folds >= 1" in err
+
+
+@pytest.mark.parametrize("module, argv, message", [
+    ("benchmarks.protocol", ["--ref-folds", "0"], "--ref-folds 0: give 1-10 of the 10 outer"),
+    ("benchmarks.protocol", ["--ref-folds", "12"], "--ref-folds 12: give 1-10"),
+    ("benchmarks.optimisers", ["--robustness", "-1"], "--robustness -1: give a number of "
+                                                      "weight matrices >= 0")])
+def test_the_other_benchmarks_refuse_a_bad_count_before_their_runs(module, argv, message,
+                                                                   monkeypatch, capsys):
+    """They used to run their expensive part first, then fail on the count."""
+    import importlib
+
+    main = importlib.import_module(module).main
+    monkeypatch.setattr(sys, "argv", [module, *argv])
+    with pytest.raises(SystemExit) as stop:
+        main(argv) if module.endswith("optimisers") else main()
+    assert stop.value.code == 2 and message in capsys.readouterr().err
