@@ -123,3 +123,25 @@ def test_sibling_nested_boxes_take_distinct_opening_classes(name):
         assert set(opening) <= set(solutions[parent].classes) - {solutions[parent].closing_class}
     if name == "siblings":  # the first takes the best class, the second the best one left
         assert [solutions[s.box_index(n)].closing_class for n in ("B", "D")] == [1, 2]
+
+
+def test_primary_movements_inside_a_box_keep_their_classes():
+    """A primary movement inside a box (beyond the paper; accepted by the validation and
+    kept at its class by problem 2) has a fixed class: every admissible set of the box
+    holds it, and a nested box it opens closes on it (they used to be free)."""
+    from ctxnet.boxes import admissible_class_sets, n_admissible, solve_boxes
+
+    structure = BoxStructure.from_dict({
+        "name": "p1", "problem": 1, "classes": ["A", "B", "C", "D"],
+        "primary": ["a", "b", "c", "d"], "secondary": ["s", "t", "u"],
+        "boxes": {"bx": {"opened_by": "a", "interior": ["b", "s"]},
+                  "nest": {"opened_by": "b", "parent": "bx", "interior": ["t"]}}})
+    b = structure.class_of("b")
+    sets = admissible_class_sets(structure, "bx")
+    assert sets == [(0, 1, 2), (0, 1, 3)] and len(sets) == n_admissible(structure, "bx")
+    for prefer in (1, -1):  # large classes, then small ones
+        solutions = solve_boxes(structure, lambda box, classes, p=prefer: p * sum(classes))
+        bx, nest = solutions[1], solutions[2]
+        assert b in bx.classes and nest.closing_class == b and b in nest.classes
+        assert nest.n_evaluations == n_admissible(structure, "nest")
+    assert n_admissible(structure, "nest", nested=True) == n_admissible(structure, "nest")

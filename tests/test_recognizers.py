@@ -202,3 +202,25 @@ def test_errors(structure):
     with pytest.raises(ValueError,
                        match=r"class\(es\) \{2: 2\} have fewer windows than the 3 folds"):
         ContextRecognizer(structure, binding="optimised").fit(X, small_y)
+
+
+@pytest.mark.parametrize("params, message", [
+    ({"selection_ratio": 7}, r"selection_ratio=7: must be in \(0, 1\], the share of features"),
+    ({"selection_ratio": 0}, r"selection_ratio=0: must be in \(0, 1\]"),
+    ({"random_state": None}, r"random_state=None: give an integer seed"),
+    ({"binding": "optimised", "n_repeats": 0}, r"n_repeats=0: must be an integer >= 1"),
+    ({"binding": "optimised", "n_repeats": -1}, r"n_repeats=-1: must be an integer >= 1"),
+    ({"binding": "random", "random_state": None}, r"random_state=None: give an integer seed")])
+def test_settings_the_protocol_refuses_are_refused_by_the_estimators_too(structure, params,
+                                                                          message):
+    """Used directly (no ProtocolConfig in front), a selection_ratio above 1 dropped the
+    selection silently; n_repeats=0 ended in a NaN objective, random_state=None in a bare
+    TypeError."""
+    X, y = blobs()
+    plain = {k: v for k, v in params.items() if k in ("selection_ratio", "random_state")}
+    if plain:
+        with pytest.raises(ValueError, match=message):
+            PlainRecognizer(**plain).fit(X, y)
+    with pytest.raises(ValueError, match=message):
+        ContextRecognizer(structure, **params).fit(X, y)
+    ContextRecognizer(structure, selection_ratio=1, random_state=np.int64(3)).fit(X, y)

@@ -11,6 +11,12 @@ parent's interior classes (the parent's chosen set without its closing class), g
 ``(M_parent - 1) * binom(C-1, M_l-1)`` candidate pairs.  The paper states this cardinality as
 the product of ``|family|`` and ``M - 1``; we read the indices as the nested box's family
 (eq. 15) times the number of candidate opening classes, which is what the enumeration gives.
+
+With primary movements inside a box (beyond the paper, whose box interiors hold secondary
+movements: the structure validation accepts them, and problem 2 keeps them at their
+classes), their classes are fixed as well: a box with ``k`` interior primary movements has
+``binom(C-1-k, M_l-1-k)`` admissible sets, and a nested box opened by a primary movement
+has that movement's class as its closing class.
 """
 
 from __future__ import annotations
@@ -88,8 +94,15 @@ def admissible_class_sets(structure: BoxStructure, box: int | str,
     if b.parent is None:
         return [tuple(range(structure.n_classes))]
     j = _opening_class(structure, b, opening_class)
-    others = [c for c in range(structure.n_classes) if c != j]
-    return [tuple(sorted((j, *rest))) for rest in combinations(others, len(b.interior))]
+    fixed = {j, *interior_primary_classes(structure, b)}
+    others = [c for c in range(structure.n_classes) if c not in fixed]
+    n_free = len(b.interior) - len(interior_primary_classes(structure, b))
+    return [tuple(sorted((*fixed, *rest))) for rest in combinations(others, n_free)]
+
+
+def interior_primary_classes(structure: BoxStructure, box: Box) -> set[int]:
+    """Classes of the primary movements inside ``box`` (fixed whatever the class set)."""
+    return {structure.class_of(m) for m in box.interior if m in structure.primary}
 
 
 def nested_admissible(structure: BoxStructure, box: int | str, parent_classes: tuple[int, ...],
@@ -111,21 +124,27 @@ def nested_admissible(structure: BoxStructure, box: int | str, parent_classes: t
         raise ValueError(f"box {b.name!r} has order {b.order}: its opening class is known")
     if parent_closing not in parent_classes:
         raise ValueError(f"parent closing class {parent_closing} not in {parent_classes}")
-    return [(j, s) for j in sorted(set(parent_classes) - {parent_closing, *taken})
-            for s in admissible_class_sets(structure, b, j)]
+    openers = sorted(set(parent_classes) - {parent_closing, *taken})
+    if b.opened_by in structure.primary:  # its class is fixed: no choice of opening class
+        openers = [j for j in openers if j == structure.class_of(b.opened_by)]
+    return [(j, s) for j in openers for s in admissible_class_sets(structure, b, j)]
 
 
 def n_admissible(structure: BoxStructure, box: int | str, nested: bool = False) -> int:
-    """Cardinality by formula: ``binom(C-1, M_l-1)``; with ``nested``, times ``M_parent-1``."""
+    """Cardinality by formula: ``binom(C-1-k, M_l-1-k)`` (``k`` interior primary movements,
+    0 in the paper); with ``nested``, times ``M_parent-1`` (1 where a primary movement opens
+    the box)."""
     b = structure.box(box)
     if b.parent is None:
         return 1
-    count = comb(structure.n_classes - 1, b.n_movements - 1)
+    k = len(interior_primary_classes(structure, b))
+    count = comb(structure.n_classes - 1 - k, b.n_movements - 1 - k)
     if not nested:
         return count
     if b.order < 2:
         raise ValueError(f"box {b.name!r} has order {b.order}: the nested extension needs >= 2")
-    return (structure.boxes[b.parent].n_movements - 1) * count
+    openers = 1 if b.opened_by in structure.primary else structure.boxes[b.parent].n_movements - 1
+    return openers * count
 
 
 def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,

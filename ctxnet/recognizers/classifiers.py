@@ -7,10 +7,13 @@ one-vs-one, scikit-learn's multiclass scheme for SVC); scikit-learn defaults oth
 Every box classifier (and Plain) is ``StandardScaler -> MutualInfoSelector(50%) -> model``.
 Standardisation decision: raw DWT features differ in scale by orders of magnitude (MAV of
 cA3 vs SSC rates in [0, 1]), which ruins distance- and margin-based models (nn, svl, svr);
-the scaler is fitted on the training part only. It is applied before every model, because
-it changes nothing for the others: Gaussian NB is invariant to per-feature affine maps,
-trees to monotone ones, and the kNN mutual-information estimate standardises anyway.
-Set ``standardize=False`` to reproduce an unscaled pipeline.
+the scaler is fitted on the training part only. It is applied before every model, since
+it changes little or nothing for the others: trees are invariant to monotone maps and the
+kNN mutual-information estimate standardises anyway. Gaussian NB is invariant to
+per-feature affine maps only up to its ``var_smoothing``, which adds 1e-9 x the largest
+feature variance to every variance: on unscaled features of very different scales that
+floor can swamp the small-scale ones, so scaling can change (and there improves) NB's
+predictions. Set ``standardize=False`` to reproduce an unscaled pipeline.
 """
 
 from __future__ import annotations

@@ -48,6 +48,7 @@ class PlainRecognizer(ClassifierMixin, BaseEstimator):
         ``groups`` (each window's repetition) makes every inner split repetition-wise; a
         single classifier has none, so Plain ignores it.
         """
+        self._check_params()
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
         bank = bank or ClassifierBank(self.base_estimator, X, y, prefix_cache=prefix_cache,
@@ -60,6 +61,19 @@ class PlainRecognizer(ClassifierMixin, BaseEstimator):
         """The class of every row of features ``X``."""
         check_is_fitted(self, "pipeline_")
         return self.pipeline_.predict(validate_data(self, X, reset=False))
+
+    def _check_params(self) -> None:
+        """Refuse, before any fit, what the protocol's config refuses for it (the estimator
+        used directly has no such config in front of it)."""
+        ratio = self.selection_ratio
+        if (isinstance(ratio, bool) or not isinstance(ratio, (int, float, np.number))
+                or not 0 < ratio <= 1):
+            raise ValueError(f"selection_ratio={ratio!r}: must be in (0, 1], the share of "
+                             "features kept (1: no selection)")
+        seed = self.random_state
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise ValueError(f"random_state={seed!r}: give an integer seed (the same seed, "
+                             "the same fits and binding)")
 
     def pipeline_params(self) -> dict:
         """The box pipeline settings of this recognizer (see ``box_pipeline``)."""
@@ -121,6 +135,7 @@ class ContextRecognizer(BoxRecognizerMixin, PlainRecognizer):
 
         ``groups`` (each window's repetition) makes OCtx's inner folds repetition-wise.
         """
+        self._check_params()
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
         structure = as_structure(self.structure)
@@ -136,6 +151,15 @@ class ContextRecognizer(BoxRecognizerMixin, PlainRecognizer):
         self.pipeline_ = self.classifiers_[0]
         self.reset()
         return self
+
+    def _check_params(self) -> None:
+        super()._check_params()
+        if self.binding == "optimised":  # the settings of OCtx's inner validation
+            for key, low in (("n_repeats", 1), ("inner_folds", 1)):
+                value = getattr(self, key)
+                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+                        or value < low:
+                    raise ValueError(f"{key}={value!r}: must be an integer >= {low}")
 
     def _choose_binding(self, structure, X, y, prefix_cache=None, groups=None):
         return choose_binding(
