@@ -80,3 +80,20 @@ def test_synthetic_writes_signalset3_layout(tmp_path):
     original = synthetic.windows()
     np.testing.assert_allclose(reread.X, original.X)
     np.testing.assert_array_equal(reread.y, original.y)
+
+
+def test_mat_files_that_fit_no_name_are_said_and_a_copied_folder_is_refused(signalset3_root):
+    """A capitalised extension or a copied folder used to be left out (or read twice)
+    without a word."""
+    import shutil
+
+    path = signalset3_root / "A1_Force Exp" / f"{CODES[0]}_low" / f"A1_{CODES[0]}_low_t5.mat"
+    path.rename(path.with_suffix(".MAT"))
+    with pytest.warns(UserWarning, match=r"1 .mat file\(s\) under .* do not match .* left out: "
+                                         r"\['A1_Force Exp/.*_low/A1_.*_low_t5.MAT'\]"):
+        recs, _, _ = Signalset3(root=signalset3_root).recordings()
+    assert len(recs) == 6 * 5 + 6 * 3 - 1
+    folder = signalset3_root / "A1_Force Exp" / f"{CODES[1]}_low"
+    shutil.copytree(folder, folder.with_name(f"{CODES[1]}_low - Copy"))
+    with pytest.raises(DataError, match=r"are both subject A1, class .* trial 1; keep one"):
+        Signalset3(root=signalset3_root).recordings()

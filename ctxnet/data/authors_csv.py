@@ -23,6 +23,7 @@ class AuthorsCSV(Source):
     """
 
     name = "authors_csv"
+    has_repetitions = False  # a file's number k counts windows, not repetitions
 
     def __init__(self, root=None, subject=None, window_ms=None, **selection):
         super().__init__(window_ms=window_ms, **selection)
@@ -46,10 +47,14 @@ class AuthorsCSV(Source):
             return 1000.0
         text = rate_file.read_text().strip()
         try:
-            return float(int(text))
+            rate = float(int(text))
         except ValueError as exc:
             raise DataError(f"{rate_file}: expected an integer sampling rate, "
                             f"got {text!r}") from exc
+        if rate <= 0:
+            raise DataError(f"{rate_file}: the sampling rate must be a positive number of Hz, "
+                            f"got {text!r}")
+        return rate
 
     def class_catalogue(self):
         root = self._resolved_root()
@@ -62,7 +67,9 @@ class AuthorsCSV(Source):
         subject = str(self.subject or root.name)
         entries = []
         for code, name in self.class_catalogue():
-            files = sorted((root / code).glob("*.csv"), key=lambda p: natural_key(p.name))
+            files = sorted((f for f in (root / code).iterdir()  # 4.CSV too
+                            if f.is_file() and f.suffix.lower() == ".csv"),
+                           key=lambda p: natural_key(p.name))
             entries += [
                 Entry(subject, code, name, None, f.stem, str(f),
                       partial(read_csv_matrix, f, sep=";", decimal=","))

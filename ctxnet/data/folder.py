@@ -15,6 +15,7 @@ header), rows = samples, columns = channels. Classes keep the order of ``dataset
 
 from __future__ import annotations
 
+import math
 import warnings
 from functools import partial
 from pathlib import Path
@@ -43,13 +44,20 @@ def read_manifest(path: Path) -> dict:
             raise DataError(f"{path}: field {field!r} missing")
         if not isinstance(manifest[field], kinds) or isinstance(manifest[field], bool):
             raise DataError(f"{path}: field {field!r} has the wrong type ({manifest[field]!r})")
-    if manifest["sampling_rate"] <= 0:
-        raise DataError(f"{path}: field 'sampling_rate' must be positive")
+    if not math.isfinite(manifest["sampling_rate"]) or manifest["sampling_rate"] <= 0:
+        raise DataError(f"{path}: field 'sampling_rate' must be a finite positive number of "
+                        f"Hz, got {manifest['sampling_rate']!r}")
     classes = manifest["classes"]
     if isinstance(classes, list):
+        if any(c is None or str(c).strip() == "" for c in classes):
+            raise DataError(f"{path}: field 'classes' has an empty entry ({classes!r})")
         classes = {str(c): str(c) for c in classes}
     if not classes:
         raise DataError(f"{path}: field 'classes' is empty")
+    empty = [k for k, v in classes.items() if v is None or str(v).strip() == ""]
+    if empty:  # `rest:` with no value would name the class "None"
+        raise DataError(f"{path}: field 'classes': {empty[0]!r} has no name; give one "
+                        f"({empty[0]}: <name>) or list the folders as names")
     manifest["classes"] = {str(k): str(v) for k, v in classes.items()}
     channels = manifest.get("channels")
     if channels is not None and not isinstance(channels, list):
@@ -96,6 +104,12 @@ class FolderDataset(Source):
 
         subjects = sorted(folders(root), key=lambda p: natural_key(p.name))
         for subject in subjects:
+            loose = sorted(f.name for f in subject.iterdir() if f.is_file()
+                           and f.suffix.lower() in (".npy", ".csv") and not f.name.startswith("."))
+            if loose:  # a recording outside a class folder would be left out without a word
+                raise DataError(f"{subject}: {loose[:3]} lie directly in the subject's folder; "
+                                "put each recording in its class folder, "
+                                "<subject>/<class>/<trial>.npy|.csv")
             for class_dir in sorted(folders(subject)):
                 if class_dir.name not in classes:
                     raise DataError(
@@ -104,7 +118,8 @@ class FolderDataset(Source):
                     )
                 found = len(entries)
                 for f in sorted(class_dir.iterdir(), key=lambda p: natural_key(p.name)):
-                    reader = {".npy": read_npy_matrix, ".csv": read_csv_matrix}.get(f.suffix)
+                    reader = {".npy": read_npy_matrix,
+                              ".csv": read_csv_matrix}.get(f.suffix.lower())  # 3.CSV too
                     if reader is None or f.name.startswith("."):
                         continue
                     entries.append(

@@ -15,16 +15,40 @@ import pandas as pd
 
 from ctxnet.data.errors import DataError
 
+#: The spellings of a not-a-number sample a CSV may hold (an empty field is none of them).
+NAN_SPELLINGS = ("nan", "NaN", "NAN", "-nan", "-NaN")
+
 
 def read_csv_matrix(path: Path, sep: str = ",", decimal: str = ".") -> np.ndarray:
-    """Read a header-less numeric CSV (rows = samples, columns = channels) as float64."""
+    """Read a header-less numeric CSV (rows = samples, columns = channels) as float64.
+
+    An empty field is refused, not read as NaN: it is a trailing delimiter, a short row or
+    the empty corner of an index column, and as NaN it would become a channel of its own
+    or shift the others (``nan`` and ``inf`` written out are samples, for
+    ``data.nonfinite``). So are a first row of column numbers (``0, 1, ...`` or ``1, 2,
+    ...``: the header ``DataFrame.to_csv`` writes) and a first column of row numbers (its
+    index), which would otherwise load as a sample and as a channel.
+    """
     try:
-        frame = pd.read_csv(path, sep=sep, decimal=decimal, header=None, dtype=np.float64)
+        frame = pd.read_csv(path, sep=sep, decimal=decimal, header=None, dtype=np.float64,
+                            keep_default_na=False, na_values=list(NAN_SPELLINGS))
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError, OSError) as exc:
-        raise DataError(f"{path}: malformed or unreadable CSV ({exc})") from exc
+        hint = (": an empty field (a trailing delimiter, a short row or an index column's "
+                "corner)" if "''" in str(exc) else "")
+        raise DataError(f"{path}: malformed or unreadable CSV ({exc}){hint}") from exc
     if frame.shape[0] == 0 or frame.shape[1] == 0:
         raise DataError(f"{path}: empty CSV")
-    return frame.to_numpy()
+    X = frame.to_numpy()
+    rows, columns = X.shape
+    if rows > 1 and any(np.array_equal(X[0], np.arange(columns) + k) for k in (0, 1)):
+        raise DataError(f"{path}: the first row is the column numbers {X[0].tolist()[:4]}..., "
+                        "a header (DataFrame.to_csv writes one): write the file without it "
+                        "(header=False)")
+    if rows > 2 and columns > 1 and any(np.array_equal(X[:, 0], np.arange(rows) + k)
+                                        for k in (0, 1)):
+        raise DataError(f"{path}: the first column is the row numbers 0, 1, 2, ..., an index "
+                        "(DataFrame.to_csv writes one): write the file without it (index=False)")
+    return X
 
 
 def read_npy_matrix(path: Path) -> np.ndarray:

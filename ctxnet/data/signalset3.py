@@ -10,6 +10,7 @@ are this source's defaults.
 from __future__ import annotations
 
 import re
+import warnings
 from functools import partial
 from pathlib import Path
 
@@ -62,9 +63,12 @@ class Signalset3(PublishedSource):
         names = dict(CLASSES)
         entries = []
         pattern = "A*_Force Exp/*_*/A*_*_*_t*.mat"
+        unmatched = sorted(str(p.relative_to(root)) for p in root.glob("*/*/*")
+                           if p.suffix.lower() == ".mat" and not p.match(pattern))
         for path in root.glob(pattern):
             match = _FILE.match(path.name)
             if match is None or match.group(2) not in names:
+                unmatched.append(str(path.relative_to(root)))
                 continue
             subject, code, force, k = match.groups()
             entries.append(
@@ -75,6 +79,11 @@ class Signalset3(PublishedSource):
             raise DataError(
                 f"dataset {self.name!r}: no files matched '{pattern}' under {root}"
             )
+        if unmatched:  # a copy, a renamed folder or a capitalised name: say what is left out
+            warnings.warn(f"dataset {self.name!r}: {len(unmatched)} .mat file(s) under {root} do "
+                          "not match <A s>_Force Exp/<class>_<force>/A<s>_<class>_<force>_t<k>"
+                          f".mat with a known class and are left out: {unmatched[:3]}",
+                          stacklevel=2)
         codes = [c for c, _ in CLASSES]
         # Subject, then the paper's class order, force order and trial number.
         return sorted(entries, key=lambda e: (natural_key(e.subject), codes.index(e.code),

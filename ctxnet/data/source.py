@@ -80,6 +80,18 @@ class Source:
 
     name = "source"
     default_forces: Sequence[str] | None = None
+    #: Whether a recording's ``trial`` names a repetition shared by the classes (what
+    #: repetition-wise validation groups by); a source of one window per file has none.
+    has_repetitions: bool = True
+
+    def check_validation(self, cv: str) -> None:
+        """Refuse ``protocol.cv=repetitions`` for a source without repetitions, before any
+        file is read (its groups would be meaningless, e.g. the k-th window file of every
+        class)."""
+        if cv == "repetitions" and not self.has_repetitions:
+            raise DataError(f"dataset {self.name!r} has no repetitions (one window per file, "
+                            "numbered within its class), so protocol.cv=repetitions cannot "
+                            "group its windows; use protocol.cv=windows")
 
     def __init__(
         self,
@@ -94,7 +106,8 @@ class Source:
         if nonfinite not in NONFINITE_POLICIES:
             raise DataError(f"data.nonfinite must be one of {NONFINITE_POLICIES}, "
                             f"not {nonfinite!r}")
-        if n_channels is not None and int(n_channels) < 1:
+        if n_channels is not None and (isinstance(n_channels, bool) or int(n_channels) != n_channels
+                                       or int(n_channels) < 1):  # 2.7 is no channel count
             raise DataError(f"data.n_channels must be a positive int or null, not {n_channels!r}")
         for key, value in (("window_ms", window_ms), ("step_ms", step_ms)):
             # 0 or a negative length would silently mean "the default" further down.
@@ -191,6 +204,14 @@ class Source:
         entries = [e for e in entries if str(e.code) in label_of]
         if not entries:
             raise DataError(f"dataset {self.name!r}: no recordings match the selection")
+        seen: dict[tuple, str] = {}
+        for e in entries:  # one recording twice would put its windows in train and test
+            key = (e.subject, str(e.code), e.force, str(e.trial))
+            if key in seen:
+                raise DataError(f"dataset {self.name!r}: {seen[key]} and {e.origin} are both "
+                                f"subject {e.subject}, class {e.class_name!r}, force {e.force}, "
+                                f"trial {e.trial}; keep one of them")
+            seen[key] = e.origin
         return entries, [label_of[str(e.code)] for e in entries], [n for _, n in chosen]
 
     # -- reading -----------------------------------------------------------------------
@@ -279,7 +300,17 @@ class Source:
             channel_names=(self.channel_names or [])[: recs[0].n_channels],
         )
         if self.nonfinite == "drop":
-            out = out.subset(np.isfinite(out.X).all(axis=(1, 2)))
+            finite = np.isfinite(out.X).all(axis=(1, 2))
+            emptied = [s for s in out.subjects if not finite[out.subject == s].any()]
+            if emptied == out.subjects:
+                raise DataError(f"dataset {self.name!r}: data.nonfinite=drop leaves no window: "
+                                "every window holds a NaN or inf sample; check the files, or "
+                                "use data.nonfinite=zero")
+            if emptied:  # missing_classes below no longer sees them
+                warnings.warn(f"dataset {self.name!r}: data.nonfinite=drop leaves subject(s) "
+                              f"{emptied} no window (each holds a NaN or inf sample)",
+                              stacklevel=2)
+            out = out.subset(finite)
         for subject, lacking in out.missing_classes().items():
             warnings.warn(f"dataset {self.name!r}: subject {subject} has no window of class "
                           f"{', '.join(repr(n) for n in lacking)}", stacklevel=2)

@@ -279,6 +279,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     structure = BoxStructure.from_dict(cfg.structure)  # a bad one named before any folder
     guard_out_dir(cfg, out_dir)
     source = instantiate(cfg.data)
+    source.check_validation(cfg.protocol.get("cv", "windows"))  # before any file is read
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None
     extractor = instantiate(cfg.features)

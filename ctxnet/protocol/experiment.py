@@ -59,6 +59,8 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     """
     check_methods(methods, classifiers, known_classifiers)
     check_statistics(correction, alpha)
+    if hasattr(source, "check_validation"):  # a source without the Source base has none
+        source.check_validation(protocol.cv)
     windows = source.windows()
     check_classes(windows, structure)
     out = Path(out_dir)
