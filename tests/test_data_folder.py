@@ -151,5 +151,5 @@ def test_the_authors_windowed_format_refuses_repetition_wise_validation(tmp_path
     with pytest.raises(DataError, match="protocol.cv=repetitions cannot group its windows"):
         source.check_validation("repetitions")
     with pytest.raises(DataError, match="the sampling rate must be a positive number"):
-        source.fs
+        _ = source.fs
     FolderDataset(root=tmp_path).check_validation("repetitions")  # a folder has them
