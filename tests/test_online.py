@@ -317,3 +317,22 @@ def test_simulated_user_retries_and_metrics():
     outcome, metrics = perform(make_controller("svl", reject_below=0.9), 2)
     assert metrics["n_contractions"] == metrics["n_rejected"] == 2 * len(seq)
     assert not metrics["success"] and metrics["final_state_ok"] and outcome.final_state == [0]
+
+
+def test_folded_scores_of_an_svc_with_one_vs_rest_decisions_are_its_pairs():
+    """An SVC's coef_ rows are class pairs whatever decision_function_shape says; the folded
+    scorer read them as one score per class under "ovr" (an IndexError in the 6-class box,
+    other classes in the 3-class ones)."""
+    from ctxnet.online import Controller
+    from ctxnet.recognizers import ContextRecognizer
+    from tests.test_online_fixtures import FS, rest, structure
+
+    _, _, windows, features, X = synthetic()
+    rec = ContextRecognizer(structure(), SVC(kernel="linear"), binding="random",
+                            random_state=1).fit(X, windows.y)
+    folded = Controller(rec, features, fs=FS, fold_linear=True).calibrate(rest(3000, seed=99))
+    for box, clf in rec.classifiers_.items():
+        assert clf.steps[-1][1].decision_function_shape == "ovr"
+        enter(rec, box)
+        got = [folded.decide_segment(w, apply=False).predicted_class for w in windows.X[::4]]
+        np.testing.assert_array_equal(got, clf.predict(X[::4]))

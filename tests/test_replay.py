@@ -137,3 +137,26 @@ def test_threedc_replay_streams_no_motion_as_rest(tmp_path):
 def test_the_replays_seed_reaches_its_base_classifier(classifier):
     model = replay.base_classifier(replay_config([f"classifier={classifier}", "seed=5"]))
     assert model.get_params()["random_state"] == 5
+
+
+def test_a_sweep_point_is_one_variant_and_a_fixed_threshold(monkeypatch):
+    """The documented sweep [1.5,2,3] holds the shipped ratio: its rows were pooled with
+    the shipped rows under one label (doubled counts). Under chosen thresholds the sweep's
+    offset ratios followed each trial's chosen threshold instead of online.detector's."""
+    from types import SimpleNamespace
+
+    from ctxnet.online.thresholds import with_on_ratio
+
+    fixed = replay_config(["replay.sweep=[1.5,2,2.0,3]"])
+    assert replay.sweep_ratios(fixed) == [1.5, 3.0]
+    chosen = replay_config(["replay.sweep=[1.5,2,3]", "replay.thresholds=chosen"])
+    assert replay.sweep_ratios(chosen) == [1.5, 2.0, 3.0]
+    built = []
+    monkeypatch.setattr(replay, "Controller", lambda *a, detector, **k: built.append(detector))
+    picked = with_on_ratio(replay.base_detector(chosen), 1.3)  # a trial's chosen threshold
+    controller = SimpleNamespace(detector_config=picked, recognizer=None, features=None,
+                                 settings=dict, calibration=None, veto=None, scorer=None)
+    labels = [label for label, _ in replay.detector_variants(chosen, controller)]
+    assert labels == ["chosen", "on=1.5", "on=2", "on=3"]
+    assert built == [with_on_ratio(replay.base_detector(chosen), r) for r in (1.5, 2.0, 3.0)]
+    assert built[-1].off_ratio != with_on_ratio(picked, 3.0).off_ratio

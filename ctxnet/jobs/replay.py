@@ -104,7 +104,7 @@ def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs):
         recognizer.fit(extractor.transform(windows.X), windows.y)
     else:
         recognizer.fit(windows.X, windows.y)
-    detector = DetectorConfig(**OmegaConf.to_container(cfg.online.detector, resolve=True))
+    detector = base_detector(cfg)
     calibration = calibrate_rest([r.signal for r in rest_train], detector, fs)
     report = {"on_ratio": detector.on_ratio, "off_ratio": detector.off_ratio}
     if cfg.replay.thresholds == "chosen":
@@ -137,14 +137,37 @@ def _rest_pieces(signals: list[np.ndarray], length: int, rng: np.random.Generato
     return piece
 
 
+def base_detector(cfg) -> DetectorConfig:
+    """The detector settings of ``online.detector``, before any threshold is chosen."""
+    return DetectorConfig(**OmegaConf.to_container(cfg.online.detector, resolve=True))
+
+
+def sweep_ratios(cfg) -> list[float]:
+    """The ``replay.sweep`` onset ratios that make a variant of their own: each once, and
+    not the shipped one under fixed thresholds (the same controller: its rows would be
+    pooled with the shipped rows under one label, doubling their counts)."""
+    shipped = None if cfg.replay.thresholds == "chosen" else base_detector(cfg).on_ratio
+    ratios: list[float] = []
+    for ratio in cfg.replay.sweep or []:
+        label = f"{float(ratio):g}"
+        if label not in {f"{r:g}" for r in ratios} and (shipped is None
+                                                         or label != f"{shipped:g}"):
+            ratios.append(float(ratio))
+    return ratios
+
+
 def detector_variants(cfg, controller) -> list[tuple[str, Controller]]:
-    """The shipped controller and one per ``replay.sweep`` onset ratio (same models)."""
+    """The shipped controller and one per :func:`sweep_ratios` onset ratio (same models).
+
+    The sweep's points are fixed thresholds: built from ``online.detector`` (its offset
+    ratio included), not from a chosen threshold's settings, so that they are the same
+    under ``replay.thresholds=chosen`` as under ``fixed``."""
     shipped = ("chosen" if cfg.replay.thresholds == "chosen"
                else f"on={controller.detector_config.on_ratio:g}")
     out = [(shipped, controller)]
-    for ratio in cfg.replay.sweep or []:
-        config = with_on_ratio(controller.detector_config, ratio)
-        out.append((f"on={float(ratio):g}", Controller(
+    for ratio in sweep_ratios(cfg):
+        config = with_on_ratio(base_detector(cfg), ratio)
+        out.append((f"on={ratio:g}", Controller(
             controller.recognizer, controller.features, **controller.settings(),
             detector=config, calibration=controller.calibration, veto=controller.veto,
             scorer=controller.scorer)))
@@ -193,7 +216,7 @@ def replay_subject(cfg, structure, subject, recs, labels, names, rest, want_time
     forces_all = sorted(dict.fromkeys(r.force for r, _ in mine),
                         key=lambda f: order.index(str(f)) if str(f) in order else len(order))
     forces = _selected(cfg.replay.forces, forces_all) if forces_all != [None] else [None]
-    n_variants = 1 + len(cfg.replay.sweep or [])
+    n_variants = 1 + len(sweep_ratios(cfg))
     bar = tqdm(total=len(trials) * len(forces) * len(seq_ids) * n_variants, leave=False,
                desc=f"{subject} sequences", unit="seq")
     rows, events, chosen, timeline = [], [], [], None

@@ -16,8 +16,12 @@ from ctxnet.jobs.errors import entry_point, report_user_errors
 
 
 def summarise(source, extractor) -> list[dict]:
-    """One row per subject: counts per class, feature shape, windows per second."""
+    """One row per subject: counts per class, feature shape, windows per second.
+
+    The extractor runs once on a few windows before the timing, so that one-off costs (the
+    kernels' first compilation) are not charged to the first subject's throughput."""
     windows = source.windows()
+    extractor.fit(windows.X[:2]).transform(windows.X[:2])
     rows = []
     for subject in windows.subjects:
         part = windows.for_subject(subject)

@@ -24,6 +24,7 @@ from ctxnet.online.scoring import (
     WindowScores,
     decision_scores,
     estimator_scores,
+    has_pairwise_coef,
     is_ovo,
     resolve_kind,
 )
@@ -143,7 +144,9 @@ class FoldedLinearScorer:
     def __init__(self, recognizer):
         self.recognizer = recognizer
         self.maps = {b: fold_linear(clf) for b, clf in recognizer.classifiers_.items()}
-        self.ovo = {b: is_ovo(clf) for b, clf in recognizer.classifiers_.items()}
+        # The folded map gives the coefficients' values: pairs for an SVC even with "ovr".
+        self.ovo = {b: is_ovo(clf) or has_pairwise_coef(clf)
+                    for b, clf in recognizer.classifiers_.items()}
 
     def scores(self, box: int, X) -> WindowScores:
         W, c = self.maps[box]

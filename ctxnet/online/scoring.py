@@ -142,6 +142,15 @@ def is_ovo(estimator) -> bool:
     return getattr(_final_step(estimator), "decision_function_shape", None) == "ovo"
 
 
+def has_pairwise_coef(estimator) -> bool:
+    """Whether the (final) model's ``coef_`` rows are class pairs: an SVC's or NuSVC's are,
+    whatever its ``decision_function_shape`` (``"ovr"`` reshapes the decision values, not
+    the coefficients)."""
+    from sklearn.svm import SVC, NuSVC
+
+    return isinstance(_final_step(estimator), (SVC, NuSVC))
+
+
 def decision_scores(dec, classes: np.ndarray, ovo: bool) -> WindowScores:
     """Window scores from decision values: binary ``(n,)``, one-vs-one pairs or per class."""
     dec = np.asarray(dec, dtype=float)
