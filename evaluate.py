@@ -10,6 +10,8 @@ the same cells.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import hydra
 from omegaconf import DictConfig
 
@@ -21,8 +23,10 @@ from ctxnet.jobs.evaluate import run_evaluation
 @report_user_errors
 def main(cfg: DictConfig) -> None:
     run_evaluation(cfg)
+    drawn = [n for n in ("scores.png", "ranks.png", "structure.png")
+             if (Path(cfg.out_dir) / n).exists()]  # ranks.png needs two methods
     print(f"results: {cfg.out_dir}/results.csv\ntables:  {cfg.out_dir}/tables.md "
-          f"(LaTeX: tables.tex), plots: scores.png, ranks.png, structure.png")
+          f"(LaTeX: tables.tex), plots: {', '.join(drawn) or 'none'}")
 
 
 if __name__ == "__main__":

@@ -53,6 +53,14 @@ def test_a_truncated_checkpoint_is_named(fitted, tmp_path, keep):
     refused(cut, r"cut\.ckpt: unreadable \(\w+; truncated or not a torch file\)")
 
 
+@pytest.mark.parametrize("content", [b"hello world\n", b"\x80\x02stray bytes"])
+def test_a_file_that_is_no_checkpoint_at_all_is_named(tmp_path, content):
+    """A text file or stray bytes: the legacy unpickler raised a bare KeyError or
+    IndexError."""
+    (tmp_path / "notes.ckpt").write_bytes(content)
+    refused(tmp_path / "notes.ckpt", r"notes\.ckpt: unreadable \(\w+; truncated or not a torch")
+
+
 def test_a_pickle_is_refused_without_advising_an_unsafe_load(fitted, tmp_path):
     joblib.dump(fitted[0], tmp_path / "model.joblib")
     with warnings.catch_warnings():

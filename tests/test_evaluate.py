@@ -135,6 +135,10 @@ def test_n_jobs_does_not_change_results(tmp_path):
     (["methods=[]"], "methods=[] selects nothing: name at least one"),
     (["classifiers=[ctxnet]", "model@networks.ctxnet=ctxnet_inputs", "methods=[plain,octx]"],
      "networks.ctxnet.features: candidate feature sets ['dwt_td', 'td'] are chosen by OCtx"),
+    # Refused by a constructor that hydra.utils.instantiate calls: Hydra wraps the error in
+    # an InstantiationException (a multi-line "Error in call to target", status 1).
+    (["protocol.n_repeats=0"], "error: protocol.n_repeats=0: must be an integer, at least 1"),
+    (["data.step_ms=0"], "error: data.step_ms=0: must be > 0 milliseconds"),
 ])
 def test_clear_errors(tmp_path, overrides, message, capsys, monkeypatch):
     """The job as ``evaluate.py`` runs it, in this process (the entry point itself: the

@@ -1,4 +1,4 @@
-# Data + feature summary (python -m ctxnet.summary): the quickest check of a dataset.
+# Data + feature summary (python -m ctxnet.jobs.summary): the quickest check of a dataset.
 defaults:
   - data: synthetic
   - features: dwt

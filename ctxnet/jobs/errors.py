@@ -21,7 +21,11 @@ import sys
 import warnings
 from pathlib import Path
 
-from hydra.errors import ConfigCompositionException, OverrideParseException
+from hydra.errors import (
+    ConfigCompositionException,
+    InstantiationException,
+    OverrideParseException,
+)
 
 EXIT_USER_ERROR = 2
 # DataError, StructureError and ControllerFileError derive from ValueError; a PermissionError
@@ -38,7 +42,15 @@ def report_user_errors(task):
         shown = warnings.formatwarning
         warnings.formatwarning = one_line_warning
         try:
-            return task(*args, **kwargs)
+            try:
+                return task(*args, **kwargs)
+            except InstantiationException as exc:
+                # hydra.utils.instantiate wraps what a constructor refused (ProtocolConfig,
+                # a data source): the cause is the user's error, the wrapper a multi-line
+                # "Error in call to target" that would exit with status 1.
+                if isinstance(exc.__cause__, USER_ERRORS):
+                    raise exc.__cause__ from None
+                raise
         except USER_ERRORS as exc:
             if os.environ.get("HYDRA_FULL_ERROR") == "1":
                 raise

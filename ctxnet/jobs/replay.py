@@ -4,7 +4,8 @@
 (config ``conf/replay.yaml``, dataset settings ``conf/replay_data/``). For every subject
 and every held-out repetition, everything the controller knows comes from the subject's
 *other* repetitions: the context recognizer is fitted on their windows, the detector is
-calibrated on their rest recordings, its onset threshold is chosen on their contractions
+calibrated on their rest recordings, its onset threshold (with ``replay.thresholds=chosen``;
+the default ``fixed`` keeps ``online.detector``'s) is chosen on their contractions
 (:func:`ctxnet.online.thresholds.choose_on_ratio`) and the rest veto
 (:class:`ctxnet.online.veto.RestVeto`) is fitted on their rest against their
 contractions. Then each movement sequence of the protocol

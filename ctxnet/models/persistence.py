@@ -68,7 +68,8 @@ def read_checkpoint(path, what: str = WHAT):
         raise CheckpointError(f"{path}: holds Python objects that a safe load refuses (a "
                               f"pickle, e.g. model.joblib, or a foreign checkpoint); expected "
                               f"{what}") from None
-    except (EOFError, RuntimeError, zipfile.BadZipFile, OSError, ValueError) as exc:
+    except (EOFError, RuntimeError, zipfile.BadZipFile, OSError, ValueError,
+            KeyError, IndexError) as exc:  # a text file or stray bytes: the legacy unpickler's
         raise CheckpointError(f"{path}: unreadable ({type(exc).__name__}; truncated or not "
                               f"a torch file); expected {what}") from None
 

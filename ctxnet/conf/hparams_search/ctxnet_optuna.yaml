@@ -22,8 +22,8 @@ hydra:
     sampler:
       seed: ${seed}
       n_startup_trials: 5  # random trials before the TPE model takes over
-    # The search space: learning rate, regularisation, the MLP's width and dropout, and the
-    # training-data levers (dense windows, augmented copies, the final schedule).
+    # The search space: learning rate, weight decay, the MLP's dropout and input dropout,
+    # the ensemble size and the epoch count.
     params:
       model.lr: tag(log, interval(0.0003, 0.01))
       model.weight_decay: tag(log, interval(0.0001, 0.1))

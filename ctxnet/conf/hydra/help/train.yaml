@@ -8,7 +8,7 @@ template: |-
     python train.py model=ctxnet data=signalset3 data.root=/path/to/signalset3
     python train.py model=svl subjects=[A1] out_dir=outputs/svl
     python train.py -m encoder=mlp,cnn1d,tcn                   # a local sweep
-    python train.py -m hparams_search=ctxnet_optuna subjects=[S1,S2]
+    python train.py -m hparams_search=ctxnet_optuna data=contraction_intensity 'data.classes=[2,3,4,5,6,7]' subjects=[S1,S2]
 
   == Main options ==
   subjects=[S1,S2]     the subjects (null: all)
