@@ -80,7 +80,7 @@ def test_the_structures_classes_in_another_order_are_refused():
 CSV_ODDITIES = {  # what users' own CSVs hold, and how each is answered
     "index column": ("0,1.5,2.5\n1,1.5,2.5\n2,1.5,2.5\n3,1.5,2.5\n", "the first column is the row "
                                                                      "numbers"),
-    "header row": ("0,1\n1.5,2.5\n1.5,2.5\n", "the first row is the column numbers"),
+    "header row": ("0,1,2\n1.5,2.5,3.5\n1.5,2.5,3.5\n", "the first row is the column numbers"),
     "trailing delimiter": ("1.5,2.5,\n1.5,2.5,\n", "an empty field"),
     "short row": ("1.5,2.5\n1.5\n", "an empty field")}
 
@@ -98,6 +98,8 @@ def test_a_csv_that_would_shift_or_add_a_channel_is_refused(tmp_path, oddity):
         read_csv_matrix(tmp_path / "x.csv")
     (tmp_path / "y.csv").write_text("nan,inf\n1.5,-inf\n2.5,3.5\n")  # written-out samples
     assert np.isnan(read_csv_matrix(tmp_path / "y.csv")[0, 0])
+    (tmp_path / "z.csv").write_text("0,1\n3,-2\n5,7\n")  # integer samples of two channels
+    assert read_csv_matrix(tmp_path / "z.csv")[0].tolist() == [0.0, 1.0]
 
 
 def test_files_that_used_to_be_left_out_or_read_twice_are_named(tmp_path):

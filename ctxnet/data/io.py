@@ -25,9 +25,10 @@ def read_csv_matrix(path: Path, sep: str = ",", decimal: str = ".") -> np.ndarra
     An empty field is refused, not read as NaN: it is a trailing delimiter, a short row or
     the empty corner of an index column, and as NaN it would become a channel of its own
     or shift the others (``nan`` and ``inf`` written out are samples, for
-    ``data.nonfinite``). So are a first row of column numbers (``0, 1, ...`` or ``1, 2,
-    ...``: the header ``DataFrame.to_csv`` writes) and a first column of row numbers (its
-    index), which would otherwise load as a sample and as a channel.
+    ``data.nonfinite``). So are a first row of column numbers (``0, 1, 2, ...`` or ``1, 2,
+    3, ...`` over three columns or more: the header ``DataFrame.to_csv`` writes) and a
+    first column of row numbers (its index), which would otherwise load as a sample and as
+    a channel.
     """
     try:
         frame = pd.read_csv(path, sep=sep, decimal=decimal, header=None, dtype=np.float64,
@@ -40,11 +41,13 @@ def read_csv_matrix(path: Path, sep: str = ",", decimal: str = ".") -> np.ndarra
         raise DataError(f"{path}: empty CSV")
     X = frame.to_numpy()
     rows, columns = X.shape
-    if rows > 1 and any(np.array_equal(X[0], np.arange(columns) + k) for k in (0, 1)):
+    # Three columns at least: integer samples of one or two channels may start 0 (, 1).
+    if rows > 1 and columns >= 3 and any(np.array_equal(X[0], np.arange(columns) + k)
+                                         for k in (0, 1)):
         raise DataError(f"{path}: the first row is the column numbers {X[0].tolist()[:4]}..., "
                         "a header (DataFrame.to_csv writes one): write the file without it "
                         "(header=False)")
-    if rows > 2 and columns > 1 and any(np.array_equal(X[:, 0], np.arange(rows) + k)
+    if rows > 3 and columns > 1 and any(np.array_equal(X[:, 0], np.arange(rows) + k)
                                         for k in (0, 1)):
         raise DataError(f"{path}: the first column is the row numbers 0, 1, 2, ..., an index "
                         "(DataFrame.to_csv writes one): write the file without it (index=False)")
