@@ -454,3 +454,22 @@ def test_dense_windows_from_overlapping_windows_are_refused_before_any_data_is_r
     check_dense_windows(overlapping, {"ctxnet": {"dense_step": None}})
     check_dense_windows(OmegaConf.create({"step_ms": None, "window_ms": 500}),
                         {"ctxnet": {"dense_step": 100}})
+
+
+def test_overlapping_windows_under_window_cv_are_warned_of():
+    """A test window of overlapping windows shares samples with training windows: said
+    before any data is read (train.py too), and not under repetition-wise validation."""
+    import warnings
+
+    from omegaconf import OmegaConf
+
+    from ctxnet.jobs.evaluate import warn_overlapping_windows
+
+    data = OmegaConf.create({"step_ms": 250, "window_ms": 500})
+    with pytest.warns(UserWarning, match=r"data.step_ms=250 is below data.window_ms=500: the "
+                                         r"windows overlap, so under protocol.cv=windows"):
+        warn_overlapping_windows(data, "windows")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warn_overlapping_windows(data, "repetitions")
+        warn_overlapping_windows(OmegaConf.create({"step_ms": None, "window_ms": 500}), "windows")

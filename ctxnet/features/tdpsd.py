@@ -61,10 +61,14 @@ class TDPSDFeatures(WindowFeatures):
       ``log(x**2 + eps)`` (``eps`` the float64 machine epsilon).
 
     These are the formulas of the authors' published ``getTDPSDfeat`` (Rami
-    Khushaba's repository; an older copy divides ``m0`` by ``n - 1`` and takes
-    the square root of the waveform-length ratio). Decision: where a descriptor
-    is undefined or infinite - a flat channel has ``m0 = 0`` and ``log 0``, a
-    ramp a zero second difference, ``0 / 0`` in the ratios - the column is 0,
+    Khushaba's repository; an older copy, ``getTDPSDfeatv1``, leaves out the
+    ``n - 1`` of ``m2`` and ``m4``, differentiates a zero-padded signal, which
+    amounts to second and fourth differences, and takes the square root of the
+    waveform-length ratio). Decision: where a descriptor is undefined or
+    infinite - a flat channel has ``m0 = 0`` and ``log 0``, an exactly linear
+    ramp a zero second difference (one with rounding noise in its samples is no
+    longer exactly linear and gets the noise's values), ``0 / 0`` in the ratios -
+    the column is 0,
     the limit of the orientation when one side diverges, so a dead electrode
     never stops a recognizer; a NaN or infinity in ``X`` still raises, naming
     the window, sample and channel.

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import pandas as pd
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
@@ -62,6 +64,18 @@ def check_dense_windows(data_cfg, params: dict) -> None:
                              "or dense_step: null")
 
 
+def warn_overlapping_windows(data_cfg, cv: str) -> None:
+    """Warn, before any data is read, that window-level validation of overlapping windows
+    (``data.step_ms`` below ``data.window_ms``) puts samples of a test window in training
+    windows too: an optimistic estimate beyond the paper's neighbouring windows."""
+    step, window = data_cfg.get("step_ms"), data_cfg.get("window_ms")
+    if cv == "windows" and step is not None and window is not None and step < window:
+        warnings.warn(f"data.step_ms={step} is below data.window_ms={window}: the windows "
+                      "overlap, so under protocol.cv=windows a test window shares samples "
+                      "with training windows (an optimistic estimate); use "
+                      "protocol.cv=repetitions or data.step_ms: null", stacklevel=2)
+
+
 def run_evaluation(cfg) -> pd.DataFrame:
     """Every selected subject x classifier x method x fold of ``cfg`` (``conf/evaluate.yaml``).
 
@@ -87,6 +101,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
               for name, node in networks.items()}
     pretrain = pretrain_settings(cfg.get("pretrain"))
     check_dense_windows(cfg.data, params)
+    warn_overlapping_windows(cfg.data, protocol.cv)
     if not networks and HydraConfig.initialized():
         unused = unused_network_overrides(HydraConfig.get().overrides.task)
         if unused:

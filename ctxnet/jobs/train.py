@@ -22,6 +22,7 @@ import pandas as pd
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import SequenceDraws, movement_sequences
 from ctxnet.data import atomic_path, atomic_write, natural_key, stratified_split
+from ctxnet.jobs.evaluate import warn_overlapping_windows
 from ctxnet.jobs.factory import (
     check_network_methods,
     ctxnet_recognizer,
@@ -280,6 +281,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     guard_out_dir(cfg, out_dir)
     source = instantiate(cfg.data)
     source.check_validation(cfg.protocol.get("cv", "windows"))  # before any file is read
+    warn_overlapping_windows(cfg.data, cfg.protocol.get("cv", "windows"))
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None
     extractor = instantiate(cfg.features)

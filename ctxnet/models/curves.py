@@ -27,12 +27,14 @@ def plot_curve(history, path, title: str = "", best_epoch: int | None = None) ->
             epochs = [row["epoch"] for row in rows]
             for split, style in (("train", "-"), ("val", "--")):
                 values = [row.get(f"{split}_{metric}", np.nan) for row in rows]
-                if np.isfinite(values).any():
+                if np.isfinite(values).any():  # a one-epoch stage is a point: a marker
                     ax.plot(epochs, values, style, color=f"C{colour % 10}",
-                            label=f"{stage} {split}")
+                            label=f"{stage} {split}", marker="o" if len(rows) == 1 else None)
         if best_epoch is not None:
             ax.axvline(best_epoch, color="grey", linestyle=":", label="final: kept")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        last = max((row["epoch"] for rows in stages.values() for row in rows), default=0)
+        ax.set_xlim(-0.5, max(last, 1) + 0.5)  # one epoch alone: still whole-number ticks
         ax.set_xlabel("epoch")
         ax.set_ylabel(metric)
         ax.grid(alpha=0.3)

@@ -3,7 +3,8 @@ app_name: train.py
 template: |-
   train.py: train one model per subject on a stratified split and score the held-out part
   with the paper's sequence protocol (SqCov, ZO); writes <out_dir>/<subject>/{model.ckpt or
-  model.joblib, metrics.json, metrics.csv, curve.png} and <out_dir>/metrics.csv.
+  model.joblib, metrics.json, metrics.csv, curve.png} and <out_dir>/metrics.csv
+  (out_dir=... moves them; hydra.run.dir only Hydra's .hydra/ record).
 
     python train.py model=ctxnet data=signalset3 data.root=/path/to/signalset3
     python train.py model=svl subjects=[A1] out_dir=outputs/svl
