@@ -18,6 +18,7 @@ from ctxnet.models.network import batched_logits, remask
 from ctxnet.models.octx import choose_binding_masked
 from ctxnet.protocol import ProtocolConfig, evaluate_subject, outer_folds, subject_inputs
 from ctxnet.protocol.cells import choice_columns
+from tests.conftest import CONF
 from tests.test_ctxnet_training_data import STRUCTURE, composed_ctxnet, tiny
 
 
@@ -376,3 +377,25 @@ def test_the_inner_joint_ensemble_needs_the_selection_networks_it_scores():
         check_ensemble_inputs("inner", candidates, None, reuse_selection=False)
     check_ensemble_inputs(True, candidates, None, reuse_selection=False)
     check_ensemble_inputs("inner", candidates, None, reuse_selection=True)
+
+
+def test_a_candidate_stopped_before_its_first_training_does_not_join_the_ensemble():
+    """With the first candidate at an inner SqCov of 1.0 the others cannot beat it and stop
+    before training anything; under ensemble_inputs=true they were still wired in as
+    "joined" (their features computed at every prediction, input_shape_ no longer the
+    width the features give, the ONNX export refusing its own inputs)."""
+    rng = np.random.default_rng(0)
+    y = np.repeat(np.arange(6), 10)
+    X = rng.normal(0, 0.1, (len(y), 100, 6))
+    X[np.arange(len(y)), :, y] *= 100  # class c: electrode c loud, trivially separable
+    td = TimeDomainFeatures()
+    clf = CtxNetClassifier(
+        structure=str(CONF / "structure" / "signalset3.yaml"), binding="optimised",
+        inner_folds=2, encoder_params={"hidden": [8], "dropout": 0.0, "input_dropout": 0.0},
+        max_epochs=30, batch_size=16, n_repeats=2, lr=0.05, patience=None,
+        features={"a": td, "b": td, "c": td}, ensemble_inputs=True).fit(X, y)
+    choice = clf.input_choice_
+    assert choice.name == "a" and choice.scores == {"a": 1.0, "b": 1.0, "c": 1.0}
+    assert choice.stopped == ("b", "c") and not choice.joined and choice.joint == ()
+    assert clf.member_columns_ is None
+    assert clf.input_shape_ == (clf.features_.transform(X[:2]).shape[1],)

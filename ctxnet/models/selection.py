@@ -56,7 +56,9 @@ class OCtxSelectionMixin:
         choice, state = choose_inputs(candidates, select, seed)
         vars(self).update(state)  # the winner's data and its selection trainings so far
         self.input_choice_ = choice
-        self._other_inputs = {name: run for name, run in runs.items() if name != choice.name}
+        # A candidate stopped before its first training has no network to join the ensemble.
+        self._other_inputs = {name: run for name, run in runs.items()
+                              if name != choice.name and run.networks}
         binding = self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
         self._log_group = None  # the final networks log at the top, as without candidates
         if self.ensemble_inputs == INNER:
