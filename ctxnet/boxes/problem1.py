@@ -94,9 +94,10 @@ def admissible_class_sets(structure: BoxStructure, box: int | str,
     if b.parent is None:
         return [tuple(range(structure.n_classes))]
     j = _opening_class(structure, b, opening_class)
-    fixed = {j, *interior_primary_classes(structure, b)}
+    primary = interior_primary_classes(structure, b)
+    fixed = {j, *primary}
     others = [c for c in range(structure.n_classes) if c not in fixed]
-    n_free = len(b.interior) - len(interior_primary_classes(structure, b))
+    n_free = len(b.interior) - len(primary)
     return [tuple(sorted((*fixed, *rest))) for rest in combinations(others, n_free)]
 
 

@@ -46,12 +46,6 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
     from ctxnet.models.inputs import enters, feature_candidates, is_loso
 
     for name, params in networks.items():
-        if pretrain is not None:
-            candidates = feature_candidates(params.get("features")) or {}
-            owns = [{**params, **c.settings, "features": c.extractor}
-                    for c in candidates.values() if is_loso(c) and enters(c, cv)]
-            for own in owns or [params]:
-                check_pretraining_settings(own, pretrain, f"{group}{name}")
         encoder = params.get("encoder", "mlp")
         reads = data_arguments(encoder)  # the pool's encoder sees feature vectors alone
         if reads:
@@ -66,8 +60,8 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
                              f"{group}{name}.features has candidate sets {list(candidates)}; "
                              "give it one (model=ctxnet_td), or compare the candidates with "
                              "evaluate.py pretrain=loso")
-        if candidates is not None and not any(
-                is_loso(c) and enters(c, cv) for c in candidates.values()):
+        pretrained = [c for c in (candidates or {}).values() if is_loso(c) and enters(c, cv)]
+        if candidates is not None and not pretrained:
             # A loso candidate left out by the run's validation: say so, it is what to change.
             under = (f" entered under protocol.cv={cv}"
                      if any(map(is_loso, candidates.values())) else "")
@@ -76,6 +70,16 @@ def check_pretrainable(networks: dict[str, dict], group: str = "networks.",
                              f"and none{under} asks for it; mark one {{features: ..., "
                              "pretrained_encoder: loso} (model option ctxnet_loso), give one "
                              "input set (ctxnet_td) or use pretrain=none")
+        if pretrain is not None:  # each network the pretraining will train
+            for own in [candidate_network(params, c) for c in pretrained] or [params]:
+                check_pretraining_settings(own, pretrain, f"{group}{name}")
+
+
+def candidate_network(params: dict, candidate) -> dict:
+    """The CtxNetClassifier parameters of one candidate input set of a network: the
+    network's ``params``, the candidate's own settings over them, its extractor as
+    ``features`` (what its LOSO pretraining trains)."""
+    return {**params, **candidate.settings, "features": candidate.extractor}
 
 
 def check_pretraining_settings(params: dict, pretrain: dict, network: str) -> None:
@@ -198,7 +202,7 @@ class LosoFactories:
         features = dict(params["features"])
         for name, candidate in candidates.items():
             if is_loso(candidate) and enters(candidate, self.cv):
-                own = {**params, **candidate.settings, "features": candidate.extractor}
+                own = candidate_network(params, candidate)
                 features[name] = {**params["features"][name],
                                   "pretrained_encoder": self.encoder_state(own, subject)}
         return {**params, "features": features}

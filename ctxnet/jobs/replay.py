@@ -148,11 +148,11 @@ def sweep_ratios(cfg) -> list[float]:
     not the shipped one under fixed thresholds (the same controller: its rows would be
     pooled with the shipped rows under one label, doubling their counts)."""
     shipped = None if cfg.replay.thresholds == "chosen" else base_detector(cfg).on_ratio
+    seen = set() if shipped is None else {f"{shipped:g}"}  # by label: what the rows carry
     ratios: list[float] = []
     for ratio in cfg.replay.sweep or []:
-        label = f"{float(ratio):g}"
-        if label not in {f"{r:g}" for r in ratios} and (shipped is None
-                                                         or label != f"{shipped:g}"):
+        if f"{float(ratio):g}" not in seen:
+            seen.add(f"{float(ratio):g}")
             ratios.append(float(ratio))
     return ratios
 
@@ -165,9 +165,9 @@ def detector_variants(cfg, controller) -> list[tuple[str, Controller]]:
     under ``replay.thresholds=chosen`` as under ``fixed``."""
     shipped = ("chosen" if cfg.replay.thresholds == "chosen"
                else f"on={controller.detector_config.on_ratio:g}")
-    out = [(shipped, controller)]
+    out, base = [(shipped, controller)], base_detector(cfg)
     for ratio in sweep_ratios(cfg):
-        config = with_on_ratio(base_detector(cfg), ratio)
+        config = with_on_ratio(base, ratio)
         out.append((f"on={ratio:g}", Controller(
             controller.recognizer, controller.features, **controller.settings(),
             detector=config, calibration=controller.calibration, veto=controller.veto,

@@ -22,10 +22,15 @@ from ctxnet.models.network import Ensemble, InputColumns, remask
 from ctxnet.models.training import epochs_run
 
 
+def is_count(value) -> bool:
+    """Whether ``value`` is a whole number >= 1 (an int or a numpy integer, not a bool)."""
+    whole = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    return whole and value >= 1
+
+
 def check_final_epochs(value) -> None:
     """Refuse a ``final_epochs`` that would train nothing, or another count than given."""
-    whole = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-    if not (value is None or value == "selected" or (whole and value >= 1)):
+    if not (value is None or value == "selected" or is_count(value)):
         raise ValueError(f"model.final_epochs={value!r}: use null (early stopping), "
                          "'selected' (the selection trainings' median best epoch) or a whole "
                          "number of epochs >= 1")
@@ -33,8 +38,7 @@ def check_final_epochs(value) -> None:
 
 def check_n_members(value) -> None:
     """Refuse an ensemble size that is not a whole number >= 1."""
-    whole = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-    if not (whole and value >= 1):
+    if not is_count(value):
         raise ValueError(f"model.n_members={value!r}: must be a whole number >= 1 (the final "
                          "networks trained on the whole training part)")
 
