@@ -99,7 +99,10 @@ def test_problem1_structure_free_of_global_binding():
     solutions = solve_boxes(s, score)
     x = solutions[1]
     assert x.score == max(score(1, (0, *r)) for r in combinations(range(1, 5), 3))
-    assert n_admissible(s, "y", nested=True) == 3 * comb(4, 1)
+    # s1 takes neither x's closing class 0 nor p1's class 1: 2 openers, each with 4 sets
+    assert len(nested_admissible(s, "y", x.classes, x.closing_class)) == 2 * comb(4, 1)
+    with pytest.raises(ValueError, match="depends on the parent's class set"):
+        n_admissible(s, "y", nested=True)
 
 
 def siblings_structure():
@@ -121,8 +124,9 @@ def test_sibling_nested_boxes_take_distinct_opening_classes(name):
                    if b.parent == parent and b.order >= 2]
         assert len(set(opening)) == len(opening)
         assert set(opening) <= set(solutions[parent].classes) - {solutions[parent].closing_class}
-    if name == "siblings":  # the first takes the best class, the second the best one left
-        assert [solutions[s.box_index(n)].closing_class for n in ("B", "D")] == [1, 2]
+    if name == "siblings":  # B cannot close on 1, the class of p1 inside it: it takes 2,
+        # and D the 1 left (before session 29 B took 1, a one-class box)
+        assert [solutions[s.box_index(n)].closing_class for n in ("B", "D")] == [2, 1]
 
 
 def test_primary_movements_inside_a_box_keep_their_classes():
@@ -145,3 +149,31 @@ def test_primary_movements_inside_a_box_keep_their_classes():
         assert b in bx.classes and nest.closing_class == b and b in nest.classes
         assert nest.n_evaluations == n_admissible(structure, "nest")
     assert n_admissible(structure, "nest", nested=True) == n_admissible(structure, "nest")
+
+
+def test_secondary_opener_never_shares_a_class_with_a_primary_movement():
+    """A nested box opened by a secondary movement: its opening class is none of the
+    parent's interior primary classes (one class, one movement in the parent), nor one of
+    its own interior primary classes (that would shrink its set below M_l); every pair has
+    M_l classes, checked against the movements directly for every parent set."""
+    from ctxnet.boxes import admissible_class_sets, n_admissible, nested_admissible, solve_box
+
+    structure = BoxStructure.from_dict({
+        "name": "mixed", "problem": 1, "classes": ["c0", "c1", "c2", "c3", "c4"],
+        "primary": ["p0", "p1", "p2", "p3", "p4"], "secondary": ["s0", "s1", "s2"],
+        "boxes": {"A": {"opened_by": "p0", "interior": ["p1", "s0"]},
+                  "B": {"opened_by": "s0", "parent": "A", "interior": ["p2", "s1"]}}})
+    nest = structure.box("B")
+    p1, p2 = structure.class_of("p1"), structure.class_of("p2")
+    n_pairs = 0
+    for parent_set in admissible_class_sets(structure, "A"):
+        for j, classes in nested_admissible(structure, "B", parent_set, 0):
+            n_pairs += 1
+            assert j in parent_set and j not in (0, p1, p2)
+            assert len(classes) == nest.n_movements and {j, p2} <= set(classes)
+    # A's sets (0,1,x), x in 2..4: s0 takes x, except x = 2 (p2's class): 2 sets x 3 others
+    assert n_pairs == 2 * 3
+    with pytest.raises(ValueError, match="'B'.*depends on the parent's class set"):
+        n_admissible(structure, "B", nested=True)
+    with pytest.raises(ValueError, match="closing class 2 is the class of a primary"):
+        solve_box(structure, "B", lambda box, classes: 0.0, opening_class=p2)

@@ -157,3 +157,28 @@ def test_a_restart_binding_better_than_the_best_is_kept_on_the_last_generation()
     best, score, history = evolve([[0, 1, 2]] * 3, lambda n: next(draws), evaluate,
                                   lambda: len(seen), np.random.default_rng(0), params)
     assert (tuple(best), score) == (target, 1.0) and history == [0.0, 1.0]
+
+
+def test_uniform_sampling_beyond_int64_counts():
+    """Beyond 20 classes the completion counts are Python integers past int64: the draw
+    stays exact and uniform (it raised "high is out of bounds for int64" before)."""
+    from scipy.stats import chisquare
+
+    from ctxnet.boxes.feasible import sample_feasible, uniform_below
+    from tests.test_boxes_structure import load
+
+    mine, numpy = np.random.default_rng(4), np.random.default_rng(4)
+    # within int64: the very stream Generator.integers gives (seeded draws unchanged)
+    assert [uniform_below(mine, 7) for _ in range(5)] == [numpy.integers(7) for _ in range(5)]
+    n = 3 * 2 ** 70 + 5
+    rng = np.random.default_rng(0)
+    draws = [uniform_below(rng, n) for _ in range(3000)]
+    assert all(0 <= d < n for d in draws)
+    assert chisquare(np.bincount([d * 10 // n for d in draws], minlength=10)).pvalue > 1e-3
+    s = load("signalset2")
+    permitted = s.permitted_classes()
+    # every count times 2**70: the same proportions, as Python integers past int64
+    scaled = np.array([int(c) << 70 for c in completion_counts(permitted)], dtype=object)
+    index = {b: i for i, b in enumerate(s.feasible_bindings())}
+    samples = sample_feasible(scaled, permitted, np.random.default_rng(3), 4800)
+    assert chisquare(np.bincount([index[b] for b in samples], minlength=48)).pvalue > 1e-3

@@ -16,7 +16,7 @@ from ctxnet.features import DWTFeatures
 from ctxnet.jobs import RecognizerFactory, sklearn_recognizer
 from ctxnet.protocol import ProtocolConfig
 from ctxnet.protocol.experiment import run_experiment
-from ctxnet.protocol.store import COLUMNS
+from ctxnet.protocol.store import COLUMNS, RESULT_COLUMNS
 from tests.conftest import CONF, REPO
 
 SMALL = ["data.n_subjects=2", "data.n_trials=3", "data.trial_seconds=4", "classifiers=[nb,svl]",
@@ -50,7 +50,8 @@ def test_outputs_written(first_run):
         assert (first_run / name).stat().st_size > 0
     assert not list(first_run.glob("*.log"))  # Hydra's job log would stay empty: not made
     results = pd.read_csv(first_run / "results.csv")
-    assert list(results.columns) == COLUMNS
+    assert list(results.columns) == RESULT_COLUMNS and set(COLUMNS) < set(RESULT_COLUMNS)
+    assert (results.cv == "windows").all()
     assert len(results) == 2 * 2 * 3 * 3
     assert set(results.method) == {"plain", "rctx", "octx"}
     assert results[["sqcov", "zo"]].apply(lambda c: c.between(0, 1).all()).all()
@@ -64,6 +65,7 @@ def test_outputs_written(first_run):
     assert results[results.method != "octx"].inner_sqcov.isna().all()
     md = (first_run / "tables.md").read_text()
     assert "Average ranks over 2 subject(s)" in md and "± " in md
+    assert md.count("window CV, 3 stratified folds") == 3  # each subject's table, the ranks
     assert "\\begin{tabular}" in (first_run / "tables.tex").read_text()
 
 

@@ -47,7 +47,7 @@ def test_scores_that_are_multiples_of_one_over_k_tie_as_their_counts_do():
     means = pd.DataFrame({"plain": [plain.mean()], "rctx": [plain[::-1].mean()],
                           "octx": [1.0]})
     assert block_ranks(means).iloc[0].tolist() == [1.5, 1.5, 3.0]
-    with pytest.raises(ValueError, match="paired values hold NaN"):
+    with pytest.raises(ValueError, match="a paired value is NaN"):
         wilcoxon_p(np.array([0.5, np.nan]), np.array([0.4, 0.3]))
 
 
@@ -85,3 +85,47 @@ def test_marks_and_ranks_keep_the_headers_numbering_when_a_classifier_lacks_a_me
     ranks = rank_cells(cells, ["plain", "rctx", "octx"])
     assert set(ranks.classifier) == {"nb", "all"}  # svl lacks Plain: no rank row of its own
     assert set(ranks[ranks.classifier == "all"].n_blocks) == {8}
+
+
+def test_the_better_method_is_the_one_the_signed_ranks_favour_not_the_mean():
+    """19 subjects a little ahead, one far behind: the test is significant for OCtx, whose
+    mean is lower; the mark used to go to Plain, against the rank column beside it."""
+    from ctxnet.protocol.report import rank_cells
+    from ctxnet.protocol.stats import pairwise_tests
+
+    plain = np.array([0.50] * 19 + [1.0])
+    octx = np.array([0.51] * 19 + [0.0])
+    assert octx.mean() < plain.mean()
+    tests = pairwise_tests({"plain": plain, "octx": octx})
+    assert tests.significant.item() and tests.better.item() == "octx"
+    rows = [dict(subject=f"S{i}", classifier="knn", criterion=crit, method=m, mean=v[i],
+                 std=0.0, marks="-")
+            for i in range(20) for m, v in (("plain", plain), ("octx", octx))
+            for crit in ("sqcov", "zo")]
+    ranks = rank_cells(pd.DataFrame(rows), ["plain", "octx"]).query("criterion == 'sqcov'")
+    assert ranks.set_index("method").marks.to_dict() == {"plain": "-", "octx": "1"}
+    assert ranks.set_index("method")["rank"].to_dict() == {"plain": 1.05, "octx": 1.95}
+
+
+def test_a_block_whose_methods_share_no_fold_is_named_and_an_empty_report_refused():
+    frame = results({"nb": ["A1", "A2"]})
+    shards = frame[~((frame.subject == "A1") & ((frame.method == "plain") == (frame.fold == 0)))]
+    with pytest.warns(UserWarning, match=r"subject A1, classifier nb: its methods share no "
+                                         r"fold \(plain: \[1, 2\]; octx: \[0\]\)"):
+        md, _, _ = render_tables(shards, ["plain", "octx"], dataset="d")
+    assert "subject A2" in md and "subject A1" not in md
+    assert "Average ranks over 1 subject(s)" in md
+    with pytest.warns(UserWarning), pytest.raises(ValueError, match="no .subject, classifier. "
+                                                                   "block of d has a fold"):
+        render_tables(shards[shards.subject == "A1"], ["plain", "octx"], dataset="d")
+
+
+def test_captions_name_the_validation_and_ranks_have_the_papers_three_decimals():
+    md, tex, ranks = render_tables(results({"nb": ["A1", "A2"]}), ["plain", "octx"],
+                                   dataset="d", validation="repetition-wise CV")
+    captions = [line for line in md.splitlines() if line.startswith("**") and "of d" in line
+                or "subject A" in line and line.startswith("**")]
+    assert len(captions) == 3 and all("d" in c and "repetition-wise CV" in c for c in captions)
+    assert tex.count(r"\caption{") == tex.count("repetition-wise CV") == 3
+    rank = ranks[(ranks.classifier == "nb") & (ranks.method == "octx")]["rank"].iloc[0]
+    assert f"{rank:.3f}<sub>" in md

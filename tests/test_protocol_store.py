@@ -166,3 +166,19 @@ def test_a_record_without_any_cell_yields_to_the_corrected_settings(tmp_path):
     cell.write_text("{}")
     with pytest.raises(ValueError, match=r"holds results of other settings \(features"):
         CellStore(tmp_path, {"features": {"level": 4}})
+
+
+@pytest.mark.parametrize("bad", [float("nan"), None, "0.5", 1.5, -0.1, True])
+def test_a_cell_without_a_score_in_0_1_is_damaged_and_computed_again(tmp_path, bad):
+    """A NaN or null score used to reach the tests, which blamed a missing fold."""
+    row = {"dataset": "d", "subject": "A1", "classifier": "nb", "method": "octx", "fold": 0,
+           "sqcov": bad, "zo": 0.0, "seed": 0, "binding": "1-2", "fit_seconds": 1.0,
+           "n_evaluations": 160}
+    store = CellStore(tmp_path, {})
+    path = store.path("A1", "nb", "octx", 0)
+    path.parent.mkdir(parents=True)
+    path.write_text(json.dumps(row))
+    with pytest.warns(UserWarning, match=r"nb__octx__00.json: damaged cell, sqcov=.* is not a "
+                                         r"score in \[0, 1\]"):
+        assert not store.done("A1", "nb", "octx", 0)
+    assert not path.exists()

@@ -17,6 +17,7 @@ The functions taking ``permitted`` work on any such list of permitted sets; the 
 from __future__ import annotations
 
 import itertools
+from bisect import bisect_right
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -132,13 +133,25 @@ def sample_feasible(counts: np.ndarray, permitted: Permitted, rng: np.random.Gen
         used, binding = 0, []
         for t in range(len(permitted)):
             options = [c for c in permitted[t] if not used >> c & 1]
-            weights = [int(counts[used | 1 << c]) for c in options]
-            draw = int(rng.integers(sum(weights)))
-            c = options[int(np.searchsorted(np.cumsum(weights), draw, side="right"))]
+            cumulative = list(itertools.accumulate(int(counts[used | 1 << c]) for c in options))
+            c = options[bisect_right(cumulative, uniform_below(rng, cumulative[-1]))]
             binding.append(c)
             used |= 1 << c
         samples.append(tuple(binding))
     return samples
+
+
+def uniform_below(rng: np.random.Generator, n: int) -> int:
+    """A uniform integer in ``[0, n)``, exact for the Python integers that count feasible
+    sets beyond 20 classes (``Generator.integers`` stops at int64)."""
+    if n <= np.iinfo(np.int64).max:
+        return int(rng.integers(n))
+    n_bits = n.bit_length()
+    while True:  # rejection: each try succeeds with probability > 1/2
+        words = rng.integers(0, 1 << 32, size=-(-n_bits // 32), dtype=np.uint64)
+        draw = int.from_bytes(words.astype("<u4").tobytes(), "little") >> (-n_bits % 32)
+        if draw < n:
+            return draw
 
 
 def hall_violation(permitted: Permitted) -> tuple[list[int], list[int]] | None:

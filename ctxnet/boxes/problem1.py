@@ -16,7 +16,11 @@ With primary movements inside a box (beyond the paper, whose box interiors hold 
 movements: the structure validation accepts them, and problem 2 keeps them at their
 classes), their classes are fixed as well: a box with ``k`` interior primary movements has
 ``binom(C-1-k, M_l-1-k)`` admissible sets, and a nested box opened by a primary movement
-has that movement's class as its closing class.
+has that movement's class as its closing class.  A nested box opened by a secondary
+movement cannot take the class of one of its parent's interior primary movements (inside the
+parent one class means one movement), nor a class of one of its own interior primary
+movements (it would close the box), so its count depends on the parent's chosen set and
+:func:`n_admissible` refuses the nested count there.
 """
 
 from __future__ import annotations
@@ -88,13 +92,16 @@ def admissible_class_sets(structure: BoxStructure, box: int | str,
     Returns
     -------
     list of tuple of int
-        ``binom(C-1, M_l-1)`` sorted class sets, each containing j_l.
+        ``binom(C-1, M_l-1)`` sorted class sets, each containing j_l; none where j_l is the
+        class of one of the box's interior primary movements (they would share a class).
     """
     b = structure.box(box)
     if b.parent is None:
         return [tuple(range(structure.n_classes))]
     j = _opening_class(structure, b, opening_class)
     primary = interior_primary_classes(structure, b)
+    if j in primary:
+        return []
     fixed = {j, *primary}
     others = [c for c in range(structure.n_classes) if c not in fixed]
     n_free = len(b.interior) - len(primary)
@@ -125,16 +132,27 @@ def nested_admissible(structure: BoxStructure, box: int | str, parent_classes: t
         raise ValueError(f"box {b.name!r} has order {b.order}: its opening class is known")
     if parent_closing not in parent_classes:
         raise ValueError(f"parent closing class {parent_closing} not in {parent_classes}")
-    openers = sorted(set(parent_classes) - {parent_closing, *taken})
+    openers = set(parent_classes) - {parent_closing, *taken}
     if b.opened_by in structure.primary:  # its class is fixed: no choice of opening class
-        openers = [j for j in openers if j == structure.class_of(b.opened_by)]
+        openers &= {structure.class_of(b.opened_by)}
+    else:  # a secondary opener cannot share a class with a primary movement of the parent
+        openers -= interior_primary_classes(structure, structure.boxes[b.parent])
+    openers = sorted(openers)
     return [(j, s) for j in openers for s in admissible_class_sets(structure, b, j)]
 
 
 def n_admissible(structure: BoxStructure, box: int | str, nested: bool = False) -> int:
     """Cardinality by formula: ``binom(C-1-k, M_l-1-k)`` (``k`` interior primary movements,
     0 in the paper); with ``nested``, times ``M_parent-1`` (1 where a primary movement opens
-    the box)."""
+    the box).
+
+    Raises
+    ------
+    ValueError
+        For the nested count of a box opened by a secondary movement where the box or its
+        parent holds primary movements: which opening classes are left then depends on the
+        parent's chosen set (count :func:`nested_admissible` for one).
+    """
     b = structure.box(box)
     if b.parent is None:
         return 1
@@ -144,8 +162,13 @@ def n_admissible(structure: BoxStructure, box: int | str, nested: bool = False) 
         return count
     if b.order < 2:
         raise ValueError(f"box {b.name!r} has order {b.order}: the nested extension needs >= 2")
-    openers = 1 if b.opened_by in structure.primary else structure.boxes[b.parent].n_movements - 1
-    return openers * count
+    if b.opened_by in structure.primary:
+        return count
+    if k or interior_primary_classes(structure, structure.boxes[b.parent]):
+        raise ValueError(f"box {b.name!r}: with primary movements inside it or its parent "
+                         f"{structure.boxes[b.parent].name!r}, the nested count depends on "
+                         "the parent's class set: count nested_admissible() for one")
+    return (structure.boxes[b.parent].n_movements - 1) * count
 
 
 def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
@@ -187,6 +210,9 @@ def solve_box(structure: BoxStructure, box: int | str, objective: BoxObjective,
     else:
         j = _opening_class(structure, b, opening_class)
         candidates = [(j, s) for s in admissible_class_sets(structure, b, j)]
+        if not candidates:
+            raise ValueError(f"box {b.name!r}: its closing class {j} is the class of a primary "
+                             "movement inside it; give that movement another class")
     scores: dict[tuple[int, ...], float] = {}
     best = None
     for j, classes in candidates:

@@ -81,6 +81,14 @@ class ProtocolConfig:
         except (TypeError, ValueError) as err:
             raise ValueError(f"protocol.search_params: {err}") from None
 
+    @property
+    def validation(self) -> str:
+        """The validation in words, for captions: ``window CV, 10 stratified folds`` or
+        ``repetition-wise CV, one outer fold per repetition``."""
+        if self.cv == "repetitions":
+            return "repetition-wise CV, one outer fold per repetition"
+        return f"window CV, {self.n_folds} stratified folds"
+
     def n_outer_folds(self, groups=None, y=None) -> int:
         """Number of outer folds: ``n_folds``, or the repetitions in ``groups`` that hold
         every class of ``y`` (see :func:`ctxnet.data.repetition_folds`)."""

@@ -25,7 +25,7 @@ from ctxnet.protocol.cells import SubjectCells, check_classes, evaluate_subjects
 from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
-from ctxnet.protocol.store import CellStore, windows_digest
+from ctxnet.protocol.store import RESULT_COLUMNS, CellStore, windows_digest
 
 
 def check_inputs(store: CellStore, windows, write: bool = True) -> None:
@@ -103,7 +103,8 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
         evaluate_subjects(parts, protocol, n_jobs, on_rows=persist)
     bar.close()
     results = ordered(store.collect(), windows.subjects, classifiers, methods)
-    write_outputs(results, structure, methods, out, correction, alpha, windows.dataset)
+    write_outputs(results, structure, methods, out, correction, alpha, windows.dataset,
+                  protocol)
     return results
 
 
@@ -134,7 +135,7 @@ def report(source, structure, *, classifiers, methods, out_dir, protocol: Protoc
         raise ValueError(f"{out}: no finished cell of classifiers {list(classifiers)} and "
                          f"methods {list(methods)}")
     results = ordered(results.reset_index(drop=True), subjects, classifiers, methods)
-    write_outputs(results, structure, methods, out, correction, alpha, source.name)
+    write_outputs(results, structure, methods, out, correction, alpha, source.name, protocol)
     return results, missing
 
 
@@ -163,15 +164,21 @@ def ordered(results: pd.DataFrame, subjects, classifiers, methods) -> pd.DataFra
 
 
 def write_outputs(results: pd.DataFrame, structure, methods, out: Path, correction, alpha,
-                  dataset: str) -> None:
+                  dataset: str, protocol: ProtocolConfig) -> None:
     """results.csv, tables.md, tables.tex, scores.png, ranks.png and structure.png.
+
+    results.csv holds the cells' columns with ``cv`` (``protocol.cv``) after ``dataset``, and
+    every caption names the validation: a window-CV and a repetition-wise folder side by
+    side can be told apart.
 
     With one method there is nothing to rank: ranks.png is not drawn (a stale one is
     removed) and a note says so.
     """
-    atomic_write(out / "results.csv", results.to_csv(index=False))
+    atomic_write(out / "results.csv",
+                 results.assign(cv=protocol.cv)[RESULT_COLUMNS].to_csv(index=False))
     present = [m for m in methods if m in set(results.method)]
-    md, tex, ranks = render_tables(results, present, correction, alpha, dataset)
+    md, tex, ranks = render_tables(results, present, correction, alpha, dataset,
+                                   protocol.validation)
     atomic_write(out / "tables.md", md)
     atomic_write(out / "tables.tex", tex)
     score_plot(results, present, out / "scores.png")

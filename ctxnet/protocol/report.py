@@ -10,6 +10,7 @@ Methods are numbered in the order given (1 Plain, 2 RCtx, 3 OCtx, as in the pape
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -37,12 +38,20 @@ def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05)
     """One row per (subject, classifier, criterion, method): mean, std, marks.
 
     The tests are paired over folds: where some cells are missing (a partial report), a
-    block uses the folds that every present method has.
+    block uses the folds that every present method has; a block where the present methods
+    share no fold is left out with a warning that names it.
     """
     rows = []
     for (subject, clf), part in results.groupby(["subject", "classifier"], sort=False):
-        present = [set(part.fold[part.method == m]) for m in methods]
-        common = set.intersection(*[f for f in present if f]) if any(present) else set()
+        present = {m: set(part.fold[part.method == m]) for m in methods}
+        present = {m: f for m, f in present.items() if f}
+        common = set.intersection(*present.values()) if present else set()
+        if not common:
+            warnings.warn(f"subject {subject}, classifier {clf}: its methods share no fold ("
+                          + "; ".join(f"{m}: {sorted(f)}" for m, f in present.items())
+                          + "), so the tables leave it out; compute the missing cells",
+                          stacklevel=2)
+            continue
         part = part[part.fold.isin(common)]
         for crit in CRITERIA:
             values = {m: part[part.method == m].sort_values("fold")[crit].to_numpy()
@@ -54,7 +63,8 @@ def subject_cells(results: pd.DataFrame, methods, correction="holm", alpha=0.05)
                 rows.append({"subject": subject, "classifier": clf, "criterion": crit,
                              "method": m, "mean": float(v.mean()),
                              "std": float(v.std(ddof=0)), "marks": marks[m]})
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=["subject", "classifier", "criterion", "method", "mean",
+                                       "std", "marks"])
 
 
 def rank_cells(cells: pd.DataFrame, methods, correction="holm", alpha=0.05) -> pd.DataFrame:
@@ -148,27 +158,38 @@ def _latex(title: str, header, body, methods) -> str:
 
 
 def render_tables(results: pd.DataFrame, methods, correction="holm", alpha=0.05,
-                  dataset: str = "") -> tuple[str, str, pd.DataFrame]:
-    """Markdown and LaTeX tables of a results frame, and the rank frame (for the plot)."""
+                  dataset: str = "", validation: str = "") -> tuple[str, str, pd.DataFrame]:
+    """Markdown and LaTeX tables of a results frame, and the rank frame (for the plot).
+
+    ``validation`` names the validation in every caption (e.g.
+    :attr:`ctxnet.protocol.ProtocolConfig.validation`): window CV and repetition-wise
+    tables look alike otherwise.
+    """
     cells = subject_cells(results, methods, correction, alpha)
+    if cells.empty:
+        raise ValueError(f"no (subject, classifier) block of {dataset or 'the results'} has a "
+                         "fold that every method has: no table can be paired; compute the "
+                         "missing cells")
     ranks = rank_cells(cells, methods, correction, alpha)
     md, tex = [], []
     numbering = ", ".join(f"{i + 1} {_label(m)}" for i, m in enumerate(methods))
+    under = f", {validation}" if validation else ""
     for subject, part in cells.groupby("subject", sort=False):
-        title = f"Classification quality for {dataset} subject {subject} (methods: {numbering})"
+        title = (f"Classification quality for {dataset} subject {subject}{under} "
+                 f"(methods: {numbering})")
         header, body = _grid(part, methods, lambda r: f"{paper_number(r['mean'])} ± "
                              f"{paper_number(r['std'])}<sub>{r['marks']}</sub>")
         md.append(_markdown(title, header, body, methods))
         _, body_tex = _grid(part, methods, lambda r: f"${paper_number(r['mean'])} \\pm "
                             f"{paper_number(r['std'])}_{{{r['marks']}}}$")
         tex.append(_latex(title, header, body_tex, methods))
-    title = (f"Average ranks over {cells.subject.nunique()} subject(s) of {dataset} "
+    title = (f"Average ranks over {cells.subject.nunique()} subject(s) of {dataset}{under} "
              f"({len(methods)} = best; {correction} correction, alpha {alpha})")
     subjects = ("subjects", covered)  # per row: classifiers may cover different subjects
-    header, body = _grid(ranks, methods, lambda r: f"{r['rank']:.2f}<sub>{r['marks']}</sub>",
+    header, body = _grid(ranks, methods, lambda r: f"{r['rank']:.3f}<sub>{r['marks']}</sub>",
                          subjects)
     md.append(_markdown(title, header, body, methods))
-    _, body_tex = _grid(ranks, methods, lambda r: f"${r['rank']:.2f}_{{{r['marks']}}}$",
+    _, body_tex = _grid(ranks, methods, lambda r: f"${r['rank']:.3f}_{{{r['marks']}}}$",
                         subjects)
     tex.append(_latex(title, header, body_tex, methods))
     return "\n\n".join(md) + "\n", "\n\n".join(tex) + "\n", ranks

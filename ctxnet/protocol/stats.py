@@ -54,12 +54,28 @@ def wilcoxon_p(a: np.ndarray, b: np.ndarray) -> float:
     if a.shape != b.shape:
         raise ValueError(f"paired samples differ in length: {a.shape} vs {b.shape}")
     if np.isnan(a).any() or np.isnan(b).any():
-        raise ValueError("paired values hold NaN: a method lacks a fold or block that the "
-                         "others have; pair only the ones every method has")
+        raise ValueError("a paired value is NaN (a method lacks a fold or block that the "
+                         "others have, or a score is missing): pair only finite values")
     d = np.round(a - b, DECIMALS)
     if not d.any():
         return 1.0
     return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+
+
+def signed_rank_direction(a: np.ndarray, b: np.ndarray) -> int:
+    """Which side the Wilcoxon test leans to: +1 where ``a`` holds the larger sum of signed
+    ranks, -1 where ``b`` does, 0 on a tie (zero differences dropped, as in the test).
+
+    The test's direction, not the means': one outlier can lift the mean of the method the
+    ranks put below (19 subjects a little ahead, one far behind).
+
+    >>> signed_rank_direction([0.51] * 19 + [0.0], [0.50] * 19 + [1.0])
+    1
+    """
+    d = np.round(np.asarray(a, float) - np.asarray(b, float), DECIMALS)
+    d = d[d != 0]
+    ranks = rankdata(np.abs(d))
+    return int(np.sign(ranks[d > 0].sum() - ranks[d < 0].sum()))
 
 
 def holm(p: np.ndarray, alpha: float) -> tuple[np.ndarray, np.ndarray]:
@@ -106,8 +122,8 @@ def pairwise_tests(
 
     Returns
     -------
-    DataFrame with columns a, b, p, p_adj, significant, better (the method with the higher
-    mean where significant, else None).
+    DataFrame with columns a, b, p, p_adj, significant, better (where significant, the
+    method the signed ranks favour, :func:`signed_rank_direction`; else None).
     """
     rows = []
     for a, b in combinations(values, 2):
@@ -118,10 +134,10 @@ def pairwise_tests(
     reject, p_adj = corrected(frame["p"].to_numpy(), alpha, correction)
     frame["p_adj"] = p_adj
     frame["significant"] = reject
-    means = {m: float(np.mean(v)) for m, v in values.items()}
+    sides = {1: "a", -1: "b"}
     frame["better"] = [
-        (r.a if means[r.a] > means[r.b] else r.b if means[r.b] > means[r.a] else None)
-        if r.significant else None
+        getattr(r, sides[side]) if r.significant and (
+            side := signed_rank_direction(values[r.a], values[r.b])) else None
         for r in frame.itertuples()
     ]
     return frame

@@ -39,6 +39,8 @@ COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", 
 # "input_scores": every candidate's, "name=score;...", a pruned one's the score it could not
 # beat, "" without candidates).
 LATER_COLUMNS = {"inputs": "", "inner_sqcov": None, "input_scores": ""}
+#: results.csv: the cells' columns with the validation (``protocol.cv``) after the dataset.
+RESULT_COLUMNS = [COLUMNS[0], "cv", *COLUMNS[1:]]
 VERSION_KEY = "ctxnet_version"
 # Settings that change speed or output noise, never a number: kept out of the record.
 NEUTRAL_LEAVES = ("n_jobs", "enable_progress_bar", "log_every_n_steps", "verbose")
@@ -53,6 +55,12 @@ def flatten(tree, prefix: str = "") -> dict:
     for key, value in tree.items():
         out.update(flatten(value, f"{prefix}.{key}" if prefix else str(key)))
     return out
+
+
+def is_score(value) -> bool:
+    """Whether a cell's ``sqcov`` or ``zo`` is a number in [0, 1] (not null, NaN or text)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and 0 <= value <= 1)
 
 
 def is_neutral(key: str) -> bool:
@@ -207,6 +215,9 @@ class CellStore:
             problem = (None if isinstance(row, dict) and not set(COLUMNS) - set(row) else
                        f"keys {sorted(set(COLUMNS) - set(row))} missing" if isinstance(row, dict)
                        else "not a JSON object")
+            problem = problem or next((f"{key}={row[key]!r} is not a score in [0, 1]"
+                                       for key in ("sqcov", "zo") if not is_score(row[key])),
+                                      None)
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             problem = f"unreadable ({exc})"
         if problem is None:
