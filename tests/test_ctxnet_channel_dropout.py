@@ -91,6 +91,21 @@ def test_windows_lose_whole_channels_at_about_the_rate_asked():
     assert abs(dropped.float().mean().item() - 0.25) < 0.02
 
 
+def test_feature_columns_lose_whole_electrodes_at_about_the_rate_asked():
+    """The column path (features with a channel map) drops each electrode with probability
+    p, as the window path does; a column of two electrodes goes with either."""
+    torch.manual_seed(0)
+    owner = np.repeat(np.arange(4), 3)  # 4 electrodes, 3 columns each
+    channels = np.arange(4)[:, None] == owner[None, :]
+    channels = np.concatenate([channels, [[True], [True], [False], [False]]], axis=1)
+    x = torch.randn(4000, channels.shape[1]) + 3.0
+    out = module((channels.shape[1],), 0.25, channels)._drop_channels(x)
+    dropped = (out[:, :12] == 0).reshape(4000, 4, 3).all(dim=2)
+    assert abs(dropped.float().mean().item() - 0.25) < 0.02
+    both = (out[:, 12] == 0).numpy()
+    assert np.array_equal(both, (dropped[:, 0] | dropped[:, 1]).numpy())
+
+
 def test_channel_dropout_is_seeded_and_off_at_prediction(subject, monkeypatch):  # noqa: F811
     calls = []
     original = CtxNetModule._drop_channels

@@ -271,8 +271,9 @@ def test_best_reachable_bounds_the_final_score_and_stopping_is_exact(quality):
                                         stop_below=to_beat)
         if to_beat < full.score:  # it could win: never stopped, the same choice
             assert stopped == full and calls == [0, 1, 2]
-        else:
-            assert stopped is None or stopped.score <= to_beat
+        else:  # it cannot win: stopped before a fold, or every fold run and the same choice
+            assert (stopped is None and len(calls) < 3) or (stopped == full
+                                                            and calls == [0, 1, 2])
     # The bound after k folds is never below the final score, and exact when the rest
     # are perfect.
     draws = inner_draws(structure, 5, 0, 3)

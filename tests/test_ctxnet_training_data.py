@@ -74,7 +74,12 @@ def test_dense_windows_never_contain_a_sample_outside_the_kept_windows(lengths, 
     assert not set(samples.ravel().tolist()) & only_left_out
     # contiguous signal pieces of one recording, labelled by their run's recording
     assert (np.diff(samples, axis=1) == 1).all()
-    assert len(D) == len(source) and (w.y[keep][source] == w.y[keep][source]).all()
+    assert len(D) == len(source)
+    # each dense window's samples lie in the recording of its source window, whose labels it
+    # takes (sample numbers are global: the recording follows from the lengths)
+    recording_of = np.searchsorted(np.cumsum(lengths), samples[:, 0], side="right")
+    assert (w.positions()[keep][source, 0] == recording_of).all()
+    assert (w.y[keep][source] == recording_of % 6).all()
     if window % dense == 0:  # the kept windows themselves are among them
         assert {tuple(r) for r in kept.tolist()} <= {tuple(r) for r in samples.tolist()}
 

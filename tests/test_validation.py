@@ -8,6 +8,8 @@ does split recordings: neighbouring windows of one recording fall on both sides.
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -80,12 +82,18 @@ def spy(monkeypatch, module, name, calls):
     monkeypatch.setattr(module, name, recorded)
 
 
-def assert_grouped(calls, groups):
+def assert_grouped(calls, repetitions):
+    """Every recorded split got the windows' repetitions as its groups (not merely some
+    groups: one group per window would pass a disjointness check alone) and keeps them apart."""
+    counts = Counter(np.asarray(repetitions).tolist())
     assert calls, "the split was not made"
     for args, kwargs, out in calls:
         given = kwargs.get("groups", args[-1] if len(args) >= 4 else None)
         assert given is not None, "a split inside the fit ignored the repetitions"
         g = np.asarray(given)
+        # a subset of the subject's windows: repetition labels, each at most as often
+        assert all(counts.get(k, 0) >= n for k, n in Counter(g.tolist()).items())
+        assert 2 <= len(set(g.tolist())) <= len(counts)
         pairs = out if isinstance(out, list) else [out]
         for train, test in pairs:
             assert not set(g[train]) & set(g[test])
@@ -111,7 +119,7 @@ def test_ctxnet_selection_and_early_stopping_splits_are_repetition_wise(part, st
                                                                    groups=part.repetition)
     assert_grouped(folds, part.repetition)
     assert len(vals) == 4  # three selection trainings and the final one
-    assert_grouped(vals, None)
+    assert_grouped(vals, part.repetition)
 
 
 def test_the_protocol_passes_repetitions_to_every_fit(part, structure):

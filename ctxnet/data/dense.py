@@ -49,14 +49,14 @@ def dense_windows(X: np.ndarray, positions: np.ndarray, step: int) -> tuple[np.n
         Every window of length T starting at ``run_start + k * step`` that lies inside one
         run (a maximal set of windows of one recording each starting right at the end of the
         previous one). A run's own windows are included where the step meets them.
+    source : ndarray (m,), int
+        For each dense window, the index in ``X`` of the run's first window: its labels
+        (class, repetition) are the run's, since one recording holds one class.
 
     Raises
     ------
     ValueError
         If windows of ``X`` overlap one another (:func:`check_disjoint`).
-    source : ndarray (m,), int
-        For each dense window, the index in ``X`` of the run's first window: its labels
-        (class, repetition) are the run's, since one recording holds one class.
 
     Examples
     --------
