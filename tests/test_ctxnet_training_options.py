@@ -328,3 +328,23 @@ def test_the_validation_metrics_are_those_of_the_whole_split_with_several_boxes(
               for s in (slice(0, 300), slice(300, None))]
     assert not torch.isclose(whole, (300 * halves[0] + (len(logits) - 300) * halves[1])
                              / len(logits))  # why one batch: per-box means do not pool
+
+
+def test_a_fit_trains_on_one_thread_and_leaves_no_global_state(monkeypatch):
+    """One intra-op thread inside (the weights would otherwise depend on the core count);
+    the thread count and both of Lightning's seed variables are put back (PL_SEED_WORKERS
+    stayed set after every fit)."""
+    import os
+
+    monkeypatch.delenv("PL_SEED_WORKERS", raising=False)
+    monkeypatch.setenv("PL_GLOBAL_SEED", "11")
+    original = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        with reproducible(3):
+            assert torch.get_num_threads() == 1
+            assert os.environ["PL_GLOBAL_SEED"] == "3" and os.environ["PL_SEED_WORKERS"] == "1"
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(original)
+    assert os.environ["PL_GLOBAL_SEED"] == "11" and "PL_SEED_WORKERS" not in os.environ

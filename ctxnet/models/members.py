@@ -63,7 +63,10 @@ class FinalMembersMixin:
                                  patience=None)
 
     def _fit_final(self, masks, weights, per_box_mean, seed) -> None:
-        """The final network(s), each with its own seed (and validation split, if any)."""
+        """The final network(s), each with its own seed for its data: validation split (if
+        any), shuffling and augmentation copies. Initialisation, dropout and mixup draw on
+        torch's generator, seeded once per fit (``reproducible``), so a member's weights also
+        follow from the stages before it (deterministic for a given fit)."""
         n = int(self.n_members)
         settings = self._final_settings(masks, weights, per_box_mean, seed)
         results = [self._train(masks, weights, per_box_mean, "final" if n == 1 else f"final{m}",

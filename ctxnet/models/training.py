@@ -61,16 +61,24 @@ def set_rng_states(states: tuple) -> None:
 
 @contextmanager
 def reproducible(seed: int, quiet: bool = True):
-    """Seed Python, NumPy and torch, use deterministic algorithms, then restore it all.
+    """Seed Python, NumPy and torch, use deterministic algorithms and one CPU thread, then
+    restore it all.
 
-    The caller's random states, the deterministic-algorithms flag and (with ``quiet``) the
-    Lightning log levels are put back on exit, so fitting has no global side effect.
+    One intra-op thread: with more, torch's parallel reductions round differently, so the
+    weights would depend on the machine's core count (by ~1e-7; the protocol's cells already
+    run with one thread, and ``train.py`` and LOSO pretraining now do too). For these small
+    networks one thread is also the faster: ``train.py model=ctxnet subjects=[A1]`` took 20 s
+    against 29 s with two on a loaded 2-core VM (session 29). The caller's random states,
+    the deterministic-algorithms flag, the thread count, Lightning's seed variables and (with
+    ``quiet``) its log levels are put back on exit, so fitting has no global side effect.
     """
     states = rng_states()  # seed_everything seeds NumPy's legacy global generator: that one
     deterministic = torch.are_deterministic_algorithms_enabled()
-    env_seed = os.environ.get("PL_GLOBAL_SEED")
+    threads = torch.get_num_threads()
+    env = {key: os.environ.get(key) for key in ("PL_GLOBAL_SEED", "PL_SEED_WORKERS")}
     levels = {name: logging.getLogger(name).level for name in _LIGHTNING_LOGGERS}
     torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(1)
     if quiet:
         for name in _LIGHTNING_LOGGERS:
             logging.getLogger(name).setLevel(logging.WARNING)
@@ -86,10 +94,12 @@ def reproducible(seed: int, quiet: bool = True):
     finally:
         set_rng_states(states)
         torch.use_deterministic_algorithms(deterministic)
-        if env_seed is None:
-            os.environ.pop("PL_GLOBAL_SEED", None)
-        else:
-            os.environ["PL_GLOBAL_SEED"] = env_seed
+        torch.set_num_threads(threads)
+        for key, value in env.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
         for name, level in levels.items():
             logging.getLogger(name).setLevel(level)
 
