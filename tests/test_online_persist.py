@@ -152,6 +152,23 @@ def test_onnx_decisions_equal_torch(ctxnet, tmp_path):
     loaded = Controller.load(folder)
     assert type(loaded.scorer) is OnnxScorer
     assert keys(run(loaded, stream)) == keys(onnx_events)
+    # model.onnx of another fit: refused by its hash, and (a folder saved before the hash)
+    # by the probe batch, which loaded it and decided from the other network's weights
+    from ctxnet.models import CtxNetClassifier
+
+    _, _, windows, _, X = synthetic()
+    other = CtxNetClassifier(structure(), "mlp", encoder_params={"hidden": (8,)}, max_epochs=1,
+                             patience=None, random_state=5).fit(X, windows.y)
+    (folder / "model.onnx").write_bytes(export_onnx(other))
+    with pytest.raises(ControllerFileError, match=r"model.onnx: not the network saved with "
+                                                  r".*controller.json \(its SHA-256 differs\)"):
+        Controller.load(folder)
+    doc = json.loads((folder / "controller.json").read_text())
+    del doc["onnx_sha256"]
+    (folder / "controller.json").write_text(json.dumps(doc))
+    with pytest.raises(ControllerFileError, match=r"model.onnx: cannot be loaded .*does not "
+                                                  r"make this recognizer's decisions"):
+        Controller.load(folder)
 
 
 @pytest.mark.parametrize("hybrid", [False, True])
@@ -207,3 +224,14 @@ def test_a_sampling_rate_the_model_was_not_fitted_at_is_refused(tmp_path):
     with pytest.raises(ControllerFileError, match=r"controller.json: the model was fitted on "
                                                   r"windows of 500 samples"):
         Controller.load(folder)
+
+
+def test_a_reversed_or_fortran_ordered_float32_input_gives_the_same_decisions(ctxnet):
+    """float32 objects were handed to torch as they were: a reversed array raised
+    (negative strides) and a Fortran-ordered one rounded differently."""
+    _, _, _, _, X = synthetic()
+    X = np.asarray(X[:40], dtype=np.float32)
+    expected = ctxnet.box_proba(X)
+    np.testing.assert_array_equal(ctxnet.box_proba(X[::-1])[::-1], expected)
+    np.testing.assert_array_equal(ctxnet.box_proba(np.asfortranarray(X)), expected)
+    np.testing.assert_array_equal(ctxnet.predict(X[::-1])[::-1], ctxnet.predict(X))

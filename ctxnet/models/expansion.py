@@ -89,10 +89,12 @@ def check_labels(X, y) -> np.ndarray:
 
 
 def network_objects(features, X) -> np.ndarray:
-    """What the network takes for ``X``: its ``features``, or ``X`` itself, as float32."""
+    """What the network takes for ``X``: its ``features``, or ``X`` itself, as C-ordered
+    float32 (``torch.from_numpy`` refuses negative strides, and a Fortran-ordered array
+    rounded differently in the last bit)."""
     if features is None:
-        return np.asarray(X, dtype=np.float32)
-    return features.transform(X).astype(np.float32)
+        return np.ascontiguousarray(X, dtype=np.float32)
+    return np.ascontiguousarray(features.transform(X), dtype=np.float32)
 
 
 @dataclass

@@ -10,7 +10,9 @@ its network (a ``preprocess`` method) stays in numpy as the classifier's own cod
 runs the graph with onnxruntime (CPU, one thread) behind the controller's scorer
 interface: ``Controller(recognizer, features,
 scorer=OnnxScorer.from_recognizer(recognizer))`` makes the decisions of the torch
-recognizer, with probabilities equal up to float32 rounding inside the network.
+recognizer, with probabilities equal up to float32 rounding inside the network (so a
+near-tie, two classes within ~1e-6, may go the other way; so may a batch against a single
+window in torch itself).
 
 Needs the ``onnx`` package (export) and ``onnxruntime`` (scoring). The TorchScript-based
 exporter is used (``dynamo=False``): unlike torch's new default exporter it needs no
@@ -108,6 +110,12 @@ class OnnxScorer(BoxProbaScorer):
         Gives the box classes and the preprocessing (:func:`network_inputs`).
     threads : int
         onnxruntime's intra-op threads (1: lowest latency for these small graphs).
+
+    Raises
+    ------
+    ValueError
+        If the graph does not make ``recognizer``'s decisions (the export of another fit):
+        checked on a probe batch against the torch network, to 1e-4 in probability.
     """
 
     def __init__(self, onnx_model: bytes, recognizer, threads: int = 1):
@@ -121,7 +129,30 @@ class OnnxScorer(BoxProbaScorer):
         self.session = ort.InferenceSession(self.onnx_model, options,
                                             providers=["CPUExecutionProvider"])
         self._input = self.session.get_inputs()[0].name
+        self._check_belongs(recognizer)
         super().__init__(self._run, recognizer.bound_.box_classes)
+
+    def _check_belongs(self, recognizer) -> None:
+        """Refuse a graph whose probabilities differ from the recognizer's network."""
+        import torch
+
+        from ctxnet.models.network import batched_logits
+
+        probe = np.random.default_rng(0).standard_normal(
+            (4, *recognizer.input_shape_)).astype(np.float32)
+        expected = torch.softmax(batched_logits(recognizer.network_, probe), dim=-1).numpy()
+        try:
+            got = self.session.run(None, {self._input: probe})[0]
+        except Exception as exc:  # onnxruntime's shape errors are of its own classes
+            raise ValueError(f"the ONNX model takes no input of this recognizer's shape "
+                             f"{tuple(recognizer.input_shape_)} ({type(exc).__name__}); it "
+                             "belongs to another fit: export it again") from None
+        if got.shape != expected.shape or not np.allclose(got, expected, atol=1e-4):
+            gap = (float(np.abs(got - expected).max()) if got.shape == expected.shape
+                   else f"shape {got.shape} vs {expected.shape}")
+            raise ValueError(f"the ONNX model does not make this recognizer's decisions "
+                             f"(probabilities differ by {gap}); it belongs to another fit: "
+                             "export it again")
 
     def _run(self, X) -> np.ndarray:
         return self.session.run(None, {self._input: network_inputs(self.recognizer, X)})[0]

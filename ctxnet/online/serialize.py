@@ -7,15 +7,19 @@ A controller folder holds
   :meth:`BoxStructure.to_dict`), the binding and the recognizer's class;
 - ``model.joblib``: the fitted recognizer, feature extractor and rest veto (or None),
   pickled by joblib;
-- ``model.onnx`` (only for a controller scoring with onnxruntime): the exported network.
+- ``model.onnx`` (only for a controller scoring with onnxruntime): the exported network,
+  whose SHA-256 ``controller.json`` records.
 
 :func:`load_controller` checks the format and version first, then that the recognizer in
-``model.joblib`` has the structure and binding ``controller.json`` names, so that files of
+``model.joblib`` has the structure and binding ``controller.json`` names, and that
+``model.onnx`` is the file saved with them (its SHA-256) and makes the recognizer's decisions
+(:class:`ctxnet.online.onnx_export.OnnxScorer` checks a probe batch), so that files of
 different controllers are never mixed; every failure names the offending file.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -63,6 +67,7 @@ def save_controller(controller, path) -> Path:
         joblib.dump({"recognizer": controller.recognizer, "features": controller.features,
                      "veto": controller.veto}, tmp)
     if doc["scorer"] == "onnx":
+        doc["onnx_sha256"] = hashlib.sha256(controller.scorer.onnx_model).hexdigest()
         with atomic_path(folder / ONNX_FILE) as tmp:
             tmp.write_bytes(controller.scorer.onnx_model)
     atomic_write(folder / JSON_FILE, json.dumps(doc, indent=2, sort_keys=True))
@@ -118,7 +123,16 @@ def load_controller(path, controller_class):
 
         onnx_path = folder / ONNX_FILE
         try:
-            scorer = OnnxScorer(onnx_path.read_bytes(), recognizer)
+            model = onnx_path.read_bytes()
+        except OSError as exc:
+            raise ControllerFileError(f"{onnx_path}: cannot be read ({exc})") from None
+        stored = doc.get("onnx_sha256")  # absent in folders saved before session 29
+        if stored is not None and hashlib.sha256(model).hexdigest() != stored:
+            raise ControllerFileError(f"{onnx_path}: not the network saved with "
+                                      f"{folder / JSON_FILE} (its SHA-256 differs): the files "
+                                      "belong to different controllers")
+        try:
+            scorer = OnnxScorer(model, recognizer)
         except Exception as exc:
             raise ControllerFileError(f"{onnx_path}: cannot be loaded ({type(exc).__name__}: "
                                       f"{exc})") from exc

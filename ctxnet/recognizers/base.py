@@ -161,7 +161,8 @@ class BoxRecognizerMixin:
         """Decode the rows of ``X`` as one sequence of contractions from the initial box.
 
         Every box predicts every row once (one pass); the decisions are those of
-        :meth:`decide` row by row.
+        :meth:`decide` row by row (for a network, up to float32 rounding: a batch and a
+        single row round by ~1e-7 differently, which can flip a near-tie of two classes).
         """
         self._check_boxes()
         preds = self.box_predictions(X)
