@@ -475,3 +475,76 @@ def test_overlapping_windows_under_window_cv_are_warned_of():
         warnings.simplefilter("error")
         warn_overlapping_windows(data, "repetitions")
         warn_overlapping_windows(OmegaConf.create({"step_ms": None, "window_ms": 500}), "windows")
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["data=nope"], "error: data=nope: no such option in conf/data/; choose from authors_csv, "),
+    (["model@networks.ctxnet=ctxnet,nope"], "error: model@networks.ctxnet=nope: no such option "
+                                            "in conf/model/; choose from ctxnet, "),
+    (["out_dir=/tmp/ünï"], "error: override 'out_dir=/tmp/ünï' cannot be read "
+                           "(LexerNoViableAltException"),
+])
+def test_command_line_mistakes_hydra_reports_at_length_are_one_line(argv, expected, capsys):
+    """Hydra printed some 30 lines for an unknown group option, and a lexer caret for an
+    unquoted non-ASCII value, before any of the task's code ran."""
+    from importlib.resources import files
+    from pathlib import Path
+
+    from ctxnet.jobs import errors
+
+    with pytest.raises(SystemExit) as exit_:
+        errors.check_groups(errors.parsed_overrides(argv), Path(str(files("ctxnet.conf"))))
+    err = capsys.readouterr().err.strip()
+    assert exit_.value.code == 2 and err.startswith(expected) and len(err.splitlines()) == 1
+    if "ünï" in expected:
+        assert err.endswith("""quote the value: "out_dir='...'\"""")
+    # the shipped options and sweeps of them pass
+    errors.check_groups(errors.parsed_overrides(["data=signalset3", "model=ctxnet,svl",
+                                                 "hydra/launcher=joblib", "~pretrain"]),
+                        Path(str(files("ctxnet.conf"))))
+
+
+def test_a_quoted_or_swept_out_dir_is_checked_as_hydra_reads_it(tmp_path, capsys):
+    from ctxnet.jobs import errors
+
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    for argv in ([f"out_dir='{blocker}'"], [f"out_dir={tmp_path / 'ok'},{blocker / 'x'}"]):
+        with pytest.raises(SystemExit):  # a bare FileExistsError / NotADirectoryError before
+            errors.check_out_dir(argv)
+        assert f"{blocker} is a file, not a folder" in capsys.readouterr().err
+
+
+def test_ctrl_c_ends_an_entry_point_with_one_line(monkeypatch, capsys):
+    from ctxnet.jobs import errors
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sys, "argv", ["evaluate.py"])
+    monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
+    with pytest.raises(SystemExit) as exit_:
+        errors.entry_point(interrupted)()
+    assert exit_.value.code == 130
+    assert capsys.readouterr().err.strip().startswith("interrupted: every file already written "
+                                                      "is whole")
+
+
+@pytest.mark.parametrize("override, message", [
+    ("classifiers=[nb,nb]", r"classifiers=\['nb', 'nb'\]: nb named twice; name each once"),
+    ("report_only=no", r"report_only='no': must be true or false"),
+    ("n_jobs=abc", r"n_jobs='abc': give a number of workers"),
+    ("n_jobs=0", r"n_jobs=0: give a number of workers"),
+])
+def test_job_settings_are_checked_before_any_work(override, message, tmp_path):
+    """Duplicates fitted every cell twice; report_only=no was read as true; a bad n_jobs
+    failed in joblib after the features and the run record were written."""
+    from hydra import compose, initialize_config_module
+
+    from ctxnet.jobs.evaluate import run_evaluation
+
+    with initialize_config_module("ctxnet.conf", version_base="1.3"):
+        cfg = compose("evaluate", overrides=[*SMALL, override, f"out_dir={tmp_path / 'o'}"])
+    with pytest.raises(ValueError, match=message):
+        run_evaluation(cfg)
+    assert not (tmp_path / "o").exists()

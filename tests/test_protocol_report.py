@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -129,3 +131,20 @@ def test_captions_name_the_validation_and_ranks_have_the_papers_three_decimals()
     assert tex.count(r"\caption{") == tex.count("repetition-wise CV") == 3
     rank = ranks[(ranks.classifier == "nb") & (ranks.method == "octx")]["rank"].iloc[0]
     assert f"{rank:.3f}<sub>" in md
+
+
+def test_an_interrupted_plot_leaves_the_old_file_not_a_truncated_one(tmp_path):
+    """savefig writes as it renders: an interrupt left a PNG without its end."""
+    from ctxnet.data import save_png
+
+    class Interrupted:
+        def savefig(self, path, **kwargs):
+            Path(path).write_bytes(b"\x89PNG partial")
+            raise KeyboardInterrupt
+
+    path = tmp_path / "scores.png"
+    path.write_bytes(b"old")
+    with pytest.raises(KeyboardInterrupt):
+        save_png(Interrupted(), path)
+    assert path.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "scores.png"]

@@ -182,3 +182,52 @@ def test_a_cell_without_a_score_in_0_1_is_damaged_and_computed_again(tmp_path, b
                                          r"score in \[0, 1\]"):
         assert not store.done("A1", "nb", "octx", 0)
     assert not path.exists()
+
+
+def test_a_run_started_beside_another_cannot_replace_its_record(tmp_path):
+    """Two runs of other settings started together into one folder both saw it without
+    results, so the second replaced the first's record; both ran and their cells mixed
+    (exit 0). While a run holds the folder, the record is compared, not replaced."""
+    from ctxnet.protocol.store import OutDirLock
+
+    with OutDirLock(tmp_path) as first:
+        store = first.guard(lambda alone: (alone, CellStore(tmp_path, {"k": 5}, alone=alone)))
+        assert store[0] is True
+        with OutDirLock(tmp_path) as second:
+            assert second.guard(lambda alone: alone) is False
+            with pytest.raises(ValueError, match=r"other settings \(k: 5 -> 6\)"):
+                second.guard(lambda alone: CellStore(tmp_path, {"k": 6}, alone=alone))
+            # a sweep's jobs share the settings: they join
+            assert second.guard(lambda alone: CellStore(tmp_path, {"k": 5}, alone=alone))
+    # alone again, beside no cell: the record yields to the corrected settings, as before
+    with OutDirLock(tmp_path) as later:
+        later.guard(lambda alone: CellStore(tmp_path, {"k": 6}, alone=alone))
+    assert json.loads((tmp_path / "run.json").read_text())["k"] == 6
+
+
+def test_a_run_in_another_process_holding_the_folder_blocks_other_settings(tmp_path):
+    """The second of two runs into one out_dir, started while the first holds it, is
+    refused before any cell (the helper process holds the folder as a run does)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    holder = textwrap.dedent(f"""
+        import sys, time
+        from ctxnet.protocol.store import CellStore, OutDirLock
+        with OutDirLock({str(tmp_path)!r}) as lock:
+            lock.guard(lambda alone: CellStore({str(tmp_path)!r}, {{"k": 5}}, alone=alone))
+            print("holding", flush=True)
+            sys.stdin.readline()
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", holder], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True, cwd=ctxnet.__path__[0] + "/..")
+    try:
+        assert proc.stdout.readline().strip() == "holding"
+        from ctxnet.protocol.store import OutDirLock
+
+        with OutDirLock(tmp_path) as lock, pytest.raises(ValueError, match="other settings"):
+            lock.guard(lambda alone: CellStore(tmp_path, {"k": 6}, alone=alone))
+    finally:
+        proc.communicate("\n", timeout=30)
+    assert proc.returncode == 0

@@ -244,14 +244,35 @@ def test_a_training_that_cannot_train_is_refused_before_any_work(override, key, 
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("fraction", [0, 1.5, -0.2])
+@pytest.mark.parametrize("fraction", [0, 1.5, -0.2, "abc"])
 def test_test_fraction_outside_zero_one_is_refused_before_any_work(fraction, tmp_path):
     from ctxnet.jobs.train import run_training
 
     cfg = composed(overrides=["model=svl", f"test_fraction={fraction}",
                               "data=contraction_intensity", f"data.root={tmp_path / 'absent'}"])
-    with pytest.raises(ValueError, match=rf"test_fraction={fraction}: must be in \(0, 1\)"):
+    shown = repr(fraction) if isinstance(fraction, str) else fraction  # "abc": a TypeError
+    with pytest.raises(ValueError, match=rf"test_fraction={shown}: must be in \(0, 1\)"):
         run_training(cfg, tmp_path / "out", "svl")
+
+
+@pytest.mark.parametrize("override, message", [
+    ("protocol.n_repeats=0", "protocol.n_repeats=0: must be"),
+    ("data.step_ms=0", "step_ms"),
+    ("subjects=[A7]", "unknown subject 'A7'"),
+    ("subjects=[A1,A1]", "subject 'A1' selected twice"),
+])
+def test_a_refused_training_leaves_no_run_record(override, message, tmp_path):
+    """The record was written before the data and protocol settings were checked, so a
+    refused run left run.json behind (and its corrected rerun had to pass it)."""
+    from hydra.errors import InstantiationException  # the data source's refusal, wrapped
+
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=["model=nb", "data.n_subjects=2", "data.n_trials=2",
+                              "data.trial_seconds=2", override])
+    with pytest.raises((ValueError, InstantiationException), match=message):
+        run_training(cfg, tmp_path / "out", "nb")
+    assert not (tmp_path / "out" / "run.json").exists()
 
 
 def test_a_tiny_test_part_is_said(tiny, tmp_path):
@@ -318,9 +339,13 @@ def test_a_run_that_failed_before_any_result_does_not_block_the_corrected_one(tm
     small = ["model=nb", *TINY, "protocol.n_repeats=2", "subjects=[A1]"]
     with pytest.raises(ValueError, match="nope"):
         run_training(composed(overrides=[*small, "data.classes=[nope]"]), out, "nb")
-    assert (out / "run.json").exists() and not list(out.glob("*/metrics.json"))
-    run_training(composed(overrides=small), out, "nb")  # the typo corrected: accepted
+    assert not (out / "run.json").exists()  # refused before the record (session 29)
+    # a record beside no result (a run that failed after it) yields too
+    run_training(composed(overrides=[*small, "protocol.n_repeats=3"]), out, "nb")
+    (out / "A1" / "metrics.json").unlink()
+    run_training(composed(overrides=small), out, "nb")  # other settings: accepted
     assert (out / "A1" / "metrics.json").exists()
+    assert json.loads((out / "run.json").read_text())["protocol"]["n_repeats"] == 2
 
 
 def test_pretraining_a_classical_model_is_refused(tmp_path):

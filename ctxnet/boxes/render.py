@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 from math import factorial
 from pathlib import Path
@@ -123,5 +124,9 @@ def plot(structure: BoxStructure, path: str | Path, binding: Sequence[int] | Non
     ax.set_title(f"{s.name}: box structure (classes 1-based; '+' opens a nested box)",
                  fontsize=9)
     path = Path(path)
-    fig.savefig(path, format="png", dpi=110, bbox_inches="tight")
+    # Rendered in memory first, written in one call: an interrupt during the (slow)
+    # rendering leaves no truncated PNG (the boxes cannot use ctxnet.data's atomic writes).
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    path.write_bytes(buffer.getvalue())
     return path

@@ -11,7 +11,7 @@ from ctxnet.data.contraction_intensity import ContractionIntensity
 from ctxnet.data.dense import check_disjoint, dense_windows
 from ctxnet.data.errors import DataError
 from ctxnet.data.folder import FolderDataset
-from ctxnet.data.io import atomic_path, atomic_write, current_umask, natural_key
+from ctxnet.data.io import atomic_path, atomic_write, current_umask, natural_key, save_png
 from ctxnet.data.recording import Recording, Windows, cut_windows, ms_to_samples, window_recordings
 from ctxnet.data.signalset3 import Signalset3, write_signalset3_layout
 from ctxnet.data.source import Source
@@ -30,6 +30,7 @@ __all__ = [
     "atomic_write",
     "current_umask",
     "natural_key",
+    "save_png",
     "AuthorsCSV",
     "ContractionIntensity",
     "DataError",

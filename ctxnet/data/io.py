@@ -106,3 +106,12 @@ def atomic_write(path, text: str) -> None:
     """Write ``text`` to ``path`` atomically (:func:`atomic_path`)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def save_png(fig, path, **savefig_kwargs) -> Path:
+    """Save a matplotlib figure as PNG atomically: an interrupted run leaves the previous
+    plot or none, never a truncated file (``savefig`` writes as it renders)."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", **savefig_kwargs)
+    return path

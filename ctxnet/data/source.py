@@ -176,6 +176,9 @@ class Source:
                     f"dataset {self.name!r}: unknown subject {wanted!r} in subjects; "
                     f"available: {available}"
                 )
+            if set(hits) & set(keep):  # as data.classes: a subject named twice is refused
+                raise DataError(f"dataset {self.name!r}: subject {wanted!r} selected twice in "
+                                "subjects; name each once")
             keep += hits
         order = {s: i for i, s in enumerate(dict.fromkeys(keep))}
         return sorted((e for e in entries if e.subject in order), key=lambda e: order[e.subject])

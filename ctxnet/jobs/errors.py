@@ -28,11 +28,13 @@ from hydra.errors import (
 )
 
 EXIT_USER_ERROR = 2
+EXIT_INTERRUPTED = 130  # as a shell reports a command ended by Ctrl-C
 # DataError, StructureError and ControllerFileError derive from ValueError; a PermissionError
 # (a read-only out_dir) names its file. (Hydra reports its own composition errors of the
 # command line before a @hydra.main task runs; these are the ones of compose() inside it.)
 HYDRA_ERRORS = (ConfigCompositionException, OverrideParseException)
-USER_ERRORS = (ValueError, PermissionError, *HYDRA_ERRORS)
+# FileExistsError / NotADirectoryError: an out_dir (or a folder in it) that is a file.
+USER_ERRORS = (ValueError, PermissionError, FileExistsError, NotADirectoryError, *HYDRA_ERRORS)
 
 
 def report_user_errors(task):
@@ -111,41 +113,111 @@ def check_launcher(argv) -> None:
                 raise SystemExit(EXIT_USER_ERROR)
 
 
-def check_out_dir(argv) -> None:
+def user_error(message: str):
+    """Print ``error: message`` and exit with :data:`EXIT_USER_ERROR`."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_USER_ERROR)
+
+
+def parsed_overrides(argv) -> list:
+    """Hydra's parse of the command-line overrides, or one line naming the one it cannot
+    read (an unquoted value with a non-ASCII letter or a character of its grammar)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser = OverridesParser.create()
+    parsed = []
+    for arg in argv:
+        if arg.startswith("-") or "=" not in arg and not arg.startswith("~"):
+            continue  # Hydra's own flags (-m, --help, ...)
+        try:
+            parsed += parser.parse_overrides([arg])
+        except OverrideParseException as exc:
+            reason = str(exc).strip().splitlines()[0]
+            key = arg.partition("=")[0]
+            user_error(f"override {arg!r} cannot be read ({reason}); quote the value: "
+                       f"\"{key}='...'\"")
+    return parsed
+
+
+def override_values(override) -> list:
+    """The value(s) of one parsed override: every value of a sweep (``a,b``)."""
+    if override.is_delete():
+        return []
+    if override.is_sweep_override():
+        try:
+            return list(override.sweep_string_iterator())
+        except Exception:  # a range or interval sweep: no names to check
+            return []
+    return [override.value()]
+
+
+def check_groups(overrides, conf_dir) -> None:
+    """One line, with the choices, for a config group option that does not exist
+    (``data=nope``, ``model@networks.ctxnet=nope``); Hydra prints some 30 lines."""
+    for override in overrides:
+        group = override.key_or_group
+        folder = Path(conf_dir) / group
+        if group.startswith("hydra") or not folder.is_dir():
+            continue
+        choices = sorted(p.stem for p in folder.glob("*.yaml"))
+        key = group + (f"@{override.package}" if override.package else "")
+        for value in override_values(override):
+            if isinstance(value, str) and value not in choices:
+                user_error(f"{key}={value}: no such option in conf/{group}/; choose from "
+                           f"{', '.join(choices)}")
+
+
+def check_out_dir(argv, overrides=None) -> None:
     """Exit with one line when ``out_dir=...`` on the command line cannot be written.
 
     Hydra creates the folder (and ``.hydra/`` in it) before any of our code runs and
     would fail with a traceback; only an explicit ``out_dir`` can be checked this early
-    (the default one lies under the working directory).
+    (the default one lies under the working directory). Every value of a sweep is checked,
+    quoted ones as Hydra reads them.
     """
-    for arg in argv:
-        key, _, value = arg.partition("=")
-        if key.lstrip("+~") != "out_dir" or not value or "${" in value:
+    for override in parsed_overrides(argv) if overrides is None else overrides:
+        if override.key_or_group != "out_dir":
             continue
-        path = Path(value).expanduser().absolute()
-        existing = next(p for p in (path, *path.parents) if p.exists())
-        if not existing.is_dir():
-            problem = f"{existing} is a file, not a folder"
-        elif not os.access(existing, os.W_OK | os.X_OK):
-            problem = f"{existing} is not writable"
-        else:
-            continue
-        print(f"error: out_dir={value}: {problem}; choose another out_dir", file=sys.stderr)
-        raise SystemExit(EXIT_USER_ERROR)
+        for value in override_values(override):
+            if not isinstance(value, str) or not value or "${" in value:
+                continue
+            path = Path(value).expanduser().absolute()
+            existing = next(p for p in (path, *path.parents) if p.exists())
+            if not existing.is_dir():
+                problem = f"{existing} is a file, not a folder"
+            elif not os.access(existing, os.W_OK | os.X_OK):
+                problem = f"{existing} is not writable"
+            else:
+                continue
+            user_error(f"out_dir={value}: {problem}; choose another out_dir")
 
 
 def entry_point(hydra_main):
     """``hydra_main`` (a ``@hydra.main`` function) after the command-line checks that Hydra
-    itself would fail on before the task starts: a missing launcher plugin
-    (:func:`check_launcher`) and an ``out_dir`` that cannot be written (:func:`check_out_dir`).
+    itself would fail on before the task starts, each in one line: a missing launcher
+    plugin (:func:`check_launcher`), an override it cannot parse (:func:`parsed_overrides`),
+    a config group option that does not exist (:func:`check_groups`) and an ``out_dir``
+    that cannot be written (:func:`check_out_dir`). Ctrl-C ends it with one line too.
     """
+    from importlib.resources import files
+
     @functools.wraps(hydra_main)
     def run():
-        check_launcher(sys.argv[1:])
-        check_out_dir(sys.argv[1:])
+        argv = sys.argv[1:]
+        check_launcher(argv)
+        overrides = parsed_overrides(argv)
+        check_groups(overrides, Path(str(files("ctxnet.conf"))))
+        check_out_dir(argv, overrides)
         try:
             return hydra_main()
         except BrokenPipeError:  # `--help | head`: the reader left, say nothing more
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             raise SystemExit(1) from None
+        except KeyboardInterrupt:
+            if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                raise
+            print("interrupted: every file already written is whole (each is written at "
+                  "once); evaluate.py run again resumes from its finished cells",
+                  file=sys.stderr)
+            raise SystemExit(EXIT_INTERRUPTED) from None
     return run

@@ -29,7 +29,25 @@ def name_list(cfg, key: str) -> list[str]:
                          if isinstance(value, str) else f"{key}={value!r} must be a list")
     if not len(value):
         raise ValueError(f"{key}=[] selects nothing: name at least one")
-    return [str(v) for v in value]
+    names = [str(v) for v in value]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:  # each cell would be fitted twice, and results.csv hold it twice
+        raise ValueError(f"{key}={names}: {', '.join(twice)} named twice; name each once")
+    return names
+
+
+def check_job_settings(cfg) -> None:
+    """``report_only`` a boolean and ``n_jobs`` a whole number other than 0, before any
+    work (``report_only=no`` read as true; ``n_jobs=abc`` failed in joblib, after the
+    features and the run record were written)."""
+    report_only = cfg.get("report_only", False)
+    if not isinstance(report_only, bool):
+        raise ValueError(f"report_only={report_only!r}: must be true or false")
+    n_jobs = cfg.get("n_jobs", 1)
+    if n_jobs is not None and (isinstance(n_jobs, bool) or not isinstance(n_jobs, int)
+                               or n_jobs == 0):
+        raise ValueError(f"n_jobs={n_jobs!r}: give a number of workers (1, 2, ...; -1 for "
+                         "every core)")
 
 
 #: Top-level config keys that only a network in ``classifiers`` reads.
@@ -88,6 +106,7 @@ def run_evaluation(cfg) -> pd.DataFrame:
     missing are listed.
     """
     classifiers, methods = name_list(cfg, "classifiers"), name_list(cfg, "methods")
+    check_job_settings(cfg)
     source = instantiate(cfg.data)
     structure = BoxStructure.from_dict(cfg.structure)
     extractor = instantiate(cfg.features)

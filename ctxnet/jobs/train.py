@@ -47,7 +47,7 @@ from ctxnet.protocol import (
     subject_inputs,
 )
 from ctxnet.protocol.cells import subject_rctx_binding
-from ctxnet.protocol.store import guard_run_record
+from ctxnet.protocol.store import OutDirLock, guard_run_record
 from ctxnet.recognizers import PlainRecognizer
 
 MIN_TEST_WINDOWS = 5  # fewer held-out windows of a class: a warning (scores rest on few)
@@ -185,17 +185,20 @@ def train_subject(structure, inputs: dict, y, subject: str, spec: ModelSpec, met
 
 def train_subjects(source, structure, extractor, spec: ModelSpec, method: str, protocol,
                    out_dir, test_fraction: float = 0.2, pool_source=None,
-                   tag: str = "") -> pd.DataFrame:
+                   tag: str = "", guard=None) -> pd.DataFrame:
     """:func:`train_subject` for every selected subject; writes ``<out_dir>/metrics.csv``
     with every subject trained in ``out_dir`` (its run record guarantees one setting):
     this run's, and those of earlier runs or parallel sweep jobs into it. Returns this
     run's rows.
 
     ``pool_source`` (all subjects of the dataset) is read only for LOSO pretraining;
-    ``tag`` starts every printed line.
+    ``tag`` starts every printed line; ``guard`` (e.g. the out_dir's run record) is called
+    once the windows are read and checked, before anything is written.
     """
     windows = source.windows()
     check_classes(windows, structure)
+    if guard is not None:
+        guard()
     pool = None
     if spec.pretrain is not None:
         pool = pretraining_pool((pool_source or source).windows(), extractor,
@@ -239,12 +242,14 @@ RECORDED = ("data", "structure", "features", "model", "encoder", "trainer", "pre
             "protocol", "method", "seed", "test_fraction")
 
 
-def guard_out_dir(cfg, out_dir) -> None:
+def guard_out_dir(cfg, out_dir, alone: bool = True) -> None:
     """Refuse an ``out_dir`` that holds a training of other settings; record these.
 
     ``<out_dir>/run.json`` holds the ctxnet version and every setting in :data:`RECORDED`
     (the subjects apart: each has its own folder), as ``evaluate.py``'s does, so a second
-    training with other settings cannot overwrite part of the first one's subjects.
+    training with other settings cannot overwrite part of the first one's subjects; nor can
+    one started at the same time (``alone``: no other run holds the folder,
+    :class:`ctxnet.protocol.store.OutDirLock`).
     """
     out = Path(out_dir)
     run_file = out / "run.json"
@@ -252,7 +257,7 @@ def guard_out_dir(cfg, out_dir) -> None:
         raise ValueError(f"{out}: holds a metrics.csv but no run.json (a training of "
                          "unknown settings); choose another out_dir or delete it")
     guard_run_record(run_file, {"job": "train", **recorded_settings(cfg, RECORDED)},
-                     empty=not any(out.glob("*/metrics.json")))
+                     empty=alone and not any(out.glob("*/metrics.json")))
 
 
 def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> pd.DataFrame:
@@ -263,7 +268,9 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     from hydra.utils import instantiate
 
     check_method(cfg.method)  # before any data is read
-    if isinstance(cfg.test_fraction, bool) or not 0 < cfg.test_fraction < 1:
+    fraction = cfg.test_fraction
+    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not (
+            0 < fraction < 1):
         raise ValueError(f"test_fraction={cfg.test_fraction!r}: must be in (0, 1), the share "
                          "of every class held out")
     spec = model_spec(cfg, model_choice)
@@ -278,13 +285,17 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")
     structure = BoxStructure.from_dict(cfg.structure)  # a bad one named before any folder
-    guard_out_dir(cfg, out_dir)
+    protocol = protocol_config(cfg.protocol)
     source = instantiate(cfg.data)
-    source.check_validation(cfg.protocol.get("cv", "windows"))  # before any file is read
-    warn_overlapping_windows(cfg.data, cfg.protocol.get("cv", "windows"))
+    source.check_validation(protocol.cv)  # before any file is read
+    warn_overlapping_windows(cfg.data, protocol.cv)
     # LOSO pretraining reads every subject of the dataset, whatever `subjects` selects.
     pool_source = instantiate(cfg.data, subjects=None) if spec.pretrain is not None else None
     extractor = instantiate(cfg.features)
-    return train_subjects(source, structure, extractor, spec, cfg.method,
-                          protocol_config(cfg.protocol), out_dir, cfg.test_fraction,
-                          pool_source, tag)
+    # The run record is written once every setting and the windows have been checked: a
+    # refused run leaves no run.json behind to block its corrected rerun.
+    with OutDirLock(out_dir) as lock:
+        return train_subjects(source, structure, extractor, spec, cfg.method, protocol,
+                              out_dir, cfg.test_fraction, pool_source, tag,
+                              guard=lambda: lock.guard(
+                                  lambda alone: guard_out_dir(cfg, out_dir, alone)))

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ctxnet.data import save_png
+
 
 def plot_curve(history, path, title: str = "", best_epoch: int | None = None) -> Path:
     """Training curves (loss and accuracy per epoch, train and validation) as a PNG.
@@ -43,5 +45,5 @@ def plot_curve(history, path, title: str = "", best_epoch: int | None = None) ->
                  f"stages: {', '.join(stages)}")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_png(fig, path, dpi=110)
     return path

@@ -24,6 +24,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from ctxnet.data import save_png
+
 CONFIDENCE = 0.95
 
 
@@ -139,6 +141,6 @@ def plot_tradeoff(sweep: pd.DataFrame, path, *, shipped: str, weakest: str | Non
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=120)
+    save_png(fig, path, dpi=120)
     plt.close(fig)
     return path

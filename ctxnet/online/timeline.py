@@ -9,6 +9,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from ctxnet.data import save_png
 from ctxnet.online.events import DECISION, OFFSET, REJECTED, TIMEOUT, VETOED
 from ctxnet.online.simulate import first_overlap
 
@@ -112,5 +113,5 @@ def plot_timeline(controller, outcome, path, title: str | None = None,
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    save_png(fig, path, dpi=120)
     return path

@@ -25,7 +25,7 @@ from ctxnet.protocol.cells import SubjectCells, check_classes, evaluate_subjects
 from ctxnet.protocol.config import ProtocolConfig, check_methods
 from ctxnet.protocol.report import rank_plot, render_tables, score_plot
 from ctxnet.protocol.stats import check_statistics
-from ctxnet.protocol.store import RESULT_COLUMNS, CellStore, windows_digest
+from ctxnet.protocol.store import RESULT_COLUMNS, CellStore, OutDirLock, windows_digest
 
 
 def check_inputs(store: CellStore, windows, write: bool = True) -> None:
@@ -64,7 +64,17 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     windows = source.windows()
     check_classes(windows, structure)
     out = Path(out_dir)
-    store = CellStore(out, {**(settings or {}), "protocol": asdict(protocol)})
+    with OutDirLock(out) as lock:
+        store = lock.guard(lambda alone: CellStore(
+            out, {**(settings or {}), "protocol": asdict(protocol)}, alone=alone))
+        return _run_cells(store, windows, structure, extractor, classifiers, methods, out,
+                          protocol, make_recognizer, correction, alpha, n_jobs, progress,
+                          subject_recognizer)
+
+
+def _run_cells(store, windows, structure, extractor, classifiers, methods, out, protocol,
+               make_recognizer, correction, alpha, n_jobs, progress, subject_recognizer):
+    """The body of :func:`run_experiment`, while its run holds ``out`` (see there)."""
     check_inputs(store, windows)
     folds = {s: planned_folds(protocol, windows.for_subject(s)) for s in windows.subjects}
     plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ctxnet.data import save_png
 from ctxnet.protocol.stats import block_ranks, pairwise_tests, significance_marks
 
 CRITERIA = ("sqcov", "zo")
@@ -216,7 +217,7 @@ def rank_plot(ranks: pd.DataFrame, methods, path: str | Path) -> Path:
     np.atleast_1d(axes)[-1].legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=120)
+    save_png(fig, path, dpi=120)
     return path
 
 
@@ -246,5 +247,5 @@ def score_plot(results: pd.DataFrame, methods, path: str | Path) -> Path:
     np.atleast_1d(axes)[-1].legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=120)
+    save_png(fig, path, dpi=120)
     return path

@@ -16,6 +16,11 @@ The cells are one small JSON file each, ``cells/<subject>/<classifier>__<method>
 beside ``cells/<subject>/inputs.json``: a SHA-256 digest of the subject's windows (signals,
 labels, repetitions), so a resume after the recordings changed is refused for that subject.
 Every file is written atomically (temporary file + rename) with the user's umask.
+
+Runs into one folder at once (a sweep's jobs over subjects) must share its settings:
+:class:`OutDirLock` holds a shared lock on ``.active.lock`` for a run's length, and the
+record is checked under an exclusive ``.guard.lock``, where a record may yield to other
+settings only when no other run holds the folder (POSIX ``flock``; elsewhere no lock).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import json
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +36,11 @@ import pandas as pd
 
 from ctxnet import __version__
 from ctxnet.data import atomic_write
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover (Windows: no flock; concurrent runs are not guarded)
+    fcntl = None
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
            "binding", "fit_seconds", "n_evaluations", "inputs", "inner_sqcov", "input_scores"]
@@ -152,6 +163,52 @@ def guard_run_record(run_file: Path, settings: dict, merged: tuple[str, ...] = (
     return record
 
 
+class OutDirLock:
+    """A run's hold on its output folder, for the run's length (a context manager).
+
+    :meth:`guard` checks the run record under the folder's exclusive guard lock and tells
+    the check whether the run is alone: only then may a record of other settings in a
+    folder without results yield (:func:`guard_run_record`'s ``empty``). Before, two runs
+    of other settings started together into one folder both saw it empty, both ran, and
+    their cells mixed under one record (exit 0).
+    """
+
+    def __init__(self, out_dir):
+        self.out = Path(out_dir)
+        self._files = []
+
+    def guard(self, check: Callable[[bool], object]):
+        """``check(alone)`` under the guard lock; then hold the run's shared lock."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        if fcntl is None:
+            return check(True)
+        guard = open(self.out / ".guard.lock", "a")  # noqa: SIM115 (held past this call)
+        active = open(self.out / ".active.lock", "a")  # noqa: SIM115
+        self._files += [active, guard]
+        try:
+            fcntl.flock(guard, fcntl.LOCK_EX)
+            try:
+                fcntl.flock(active, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                alone = True
+            except BlockingIOError:
+                alone = False
+            fcntl.flock(active, fcntl.LOCK_SH)  # others may join: under the guard, no race
+            return check(alone)
+        finally:
+            fcntl.flock(guard, fcntl.LOCK_UN)
+
+    def close(self) -> None:
+        for handle in self._files:
+            handle.close()  # closing drops its lock
+        self._files = []
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def windows_digest(*arrays) -> str:
     """SHA-256 of the arrays' dtypes, shapes and bytes (a subject's windows, labels...)."""
     digest = hashlib.sha256()
@@ -167,10 +224,12 @@ def windows_digest(*arrays) -> str:
 class CellStore:
     """Finished cells of one output folder (see module doc)."""
 
-    def __init__(self, out_dir: Path, settings: dict, write: bool = True):
+    def __init__(self, out_dir: Path, settings: dict, write: bool = True, alone: bool = True):
+        """``alone``: no other run holds the folder (:class:`OutDirLock`), so a record
+        of other settings beside no cell may yield."""
         self.root = Path(out_dir) / "cells"
-        self.record = guard_run_record(Path(out_dir) / "run.json", settings,
-                                       empty=write and not any(self.root.glob("*/*__*.json")),
+        empty = write and alone and not any(self.root.glob("*/*__*.json"))
+        self.record = guard_run_record(Path(out_dir) / "run.json", settings, empty=empty,
                                        merged=("networks",), write=write)
 
     def path(self, subject: str, classifier: str, method: str, fold: int) -> Path:
