@@ -278,6 +278,33 @@ def test_cublas_workspace_is_set_for_gpu_trainers_only(monkeypatch):
     assert os.environ["CUBLAS_WORKSPACE_CONFIG"] == ":4096:8"
 
 
+def test_every_training_sets_the_cublas_workspace_before_its_trainer_is_built(monkeypatch):
+    """Not only the function: a training with a GPU trainer (stubbed, no GPU here) finds
+    the variable set when its Trainer is constructed."""
+    import ctxnet.models.training as training
+
+    seen = []
+
+    class Built(Exception):
+        pass
+
+    def trainer(**kwargs):
+        seen.append((kwargs["accelerator"], os.environ.get("CUBLAS_WORKSPACE_CONFIG")))
+        raise Built
+
+    monkeypatch.delenv("CUBLAS_WORKSPACE_CONFIG", raising=False)
+    monkeypatch.setattr(training.L, "Trainer", trainer)
+    y = np.repeat(np.arange(6), 8)
+    X = np.random.default_rng(0).standard_normal((48, 5)).astype(np.float32)
+    net = build_network("mlp", {"hidden": [4]}, (5,), "per_box", torch.ones(1, 6, dtype=torch.bool))
+    for accelerator, expected in (("cpu", None), ("gpu", ":4096:8")):
+        settings = training.TrainSettings(max_epochs=1, val_fraction=0.0, patience=None,
+                                          trainer_params={"accelerator": accelerator})
+        with pytest.raises(Built):
+            training.train_network(net, X, y, torch.ones(1), False, settings)
+        assert seen[-1] == (accelerator, expected)
+
+
 needs_optuna = pytest.mark.skipif(
     importlib.util.find_spec("hydra_plugins.hydra_optuna_sweeper") is None,
     reason="hydra-optuna-sweeper not installed (pip install ctxnet[optuna])")

@@ -149,6 +149,7 @@ def cuda_determinism(trainer_params: dict | None) -> None:
 
 
 def _trainer(settings: TrainSettings, has_val: bool, stage: str, callbacks: list) -> L.Trainer:
+    cuda_determinism(settings.trainer_params)  # where the trainer is built: before any CUDA
     kwargs = {"max_epochs": settings.max_epochs, **TRAINER_DEFAULTS, **_QUIET,
               **(settings.trainer_params or {})}
     if settings.patience and has_val:
@@ -216,7 +217,6 @@ def train_network(network: CtxNetwork, X, y, box_weights: torch.Tensor, per_box_
     start = time.perf_counter()
     groups, monitor = early_stopping_split(settings.val_split, settings.monitor, groups)
     settings = replace(settings, monitor=monitor)
-    cuda_determinism(settings.trainer_params)
     data = WindowDataModule(X, y, settings.val_fraction, settings.batch_size, settings.seed,
                             log_scale=settings.log_scale, groups=groups, expand=expand)
     network.scaler.set(data.scaler)
