@@ -259,17 +259,24 @@ def test_a_final_epochs_that_would_train_otherwise_is_refused_before_training(va
     ("n_members", 2.5, r"model.n_members=2.5"), ("n_members", True, r"model.n_members=True"),
     ("augment", {"scal": 0.3}, r"model.augment.scal is not a SignalAugment setting; choose "
                                r"from scale, channel_gain, noise, rotate"),
-    ("augment", {"scale": -1}, r"SignalAugment: scale must be a finite number >= 0")])
+    ("augment", {"scale": -1}, r"SignalAugment: scale must be a finite number >= 0"),
+    # one without the other changed nothing, without a word (session 29)
+    ("augment", {"scale": 0.3}, r"model.augment is set but model.n_copies=0, so no "
+                                r"augmented copy is made"),
+    ("n_copies", 2, r"model.n_copies=2 without an active model.augment would add identical "
+                    r"copies")])
 def test_a_model_option_that_a_fit_would_refuse_is_refused_before_it(key, value, message):
     """check_settings (what the jobs call before any data is read) refuses them: they used
     to fail after the selection trainings (head, loss_weighting, n_members=0: a bare
     IndexError) or at the fit's start with a bare TypeError (a misspelt augment key)."""
+    from ctxnet.features import DWTFeatures
     from ctxnet.models import CtxNetClassifier
 
     with pytest.raises(ValueError, match=message):
-        CtxNetClassifier(**{key: value}).check_settings()
+        CtxNetClassifier(**{key: value, "features": DWTFeatures()}).check_settings()
     for fine in ({"head": "shared"}, {"loss_weighting": "steps"}, {"loss_weighting": [1, 0.5]},
-                 {"n_members": np.int64(2)}, {"augment": {"scale": 0.2}}):
+                 {"n_members": np.int64(2)},
+                 {"augment": {"scale": 0.2}, "n_copies": 2, "features": DWTFeatures()}):
         CtxNetClassifier(**fine).check_settings()
 
 

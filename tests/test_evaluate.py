@@ -548,3 +548,20 @@ def test_job_settings_are_checked_before_any_work(override, message, tmp_path):
     with pytest.raises(ValueError, match=message):
         run_evaluation(cfg)
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("override", ["model@networks.ctxnet=svl",
+                                      "networks.ctxnet._target_=collections.OrderedDict"])
+def test_a_network_option_that_names_another_class_is_refused(override, tmp_path):
+    """The _target_ was dropped: a CtxNetClassifier was built whatever it named, and a
+    scikit-learn option under networks ended in a bare TypeError."""
+    from hydra import compose, initialize_config_module
+
+    from ctxnet.jobs.evaluate import run_evaluation
+
+    with initialize_config_module("ctxnet.conf", version_base="1.3"):
+        cfg = compose("evaluate", overrides=[*SMALL, "classifiers=[ctxnet]", override,
+                                             f"out_dir={tmp_path / 'o'}"])
+    with pytest.raises(ValueError, match=r"networks.ctxnet._target_=\S+: a network option "
+                                         r"builds ctxnet.models.CtxNetClassifier"):
+        run_evaluation(cfg)

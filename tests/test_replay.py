@@ -160,3 +160,9 @@ def test_a_sweep_point_is_one_variant_and_a_fixed_threshold(monkeypatch):
     assert labels == ["chosen", "on=1.5", "on=2", "on=3"]
     assert built == [with_on_ratio(replay.base_detector(chosen), r) for r in (1.5, 2.0, 3.0)]
     assert built[-1].off_ratio != with_on_ratio(picked, 3.0).off_ratio
+
+
+def test_an_explicit_random_state_of_the_classifier_wins_over_the_seed():
+    """classifier.random_state=7 was replaced by the run's seed without a word."""
+    cfg = replay_config(["classifier=rf", "seed=5", "classifier.random_state=7"])
+    assert replay.base_classifier(cfg).get_params()["random_state"] == 7

@@ -275,6 +275,19 @@ def test_a_refused_training_leaves_no_run_record(override, message, tmp_path):
     assert not (tmp_path / "out" / "run.json").exists()
 
 
+def test_dense_windows_over_overlapping_windows_are_refused_before_any_data(tmp_path):
+    """evaluate.py refused it up front; train.py read the data, wrote run.json and failed
+    at the first fit."""
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=["model=ctxnet_dense", "data.step_ms=250",
+                              "data=contraction_intensity", f"data.root={tmp_path / 'absent'}"])
+    with pytest.raises(ValueError, match=r"data.step_ms=250 is below data.window_ms=.* and "
+                                         r"model.dense_step would cut dense windows"):
+        run_training(cfg, tmp_path / "out", "ctxnet_dense")
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_tiny_test_part_is_said(tiny, tmp_path):
     source, structure = tiny
     with pytest.warns(UserWarning, match=r"subject A1: test_fraction=0.01 leaves 1 held-out "
@@ -356,3 +369,14 @@ def test_pretraining_a_classical_model_is_refused(tmp_path):
                                          r"model=svl has none"):
         run_training(cfg, tmp_path / "out", model_choice="svl")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_scikit_learn_model_refuses_model_keys_it_does_not_read(tmp_path):
+    """train.py model=nb +model.inner_folds=7 trained and read nothing of it."""
+    from ctxnet.jobs.train import run_training
+
+    cfg = composed(overrides=["model=nb", "+model.inner_folds=7", "data=contraction_intensity",
+                              f"data.root={tmp_path / 'absent'}"])
+    with pytest.raises(ValueError, match=r"model.inner_folds is not a setting of model=nb .*"
+                                         r"protocol.inner_folds\); drop it"):
+        run_training(cfg, tmp_path / "out", "nb")

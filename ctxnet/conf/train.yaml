@@ -28,7 +28,7 @@ test_fraction: 0.2      # stratified held-out share of every subject's windows
 out_dir: outputs/train/${hydra:runtime.choices.data}-${hydra:runtime.choices.model}
 
 # The sequence protocol (conf/protocol/) chooses OCtx's binding and scores the held-out
-# split (its n_folds and reuse are not used here).
+# split (its n_folds is not used here; reuse only changes the speed of scikit-learn fits).
 
 
 hydra:

@@ -67,17 +67,18 @@ def unused_network_overrides(overrides) -> list[str]:
             if override_key(o) in NETWORK_GROUPS]
 
 
-def check_dense_windows(data_cfg, params: dict) -> None:
+def check_dense_windows(data_cfg, params: dict, group: str = "networks.") -> None:
     """Refuse, before any data is read, a network cutting dense windows
     (``dense_step``) from overlapping protocol windows (``data.step_ms`` below
-    ``data.window_ms``), as every fit would (:func:`ctxnet.data.check_disjoint`)."""
+    ``data.window_ms``), as every fit would (:func:`ctxnet.data.check_disjoint`).
+    ``group`` starts the key named (train.py: ``""``, its network is ``model``)."""
     step, window = data_cfg.get("step_ms"), data_cfg.get("window_ms")
     if step is None or window is None or step >= window:
         return
     for name, network in params.items():
         if network.get("dense_step") is not None:
             raise ValueError(f"data.step_ms={step} is below data.window_ms={window}, so the "
-                             f"windows overlap, and networks.{name}.dense_step would cut dense "
+                             f"windows overlap, and {group}{name}.dense_step would cut dense "
                              "windows that could copy a test window; use data.step_ms: null "
                              "or dense_step: null")
 

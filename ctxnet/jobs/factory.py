@@ -134,6 +134,10 @@ GROUP_KEYS = {"encoder": "the encoder group (encoder=<name>, encoder.params.<key
                                 "+trainer.<argument>=... for a new one)"}
 
 
+#: The class every network option builds (``network_params`` passes its keys to it).
+NETWORK_TARGET = "ctxnet.models.CtxNetClassifier"
+
+
 def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None, group: str = "model.") -> dict:
     """CtxNetClassifier parameters from the Hydra groups ``model``, ``encoder``, ``trainer``.
 
@@ -147,6 +151,11 @@ def network_params(model_cfg, encoder_cfg=None, trainer_cfg=None, group: str = "
     key (``networks.<name>.`` in ``evaluate.py``), with where to set it instead.
     """
     model = _plain(model_cfg)
+    target = model.get("_target_", NETWORK_TARGET)
+    if target != NETWORK_TARGET:  # it was dropped: a CtxNetClassifier was built whatever it named
+        raise ValueError(f"{group}_target_={target}: a network option builds "
+                         f"{NETWORK_TARGET}; a scikit-learn model (svl, nb, ...) goes in "
+                         "classifiers (evaluate.py) or model= (train.py), not under networks")
     encoder, trainer = _plain(encoder_cfg), _plain(trainer_cfg)
     owned = {**OWNED_KEYS, **{k: v for k, v in GROUP_KEYS.items()
                               if (encoder if k.startswith("encoder") else trainer)}}

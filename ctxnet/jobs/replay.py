@@ -75,10 +75,10 @@ def load_sources(cfg) -> tuple[list, list[int], list[str], list]:
 
 
 def base_classifier(cfg):
-    """The run's ``classifier`` (conf/classifier/), seeded with the run's ``seed``: a built
-    estimator keeps its own ``random_state`` in the box pipelines, so the seed is set here."""
-    seeded = {"random_state": cfg.seed} if "random_state" in cfg.classifier else {}
-    return instantiate(cfg.classifier, **seeded)
+    """The run's ``classifier`` (conf/classifier/): its ``random_state`` is the run's
+    ``seed`` (``${seed}`` in the group's files), or what ``classifier.random_state=`` says
+    (it was replaced by the seed whatever it said)."""
+    return instantiate(cfg.classifier)
 
 
 def fit_controller(cfg, structure, train, train_labels, names, rest_train, fs):

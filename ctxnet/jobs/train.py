@@ -18,11 +18,16 @@ from pathlib import Path
 import joblib
 import numpy as np
 import pandas as pd
+from hydra.core.hydra_config import HydraConfig
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import SequenceDraws, movement_sequences
 from ctxnet.data import atomic_path, atomic_write, natural_key, stratified_split
-from ctxnet.jobs.evaluate import warn_overlapping_windows
+from ctxnet.jobs.evaluate import (
+    check_dense_windows,
+    unused_network_overrides,
+    warn_overlapping_windows,
+)
 from ctxnet.jobs.factory import (
     check_network_methods,
     ctxnet_recognizer,
@@ -233,6 +238,16 @@ def model_spec(cfg, choice: str = "ctxnet") -> ModelSpec:
         if pretrain_settings(cfg.pretrain) is not None:
             raise ValueError(f"pretrain=loso pretrains a network's encoder; model={choice} "
                              "has none: use pretrain=none")
+        extra = sorted(set(cfg.model) - {"_target_", "base_estimator"})
+        if extra:  # +model.inner_folds=7 was accepted and read by nothing
+            raise ValueError(f"model.{extra[0]} is not a setting of model={choice} (a "
+                             "scikit-learn recognizer: the protocol group sets its fits, e.g. "
+                             "protocol.inner_folds); drop it")
+        if HydraConfig.initialized():
+            unused = unused_network_overrides(HydraConfig.get().overrides.task)
+            if unused:
+                print(f"note: model={choice} is no network, so these change nothing: "
+                      f"{', '.join(unused)}", flush=True)
         return ModelSpec(cfg.model.base_estimator)
     return ModelSpec(choice, network_params(cfg.model, cfg.encoder, cfg.trainer),
                      pretrain_settings(cfg.pretrain))
@@ -281,6 +296,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
         if spec.pretrain is not None:
             check_pretrainable({"model": spec.network}, group="", candidates_too=False,
                                pretrain=spec.pretrain)
+        check_dense_windows(cfg.data, {"model": spec.network}, group="")
         if settings.max_epochs < 1:  # the estimator allows it (a pretrained encoder as is)
             raise ValueError(f"trainer.max_epochs={settings.max_epochs}: must be >= 1, "
                              "train.py would save an untrained network")

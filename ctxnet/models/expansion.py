@@ -46,7 +46,14 @@ def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAug
                                    or dense_step < 1):
         raise ValueError(f"dense_step must be a positive number of samples or None, got "
                          f"{dense_step!r}")
-    augment = augment if augment is not None and augment.active and n_copies else None
+    active = augment is not None and augment.active
+    if active != bool(n_copies):  # one without the other changed nothing, without a word
+        raise ValueError(
+            "model.augment is set but model.n_copies=0, so no augmented copy is made: set "
+            "model.n_copies (e.g. 2) or model.augment: null" if active else
+            f"model.n_copies={n_copies} without an active model.augment would add identical "
+            "copies: set model.augment (e.g. {scale: 0.3}) or model.n_copies: 0")
+    augment = augment if active else None
     if (dense_step is not None or augment is not None) and input_kind != "windows":
         raise ValueError("dense_step and augment work on raw windows: give CtxNet its "
                          "features (features=DWTFeatures(), ...) or use a window encoder")

@@ -26,6 +26,13 @@ MIN_SPLIT_REPETITIONS = 3
 
 #: Lightning Trainer arguments that would set the training's length behind the settings'.
 EPOCH_KEYS = frozenset({"max_epochs"})  # max_steps, max_time: a stop inside it, allowed
+#: Lightning Trainer arguments CtxNet sets itself, which a ``trainer_params`` entry would not
+#: change (or would change in one job only): it scores its early-stopping split itself
+#: (``limit_val_batches``), logs and checkpoints exactly where it is given a ``log_dir``
+#: (``logger``, ``enable_checkpointing``, ``default_root_dir``) and takes callbacks through
+#: ``model.callbacks``.
+OWNED_TRAINER_KEYS = frozenset({"limit_val_batches", "logger", "enable_checkpointing",
+                                "default_root_dir", "callbacks"})
 
 
 class SettingError(ValueError):
@@ -159,7 +166,8 @@ class TrainSettings:
                   "encoder_perturb": 0 <= self.encoder_perturb < math.inf,
                   "ema_epochs": 0 <= self.ema_epochs < math.inf,
                   # The schedule's length is max_epochs: a trainer's own count would run past it.
-                  "trainer_params": not set(self.trainer_params or {}) & EPOCH_KEYS}
+                  "trainer_params": not set(self.trainer_params or {}) & (
+                      EPOCH_KEYS | OWNED_TRAINER_KEYS)}
         wanted = {**{name: f"one of {allowed}" for name, allowed in choices.items()},
                   "max_epochs": ">= 0", "batch_size": ">= 1",
                   "lr": "> 0", "weight_decay": ">= 0", "val_fraction": "in [0, 1)",
@@ -176,8 +184,11 @@ class TrainSettings:
                   "encoder_shrink": "in (0, 1] (1: the pretrained weights as they are)",
                   "encoder_perturb": "finite and >= 0 (0: no fresh initialisation added)",
                   "ema_epochs": "finite and >= 0 (0: off)",
-                  "trainer_params": f"without {sorted(EPOCH_KEYS)} (set model.max_epochs or "
-                                    "model.final_epochs)"}
+                  "trainer_params": (
+                      f"without {sorted(EPOCH_KEYS)} (set model.max_epochs or "
+                      "model.final_epochs)" if set(self.trainer_params or {}) & EPOCH_KEYS
+                      else f"without {sorted(OWNED_TRAINER_KEYS)}, which CtxNet sets itself "
+                      "(callbacks: model.callbacks; logs: train.py's out_dir)")}
         for name, ok in checks.items():
             if not ok:
                 raise SettingError(name, getattr(self, name), wanted[name])

@@ -1,4 +1,4 @@
 # Gaussian naive Bayes (NB); scikit-learn defaults otherwise.
 _target_: ctxnet.recognizers.make_classifier
 name: nb
-random_state: 0
+random_state: ${seed}  # the run's seed (replay.yaml); an override of this key wins

@@ -10,8 +10,8 @@ n_folds: 10          # stratified outer folds
 n_repeats: 20        # R: object draws per movement sequence
 inner_folds: 3       # OCtx's inner cross-validation on the training part
 seed: ${seed}        # the top-level seed
-selection_ratio: 0.5 # mutual-information selection keeps this share of features
-standardize: true
+selection_ratio: 0.5 # mutual-information selection keeps this share of features (scikit-learn cells)
+standardize: true    # box pipelines standardise (scikit-learn cells; CtxNet scales inside its network)
 max_exhaustive: 5000 # OCtx: exhaustive search up to this many feasible bindings, else EA
 search_params: {}    # evolutionary-algorithm parameters (ctxnet.boxes.EAParams)
 reuse: true          # fit each box class set once per training part (results identical)
