@@ -76,8 +76,8 @@ def load_sources(cfg) -> tuple[list, list[int], list[str], list]:
 
 def base_classifier(cfg):
     """The run's ``classifier`` (conf/classifier/): its ``random_state`` is the run's
-    ``seed`` (``${seed}`` in the group's files), or what ``classifier.random_state=`` says
-    (it was replaced by the seed whatever it said)."""
+    ``seed`` (``${oc.select:seed,0}`` in the group's files), or what
+    ``classifier.random_state=`` says (it was replaced by the seed whatever it said)."""
     return instantiate(cfg.classifier)
 
 

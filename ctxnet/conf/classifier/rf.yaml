@@ -1,4 +1,4 @@
 # Random forest, 20 trees (the paper's RF); scikit-learn defaults otherwise.
 _target_: ctxnet.recognizers.make_classifier
 name: rf
-random_state: ${seed}  # the run's seed (replay.yaml); an override of this key wins
+random_state: ${oc.select:seed,0}  # the run's seed (replay.yaml; 0 alone); an override wins
