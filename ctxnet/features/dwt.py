@@ -77,8 +77,9 @@ class DWTFeatures(WindowFeatures):
     Degenerate input never raises. A band whose lagged values are collinear
     (an all-zero channel, or the approximation band of a constant one) has no
     unique AR fit and gets the minimum-norm least-squares solution: all zeros
-    for an all-zero channel, ``[level, 0, ..., 0]`` for the approximation band
-    of a constant channel (the band is centred on its mean before the fit).
+    for an all-zero channel, ``[m, 0, ..., 0]`` for the approximation band of
+    a constant channel, ``m`` the band's constant value (the band is centred on
+    its mean before the fit).
     Where the signal is exactly flat, the detail coefficients are rounding
     noise (about 1e-16 of the signal); SSC, a pure sign test, then counts that
     noise, in pywt as here, and the two can differ at those samples only.
