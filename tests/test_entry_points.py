@@ -124,3 +124,22 @@ def test_a_network_option_that_names_another_class_is_refused(override, tmp_path
     with pytest.raises(ValueError, match=r"networks.ctxnet._target_=\S+: a network option "
                                          r"builds ctxnet.models.CtxNetClassifier"):
         run_evaluation(cfg)
+
+
+def test_options_of_the_users_own_config_folders_and_flag_values_pass(capsys):
+    """--config-dir / hydra.searchpath options were refused as unknown (the user's own
+    structure or dataset), and a flag's value holding "=" was read as an override."""
+    from importlib.resources import files
+    from pathlib import Path
+
+    from ctxnet.jobs import errors
+
+    conf = Path(str(files("ctxnet.conf")))
+    for argv in (["--config-dir", "/tmp/myconf", "structure=mine"],
+                 ["--config-dir=/tmp/myconf", "structure=mine"],
+                 ["hydra.searchpath=[file:///tmp/myconf]", "data=mydata"],
+                 ["-cd", "/tmp/a=b", "data=synthetic"], ["--cfg", "job", "data=synthetic"]):
+        errors.check_groups(errors.parsed_overrides(argv), conf, argv)
+    assert [o.key_or_group for o in errors.parsed_overrides(["-cd", "/tmp/a=b", "seed=1"])] == [
+        "seed"]
+    assert capsys.readouterr().err == ""

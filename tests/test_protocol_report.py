@@ -148,3 +148,20 @@ def test_an_interrupted_plot_leaves_the_old_file_not_a_truncated_one(tmp_path):
         save_png(Interrupted(), path)
     assert path.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == [
         "scores.png"]
+
+
+def test_a_refused_report_leaves_the_folders_outputs_as_they_were(tmp_path):
+    """results.csv was replaced before the tables refused the cells, beside stale tables."""
+    from ctxnet.boxes import BoxStructure
+    from ctxnet.protocol import ProtocolConfig
+    from ctxnet.protocol.experiment import write_outputs
+    from tests.conftest import CONF
+
+    (tmp_path / "results.csv").write_text("old")
+    frame = results({"nb": ["A1"]})
+    frame = frame[(frame.method == "plain") == (frame.fold == 0)]  # no fold shared
+    structure = BoxStructure.from_yaml(CONF / "structure" / "signalset3.yaml")
+    with pytest.warns(UserWarning), pytest.raises(ValueError, match="no .subject, classifier"):
+        write_outputs(frame, structure, ["plain", "octx"], tmp_path, "holm", 0.05, "d",
+                      ProtocolConfig())
+    assert (tmp_path / "results.csv").read_text() == "old"

@@ -231,3 +231,39 @@ def test_a_run_in_another_process_holding_the_folder_blocks_other_settings(tmp_p
     finally:
         proc.communicate("\n", timeout=30)
     assert proc.returncode == 0
+
+
+@pytest.mark.parametrize("errno_", [9, 37])  # EBADF (NFSv4 shared lock), ENOLCK (no locks)
+def test_a_filesystem_without_working_locks_warns_and_runs_unguarded(tmp_path, monkeypatch,
+                                                                      errno_):
+    """flock raising there crashed every evaluate.py and train.py run with a traceback."""
+    import ctxnet.protocol.store as store
+
+    def flock(fd, op):
+        raise OSError(errno_, "no locks")
+
+    monkeypatch.setattr(store.fcntl, "flock", flock)
+    with store.OutDirLock(tmp_path) as lock, pytest.warns(UserWarning, match="no file locks "
+                                                                              "here"):
+        assert lock.guard(lambda alone: alone) is True
+    assert lock._files == []
+
+
+def test_a_lock_file_another_user_made_is_opened_read_only(tmp_path, monkeypatch):
+    """A group folder: the second user could write cells but not open the first user's
+    0644 lock files for writing, and the run failed with PermissionError."""
+    import ctxnet.protocol.store as store
+
+    opened = []
+    real_open = store.os.open
+
+    def os_open(path, flags, *mode):
+        if flags & store.os.O_RDWR:
+            raise PermissionError(13, "Permission denied", str(path))
+        opened.append(flags)
+        return real_open(path, store.os.O_RDONLY | store.os.O_CREAT, 0o666)
+
+    monkeypatch.setattr(store.os, "open", os_open)
+    with store.OutDirLock(tmp_path) as lock:
+        assert lock.guard(lambda alone: alone) is True
+    assert opened == [store.os.O_RDONLY, store.os.O_RDONLY]

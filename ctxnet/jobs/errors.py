@@ -119,6 +119,14 @@ def user_error(message: str):
     raise SystemExit(EXIT_USER_ERROR)
 
 
+#: Hydra's command-line flags that take the next argument as their value.
+VALUE_FLAGS = frozenset({"-cd", "--config-dir", "-cp", "--config-path", "-cn", "--config-name",
+                         "-c", "--cfg", "-p", "--package", "-i", "--info",
+                         "--experimental-rerun"})
+#: Where a command adds config folders of its own: its group options are not all ctxnet's.
+SEARCH_PATH_FLAGS = frozenset({"-cd", "--config-dir", "-cp", "--config-path"})
+
+
 def parsed_overrides(argv) -> list:
     """Hydra's parse of the command-line overrides, or one line naming the one it cannot
     read (an unquoted value with a non-ASCII letter or a character of its grammar)."""
@@ -126,9 +134,16 @@ def parsed_overrides(argv) -> list:
 
     parser = OverridesParser.create()
     parsed = []
+    after_flag = False
     for arg in argv:
-        if arg.startswith("-") or "=" not in arg and not arg.startswith("~"):
-            continue  # Hydra's own flags (-m, --help, ...)
+        if after_flag:  # the value of -cd, --cfg, ... (a path may hold an "=")
+            after_flag = False
+            continue
+        if arg.startswith("-"):  # Hydra's own flags (-m, --help, ...)
+            after_flag = arg in VALUE_FLAGS
+            continue
+        if "=" not in arg and not arg.startswith("~"):
+            continue
         try:
             parsed += parser.parse_overrides([arg])
         except OverrideParseException as exc:
@@ -151,9 +166,16 @@ def override_values(override) -> list:
     return [override.value()]
 
 
-def check_groups(overrides, conf_dir) -> None:
+def check_groups(overrides, conf_dir, argv=()) -> None:
     """One line, with the choices, for a config group option that does not exist
-    (``data=nope``, ``model@networks.ctxnet=nope``); Hydra prints some 30 lines."""
+    (``data=nope``, ``model@networks.ctxnet=nope``); Hydra prints some 30 lines.
+
+    Skipped where ``argv`` adds config folders (``--config-dir``, ``-cp``, a
+    ``hydra.searchpath`` override): their options are the user's, and Hydra names them.
+    """
+    if any(arg.split("=", 1)[0] in SEARCH_PATH_FLAGS for arg in argv) or any(
+            o.key_or_group.lstrip("+") == "hydra.searchpath" for o in overrides):
+        return
     for override in overrides:
         group = override.key_or_group
         folder = Path(conf_dir) / group
@@ -206,7 +228,7 @@ def entry_point(hydra_main):
         argv = sys.argv[1:]
         check_launcher(argv)
         overrides = parsed_overrides(argv)
-        check_groups(overrides, Path(str(files("ctxnet.conf"))))
+        check_groups(overrides, Path(str(files("ctxnet.conf"))), argv)
         check_out_dir(argv, overrides)
         try:
             return hydra_main()

@@ -184,11 +184,12 @@ def write_outputs(results: pd.DataFrame, structure, methods, out: Path, correcti
     With one method there is nothing to rank: ranks.png is not drawn (a stale one is
     removed) and a note says so.
     """
-    atomic_write(out / "results.csv",
-                 results.assign(cv=protocol.cv)[RESULT_COLUMNS].to_csv(index=False))
     present = [m for m in methods if m in set(results.method)]
+    # The tables first: a report they refuse leaves the folder's outputs as they were.
     md, tex, ranks = render_tables(results, present, correction, alpha, dataset,
                                    protocol.validation)
+    atomic_write(out / "results.csv",
+                 results.assign(cv=protocol.cv)[RESULT_COLUMNS].to_csv(index=False))
     atomic_write(out / "tables.md", md)
     atomic_write(out / "tables.tex", tex)
     score_plot(results, present, out / "scores.png")

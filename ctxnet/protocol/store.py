@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -178,28 +179,50 @@ class OutDirLock:
         self._files = []
 
     def guard(self, check: Callable[[bool], object]):
-        """``check(alone)`` under the guard lock; then hold the run's shared lock."""
+        """``check(alone)`` under the guard lock; then hold the run's shared lock.
+
+        Where the filesystem has no working ``flock`` (some NFS or Lustre mounts raise
+        ``EBADF`` or ``ENOLCK``), a warning says so once and the run goes on unguarded, as
+        on a system without ``fcntl``.
+        """
         self.out.mkdir(parents=True, exist_ok=True)
         if fcntl is None:
             return check(True)
-        guard = open(self.out / ".guard.lock", "a")  # noqa: SIM115 (held past this call)
-        active = open(self.out / ".active.lock", "a")  # noqa: SIM115
-        self._files += [active, guard]
         try:
+            guard, active = (self._open(self.out / name)
+                             for name in (".guard.lock", ".active.lock"))
             fcntl.flock(guard, fcntl.LOCK_EX)
             try:
                 fcntl.flock(active, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 alone = True
-            except BlockingIOError:
+            except BlockingIOError:  # another run holds the folder
                 alone = False
             fcntl.flock(active, fcntl.LOCK_SH)  # others may join: under the guard, no race
+        except OSError as exc:
+            self.close()  # drops whatever was taken
+            warnings.warn(f"{self.out}: no file locks here ({exc.strerror or exc}); runs "
+                          "started together into this out_dir are not guarded against other "
+                          "settings", stacklevel=2)
+            return check(True)
+        try:
             return check(alone)
         finally:
             fcntl.flock(guard, fcntl.LOCK_UN)
 
+    def _open(self, path: Path) -> int:
+        """A descriptor of a lock file, created readable and writable by everyone the
+        umask allows; read-only where another user created it (``flock`` needs no write
+        access), so a shared group folder does not refuse its second user."""
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except PermissionError:
+            fd = os.open(path, os.O_RDONLY)
+        self._files.append(fd)
+        return fd
+
     def close(self) -> None:
-        for handle in self._files:
-            handle.close()  # closing drops its lock
+        for fd in self._files:
+            os.close(fd)  # closing drops its lock
         self._files = []
 
     def __enter__(self):
