@@ -5,6 +5,9 @@
 - :class:`TimeDomainFeatures`: Hudgins' classical MAV, WL, ZC and SSC.
 - :class:`TDPSDFeatures`: Khushaba's time-domain power spectral descriptors
   (TD-PSD), six per channel, designed for robustness to the force level.
+- :class:`SpatialPattern`: the log MAV and log WL of each channel less their mean over
+  the channels, invariant to a global gain (two per channel; beside Hudgins' set in
+  ``conf/features/td_pattern.yaml``).
 - :class:`RawWindow`: the window's samples as columns, for a learned raw-window branch
   beside the features (:class:`ctxnet.models.hybrid.HybridEncoder`); not a feature set
   of its own, so not in :data:`FEATURES`.
@@ -18,12 +21,14 @@ pick one by name through :data:`FEATURES` / :func:`make_features`, or by
 
 from .channels import column_channels
 from .dwt import DWTFeatures
+from .pattern import SpatialPattern
 from .raw import RawWindow
 from .spec import features_from_spec, features_to_spec
 from .td import TimeDomainFeatures
 from .tdpsd import TDPSDFeatures
 
-FEATURES = {"dwt": DWTFeatures, "td": TimeDomainFeatures, "tdpsd": TDPSDFeatures}
+FEATURES = {"dwt": DWTFeatures, "td": TimeDomainFeatures, "tdpsd": TDPSDFeatures,
+            "pattern": SpatialPattern}
 
 
 def make_features(name, **params):
@@ -32,13 +37,13 @@ def make_features(name, **params):
     Parameters
     ----------
     name : str
-        A key of :data:`FEATURES` (``"dwt"``, ``"td"`` or ``"tdpsd"``).
+        A key of :data:`FEATURES` (``"dwt"``, ``"td"``, ``"tdpsd"`` or ``"pattern"``).
     **params
         Constructor parameters of that extractor.
 
     Returns
     -------
-    DWTFeatures, TimeDomainFeatures or TDPSDFeatures
+    DWTFeatures, TimeDomainFeatures, TDPSDFeatures or SpatialPattern
 
     Raises
     ------
@@ -56,6 +61,7 @@ __all__ = [
     "DWTFeatures",
     "FEATURES",
     "RawWindow",
+    "SpatialPattern",
     "TDPSDFeatures",
     "TimeDomainFeatures",
     "column_channels",
