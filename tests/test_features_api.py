@@ -14,7 +14,14 @@ from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
-from ctxnet.features import FEATURES, DWTFeatures, TDPSDFeatures, TimeDomainFeatures, make_features
+from ctxnet.features import (
+    FEATURES,
+    DWTFeatures,
+    SpatialPattern,
+    TDPSDFeatures,
+    TimeDomainFeatures,
+    make_features,
+)
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "features"
 
@@ -124,14 +131,15 @@ def test_float32_and_lists_are_accepted():
 
 
 def test_registry():
-    assert FEATURES == {"dwt": DWTFeatures, "td": TimeDomainFeatures, "tdpsd": TDPSDFeatures}
+    assert FEATURES == {"dwt": DWTFeatures, "td": TimeDomainFeatures, "tdpsd": TDPSDFeatures,
+                        "pattern": SpatialPattern}
     f = make_features("dwt", level=2)
     assert isinstance(f, DWTFeatures) and f.level == 2
     with pytest.raises(ValueError, match="features name must be one of"):
         make_features("wavelet packets")
 
 
-@pytest.mark.parametrize("name", ["dwt", "td", "tdpsd"])
+@pytest.mark.parametrize("name", ["dwt", "td", "tdpsd", "pattern"])
 def test_hydra_configs_build_the_defaults(name):
     instantiate = pytest.importorskip("hydra.utils").instantiate
     OmegaConf = pytest.importorskip("omegaconf").OmegaConf
@@ -141,7 +149,8 @@ def test_hydra_configs_build_the_defaults(name):
 
 
 @pytest.mark.parametrize("name, parts", [("dwt_td", (DWTFeatures, TimeDomainFeatures)),
-                                          ("td_tdpsd", (TimeDomainFeatures, TDPSDFeatures))])
+                                          ("td_tdpsd", (TimeDomainFeatures, TDPSDFeatures)),
+                                          ("td_pattern", (TimeDomainFeatures, SpatialPattern))])
 def test_side_by_side_configs_are_their_parts_in_order(name, parts):
     instantiate = pytest.importorskip("hydra.utils").instantiate
     OmegaConf = pytest.importorskip("omegaconf").OmegaConf

@@ -260,3 +260,53 @@ def test_tdpsd_features_match_reference_3dc_integers():
     raw = np.loadtxt(path, delimiter=",")[:1500].reshape(3, 500, 10)
     assert (raw == 0).any()
     np.testing.assert_allclose(TDPSDFeatures().fit_transform(raw), reference_tdpsd(raw), **TOL)
+
+
+def reference_pattern(X, floor=1e-12):
+    """Per window and channel, from the definition (loops, no shared code)."""
+    n, _, C = X.shape
+    out = np.empty((n, 2 * C))
+    for w in range(n):
+        logs = []
+        for c in range(C):
+            x = X[w, :, c]
+            mav = max(sum(abs(v) for v in x) / len(x), floor)
+            wl = max(sum(abs(x[i + 1] - x[i]) for i in range(len(x) - 1)), floor)
+            logs.append((np.log(mav), np.log(wl)))
+        mean_mav = sum(a for a, _ in logs) / C
+        mean_wl = sum(b for _, b in logs) / C
+        for c, (a, b) in enumerate(logs):
+            out[w, 2 * c], out[w, 2 * c + 1] = a - mean_mav, b - mean_wl
+    return out
+
+
+def test_spatial_pattern_matches_reference(contraction_500, authors):
+    from ctxnet.features import SpatialPattern
+
+    for X in (contraction_500[:4], authors):
+        np.testing.assert_allclose(SpatialPattern().fit_transform(X), reference_pattern(X),
+                                   **TOL)
+
+
+def test_spatial_pattern_golden_values_and_invariance():
+    """Hand-computed: channel 0 of amplitude 1, channel 1 of amplitude 4 (a square wave):
+    log MAV 0 and log 4, their mean log 2, so the pattern is -log 2 and +log 2."""
+    from ctxnet.features import SpatialPattern
+
+    square = np.array([1.0, -1.0, 1.0, -1.0])
+    X = np.stack([square, 4 * square], axis=1)[None]  # (1, 4, 2)
+    got = SpatialPattern().fit_transform(X)
+    half = np.log(2.0)
+    np.testing.assert_allclose(got, [[-half, -half, half, half]], rtol=0, atol=1e-12)
+    rng = np.random.default_rng(3)
+    W = rng.standard_normal((5, 300, 6))
+    for gain in (0.01, 3.0, 250.0):  # a global gain cancels; a channel's own does not
+        np.testing.assert_allclose(SpatialPattern().fit_transform(gain * W),
+                                   SpatialPattern().fit_transform(W), atol=1e-12)
+    one = W.copy()
+    one[:, :, 0] *= 3.0
+    assert not np.allclose(SpatialPattern().fit_transform(one), SpatialPattern().fit_transform(W))
+    dead = W.copy()
+    dead[:, :, 2] = 0.0  # a dead channel: the floor, finite
+    assert np.isfinite(SpatialPattern().fit_transform(dead)).all()
+    assert np.array_equal(SpatialPattern().fit_transform(W[:, :, :1]), np.zeros((5, 2)))
