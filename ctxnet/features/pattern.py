@@ -33,12 +33,8 @@ class SpatialPattern(WindowFeatures):
 
     Attributes
     ----------
-    n_samples_in_ : int
-        Window length seen in ``fit``.
-    n_channels_in_ : int
-        Number of channels seen in ``fit``.
-    n_features_in_ : int
-        Same as ``n_channels_in_`` (see :class:`DWTFeatures`).
+    n_samples_in_, n_channels_in_, n_features_in_ : int
+        Window length and channels seen in ``fit``, as for :class:`TimeDomainFeatures`.
 
     Notes
     -----
