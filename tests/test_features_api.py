@@ -139,7 +139,7 @@ def test_registry():
         make_features("wavelet packets")
 
 
-@pytest.mark.parametrize("name", ["dwt", "td", "tdpsd", "pattern"])
+@pytest.mark.parametrize("name", ["dwt", "td", "tdpsd"])
 def test_hydra_configs_build_the_defaults(name):
     instantiate = pytest.importorskip("hydra.utils").instantiate
     OmegaConf = pytest.importorskip("omegaconf").OmegaConf

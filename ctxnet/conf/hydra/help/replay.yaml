@@ -22,7 +22,7 @@ template: |-
   == Config groups it uses (group=option) ==
   data: contraction_intensity, threedc
   structure: signalset1, signalset2, signalset3, twelve_class
-  features: dwt, dwt_td, pattern, td, td_pattern, td_tdpsd, tdpsd
+  features: dwt, dwt_td, td, td_pattern, td_tdpsd, tdpsd
   classifier: nb, nn, rf, svl, svr
   online: default
 

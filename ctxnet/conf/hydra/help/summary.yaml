@@ -13,7 +13,7 @@ template: |-
 
   == Config groups it uses (group=option) ==
   data: authors_csv, contraction_intensity, folder, signalset3, synthetic, synthetic_signalset1, synthetic_signalset2, threedc
-  features: dwt, dwt_td, pattern, td, td_pattern, td_tdpsd, tdpsd
+  features: dwt, dwt_td, td, td_pattern, td_tdpsd, tdpsd
 
   Errors are one line (HYDRA_FULL_ERROR=1: the traceback). The composed config: --cfg job.
   Hydra's own flags: --hydra-help.
