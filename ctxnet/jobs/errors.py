@@ -91,26 +91,28 @@ LAUNCHER_EXTRAS = {"submitit_slurm": ("hydra_plugins.hydra_submitit_launcher", "
                    "submitit_local": ("hydra_plugins.hydra_submitit_launcher", "slurm")}
 
 
-def check_launcher(argv) -> None:
+def check_launcher(overrides) -> None:
     """Exit with one line when ``hydra/launcher=<name>`` needs a plugin that is missing.
 
     Hydra itself would fail deep inside with "Unknown plugin class"; call this before
-    ``@hydra.main`` runs (the entry points do).
+    ``@hydra.main`` runs (the entry points do) with the :func:`parsed_overrides`.
     """
     import importlib.util
 
-    for arg in argv:
-        key, _, value = arg.partition("=")
-        if key.lstrip("+~") == "hydra/launcher" and value in LAUNCHER_EXTRAS:
+    for override in overrides:
+        if override.key_or_group != "hydra/launcher":
+            continue
+        for value in override_values(override):
+            if value not in LAUNCHER_EXTRAS:
+                continue
             module, extra = LAUNCHER_EXTRAS[value]
             try:
                 found = importlib.util.find_spec(module) is not None
             except ModuleNotFoundError:
                 found = False
             if not found:
-                print(f"error: hydra/launcher={value} needs its Hydra plugin: "
-                      f"pip install 'ctxnet[{extra}]'", file=sys.stderr)
-                raise SystemExit(EXIT_USER_ERROR)
+                user_error(f"hydra/launcher={value} needs its Hydra plugin: "
+                           f"pip install 'ctxnet[{extra}]'")
 
 
 def user_error(message: str):
@@ -216,8 +218,8 @@ def check_out_dir(argv, overrides=None) -> None:
 
 def entry_point(hydra_main):
     """``hydra_main`` (a ``@hydra.main`` function) after the command-line checks that Hydra
-    itself would fail on before the task starts, each in one line: a missing launcher
-    plugin (:func:`check_launcher`), an override it cannot parse (:func:`parsed_overrides`),
+    itself would fail on before the task starts, each in one line: an override it cannot
+    parse (:func:`parsed_overrides`), a missing launcher plugin (:func:`check_launcher`),
     a config group option that does not exist (:func:`check_groups`) and an ``out_dir``
     that cannot be written (:func:`check_out_dir`). Ctrl-C ends it with one line too.
     """
@@ -226,8 +228,8 @@ def entry_point(hydra_main):
     @functools.wraps(hydra_main)
     def run():
         argv = sys.argv[1:]
-        check_launcher(argv)
         overrides = parsed_overrides(argv)
+        check_launcher(overrides)
         check_groups(overrides, Path(str(files("ctxnet.conf"))), argv)
         check_out_dir(argv, overrides)
         try:

@@ -67,6 +67,14 @@ def unused_network_overrides(overrides) -> list[str]:
             if override_key(o) in NETWORK_GROUPS]
 
 
+def unused_network_settings() -> list[str]:
+    """:func:`unused_network_overrides` of the running Hydra job's command line (none
+    outside one): what a job without a network says it ignores."""
+    if not HydraConfig.initialized():
+        return []
+    return unused_network_overrides(HydraConfig.get().overrides.task)
+
+
 def check_dense_windows(data_cfg, params: dict, group: str = "networks.") -> None:
     """Refuse, before any data is read, a network cutting dense windows
     (``dense_step``) from overlapping protocol windows (``data.step_ms`` below
@@ -122,8 +130,8 @@ def run_evaluation(cfg) -> pd.DataFrame:
     pretrain = pretrain_settings(cfg.get("pretrain"))
     check_dense_windows(cfg.data, params)
     warn_overlapping_windows(cfg.data, protocol.cv)
-    if not networks and HydraConfig.initialized():
-        unused = unused_network_overrides(HydraConfig.get().overrides.task)
+    if not networks:
+        unused = unused_network_settings()
         if unused:
             print(f"note: classifiers={classifiers} names no network, so {', '.join(unused)} "
                   "change nothing; add ctxnet to classifiers to use them", flush=True)

@@ -18,14 +18,13 @@ from pathlib import Path
 import joblib
 import numpy as np
 import pandas as pd
-from hydra.core.hydra_config import HydraConfig
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import SequenceDraws, movement_sequences
 from ctxnet.data import atomic_path, atomic_write, natural_key, stratified_split
 from ctxnet.jobs.evaluate import (
     check_dense_windows,
-    unused_network_overrides,
+    unused_network_settings,
     warn_overlapping_windows,
 )
 from ctxnet.jobs.factory import (
@@ -243,11 +242,10 @@ def model_spec(cfg, choice: str = "ctxnet") -> ModelSpec:
             raise ValueError(f"model.{extra[0]} is not a setting of model={choice} (a "
                              "scikit-learn recognizer: the protocol group sets its fits, e.g. "
                              "protocol.inner_folds); drop it")
-        if HydraConfig.initialized():
-            unused = unused_network_overrides(HydraConfig.get().overrides.task)
-            if unused:
-                print(f"note: model={choice} is no network, so these change nothing: "
-                      f"{', '.join(unused)}", flush=True)
+        unused = unused_network_settings()
+        if unused:
+            print(f"note: model={choice} is no network, so these change nothing: "
+                  f"{', '.join(unused)}", flush=True)
         return ModelSpec(cfg.model.base_estimator)
     return ModelSpec(choice, network_params(cfg.model, cfg.encoder, cfg.trainer),
                      pretrain_settings(cfg.pretrain))
@@ -286,7 +284,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
     fraction = cfg.test_fraction
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not (
             0 < fraction < 1):
-        raise ValueError(f"test_fraction={cfg.test_fraction!r}: must be in (0, 1), the share "
+        raise ValueError(f"test_fraction={fraction!r}: must be in (0, 1), the share "
                          "of every class held out")
     spec = model_spec(cfg, model_choice)
     if spec.network is not None:

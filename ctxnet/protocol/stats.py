@@ -56,10 +56,15 @@ def wilcoxon_p(a: np.ndarray, b: np.ndarray) -> float:
     if np.isnan(a).any() or np.isnan(b).any():
         raise ValueError("a paired value is NaN (a method lacks a fold or block that the "
                          "others have, or a score is missing): pair only finite values")
-    d = np.round(a - b, DECIMALS)
+    d = rounded_differences(a, b)
     if not d.any():
         return 1.0
     return float(wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+
+
+def rounded_differences(a, b) -> np.ndarray:
+    """``a - b`` rounded to :data:`DECIMALS`: what the test and its direction rank."""
+    return np.round(np.asarray(a, float) - np.asarray(b, float), DECIMALS)
 
 
 def signed_rank_direction(a: np.ndarray, b: np.ndarray) -> int:
@@ -72,7 +77,7 @@ def signed_rank_direction(a: np.ndarray, b: np.ndarray) -> int:
     >>> signed_rank_direction([0.51] * 19 + [0.0], [0.50] * 19 + [1.0])
     1
     """
-    d = np.round(np.asarray(a, float) - np.asarray(b, float), DECIMALS)
+    d = rounded_differences(a, b)
     d = d[d != 0]
     ranks = rankdata(np.abs(d))
     return int(np.sign(ranks[d > 0].sum() - ranks[d < 0].sum()))
