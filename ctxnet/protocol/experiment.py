@@ -40,6 +40,16 @@ def planned_folds(protocol: ProtocolConfig, part) -> list[int]:
     return list(range(protocol.n_outer_folds(part.repetition, part.y)))
 
 
+def plan_cells(store: CellStore, windows, classifiers, methods,
+               protocol: ProtocolConfig) -> tuple[dict, int]:
+    """The cells still to run, ``{subject: [(classifier, method, fold), ...]}``, and the
+    number of cells in the selection (done or not)."""
+    folds = {s: planned_folds(protocol, windows.for_subject(s)) for s in windows.subjects}
+    plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]
+                if not store.done(s, c, m, f)] for s in windows.subjects}
+    return plan, len(classifiers) * len(methods) * sum(len(f) for f in folds.values())
+
+
 def run_experiment(source, structure, extractor, *, classifiers, methods, out_dir,
                    protocol: ProtocolConfig, make_recognizer: Callable, known_classifiers,
                    correction="holm", alpha=0.05, n_jobs=1, settings: dict | None = None,
@@ -64,58 +74,47 @@ def run_experiment(source, structure, extractor, *, classifiers, methods, out_di
     windows = source.windows()
     check_classes(windows, structure)
     out = Path(out_dir)
-    with OutDirLock(out) as lock:
+    with OutDirLock(out) as lock:  # held until the outputs are written
         store = lock.guard(lambda alone: CellStore(
             out, {**(settings or {}), "protocol": asdict(protocol)}, alone=alone))
-        return _run_cells(store, windows, structure, extractor, classifiers, methods, out,
-                          protocol, make_recognizer, correction, alpha, n_jobs, progress,
-                          subject_recognizer)
+        check_inputs(store, windows)
+        plan, total = plan_cells(store, windows, classifiers, methods, protocol)
+        if progress:
+            print(f"{windows.dataset}: {len(windows.subjects)} subject(s), {len(windows)} "
+                  f"windows; {total} cells ({len(classifiers)} classifier(s) x {len(methods)} "
+                  f"method(s) x outer folds) -> {out}", flush=True)
+        # Resumed cells count as done from the start (initial=), not into the rate.
+        bar = tqdm(total=total, initial=total - sum(len(todo) for todo in plan.values()),
+                   desc="cells", unit="cell", disable=not progress)
+        parts = []
+        for subject, todo in plan.items():
+            if not todo:
+                continue
+            part = windows.for_subject(subject)
+            # The first call compiles the feature kernels (seconds): the bar says so.
+            bar.set_postfix_str(f"subject={subject}, computing features")
+            X = subject_inputs(extractor, part.X, part.positions())
+            if subject_recognizer is not None:
+                bar.set_postfix_str(f"subject={subject}, preparing its recognizers")
+            make = (make_recognizer if subject_recognizer is None else
+                    subject_recognizer(subject, sorted({c for c, _, _ in todo})))
+            parts.append(SubjectCells(structure, X, np.asarray(part.y), todo, make,
+                                      subject, np.asarray(part.repetition)))
 
+        def persist(i, rows):
+            for row in rows:
+                store.write({"dataset": windows.dataset, "subject": parts[i].subject, **row})
+            bar.set_postfix(subject=parts[i].subject)
+            bar.update(len(rows))
 
-def _run_cells(store, windows, structure, extractor, classifiers, methods, out, protocol,
-               make_recognizer, correction, alpha, n_jobs, progress, subject_recognizer):
-    """The body of :func:`run_experiment`, while its run holds ``out`` (see there)."""
-    check_inputs(store, windows)
-    folds = {s: planned_folds(protocol, windows.for_subject(s)) for s in windows.subjects}
-    plan = {s: [(c, m, f) for c in classifiers for m in methods for f in folds[s]
-                if not store.done(s, c, m, f)] for s in windows.subjects}
-    total = len(classifiers) * len(methods) * sum(len(f) for f in folds.values())
-    if progress:
-        print(f"{windows.dataset}: {len(windows.subjects)} subject(s), {len(windows)} windows; "
-              f"{total} cells ({len(classifiers)} classifier(s) x {len(methods)} method(s) x "
-              f"outer folds) -> {out}", flush=True)
-    # Resumed cells count as done from the start (initial=), not into the rate.
-    bar = tqdm(total=total, initial=total - sum(len(todo) for todo in plan.values()),
-               desc="cells", unit="cell", disable=not progress)
-    parts = []
-    for subject, todo in plan.items():
-        if not todo:
-            continue
-        part = windows.for_subject(subject)
-        # The first call compiles the feature kernels (seconds): the bar says what it waits on.
-        bar.set_postfix_str(f"subject={subject}, computing features")
-        X = subject_inputs(extractor, part.X, part.positions())
-        if subject_recognizer is not None:
-            bar.set_postfix_str(f"subject={subject}, preparing its recognizers")
-        make = (make_recognizer if subject_recognizer is None else
-                subject_recognizer(subject, sorted({c for c, _, _ in todo})))
-        parts.append(SubjectCells(structure, X, np.asarray(part.y), todo, make,
-                                  subject, np.asarray(part.repetition)))
-
-    def persist(i, rows):
-        for row in rows:
-            store.write({"dataset": windows.dataset, "subject": parts[i].subject, **row})
-        bar.set_postfix(subject=parts[i].subject)
-        bar.update(len(rows))
-
-    if parts:  # all subjects' folds in one pool: no worker idles at each subject's end
-        bar.set_postfix_str(f"fitting {len(parts)} subject(s)")
-        evaluate_subjects(parts, protocol, n_jobs, on_rows=persist)
-    bar.close()
-    results = ordered(store.collect(), windows.subjects, classifiers, methods)
-    write_outputs(results, structure, methods, out, correction, alpha, windows.dataset,
-                  protocol)
-    return results
+        if parts:  # all subjects' folds in one pool: no worker idles at each subject's end
+            bar.set_postfix_str(f"fitting {len(parts)} subject(s)")
+            evaluate_subjects(parts, protocol, n_jobs, on_rows=persist)
+        bar.close()
+        results = ordered(store.collect(), windows.subjects, classifiers, methods)
+        write_outputs(results, structure, methods, out, correction, alpha, windows.dataset,
+                      protocol)
+        return results
 
 
 def report(source, structure, *, classifiers, methods, out_dir, protocol: ProtocolConfig,
