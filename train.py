@@ -47,4 +47,4 @@ def main(cfg: DictConfig) -> float:
 
 
 if __name__ == "__main__":
-    entry_point(main)()
+    entry_point(main, "train")()

@@ -1,20 +1,21 @@
 """CtxNet OCtx against the best scikit-learn OCtx, on the same cells, in five settings.
 
-Settings (``--settings``): contraction_intensity (10 subjects, the 6 active classes) and
-3DC (participants 1-14, the same 6 movements), each under the paper's window CV
-(``-windows``) and repetition-wise CV (``-reps``), all with ``structure=signalset3``; and
-the synthetic demo subjects A1, A9 (``synthetic``). The baseline is the best of the five
-base classifiers over every feature set (``--feature-sets``: the paper's DWT set, the
-time-domain set, both side by side, Khushaba's TD-PSD set, alone and beside the time-domain
-set): the best (classifier, features) pair by its mean SqCov over the setting's cells
-(``--baselines-only``: that ranking alone, no CtxNet cells). CtxNet runs with a shipped
-configuration: ``--model`` (default ``ctxnet_auto``, ``conf/model/ctxnet_auto.yaml``:
-``ctxnet_inputs``, CtxNet's input set, DWT + time-domain features or the time-domain set
-alone, chosen in every fit by OCtx's inner validation, dense training windows, three
-fixed-schedule final networks averaged with the selection networks, with early stopping on
-``val_acc`` where the split holds out repetitions; ``ctxnet_inputs``: the default until
-session 18, the same fits under window CV; ``ctxnet_ensemble``: the fused set only, about
-1.5x faster), ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
+Settings (``--settings``): contraction_intensity (10 subjects, the 6 active classes) and 3DC
+(participants 1-14, the same 6 movements), each under the paper's window CV (``-windows``)
+and repetition-wise CV (``-reps``), all with ``structure=signalset3``; and the synthetic
+demo subjects A1, A9 (``synthetic``). The baseline is the best of the five base classifiers
+over every feature set (``--feature-sets``: the paper's DWT set, the time-domain set, both
+side by side, Khushaba's TD-PSD set, alone and beside the time-domain set, and the
+time-domain set beside the spatial pattern; by default every option of ``conf/features/``,
+:func:`offered_feature_sets`): the best (classifier, features) pair by its mean SqCov over
+the setting's cells (``--baselines-only``: that ranking alone, no CtxNet cells). CtxNet runs
+with a shipped configuration: ``--model`` (default ``ctxnet_auto``,
+``conf/model/ctxnet_auto.yaml``: ``ctxnet_inputs``, CtxNet's input set, DWT + time-domain
+features or the time-domain set alone, chosen in every fit by OCtx's inner validation, dense
+training windows, three fixed-schedule final networks averaged with the selection networks,
+with early stopping on ``val_acc`` where the split holds out repetitions; ``ctxnet_inputs``:
+the default until session 18, the same fits under window CV; ``ctxnet_ensemble``: the fused
+set only, about 1.5x faster), ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
 ``--override`` takes Hydra overrides of ``conf/evaluate.yaml``, e.g.
 ``networks.ctxnet.final_epochs=selected``, or ``pretrain=loso`` (with one input set,
 ``--model ctxnet_td``: every subject's encoder pretrained on the other subjects,
@@ -281,10 +282,19 @@ def check_overrides(overrides: list[str]) -> list[str]:
             for o in overrides if override_key(o) == "features"]
 
 
+def offered_feature_sets() -> list[str]:
+    """Every feature set the project offers (``conf/features/``): the goal's baseline is the
+    best classifier over all of them, so a set added there joins the default at once."""
+    from importlib.resources import files
+
+    return sorted(path.stem for path in Path(str(files("ctxnet.conf"))).glob("features/*.yaml"))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--settings", default=",".join(SETTINGS))
-    parser.add_argument("--feature-sets", default="dwt,td,dwt_td,tdpsd,td_tdpsd")
+    parser.add_argument("--feature-sets", default=",".join(offered_feature_sets()),
+                        help="the baseline's feature sets (default: all of conf/features/)")
     parser.add_argument("--classifiers", default="svl,svr,nb,nn,rf")
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")

@@ -188,3 +188,18 @@ def test_the_other_benchmarks_refuse_a_bad_count_before_their_runs(module, argv,
     with pytest.raises(SystemExit) as stop:
         main(argv) if module.endswith("optimisers") else main()
     assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_the_baseline_covers_every_feature_set_the_project_offers():
+    # The goal's baseline is the best pair over every set offered; before session 30 the
+    # default list was written out and lacked td_pattern.
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    from benchmarks.ctxnet import offered_feature_sets
+
+    with initialize_config_module("ctxnet.conf", version_base="1.3"):
+        hydra_view = GlobalHydra.instance().config_loader().get_group_options("features")
+    assert offered_feature_sets() == sorted(hydra_view)
+    assert {"dwt", "td", "dwt_td", "tdpsd", "td_tdpsd", "td_pattern"} <= set(hydra_view)
+

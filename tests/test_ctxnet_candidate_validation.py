@@ -121,3 +121,26 @@ def test_the_auto_linear_option_adds_a_linear_candidate_under_repetitions_only()
     candidates = feature_candidates(clf.features)
     assert list(entered_candidates(candidates, None)) == ["dwt_td", "td"]
     assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td", "td_linear"]
+
+
+def test_the_auto_pattern_windows_option_adds_td_pattern_under_window_cv_only():
+    """Session 30's X: td_pattern (Hudgins' set beside the spatial pattern) as a third
+    candidate where the fit's splits are of windows; its repetition-wise fits enter
+    ctxnet_auto's two candidates alone, so they are ctxnet_auto's."""
+    from sklearn.pipeline import FeatureUnion
+
+    from ctxnet.features import SpatialPattern
+    from ctxnet.models.inputs import feature_candidates
+
+    auto, _ = composed_ctxnet("ctxnet_auto")
+    node, clf = composed_ctxnet("ctxnet_auto_pattern_windows")
+    assert {k for k in node if node[k] != auto[k]} == {"features"}
+    assert clf.monitor == "auto" and list(clf.features) == ["dwt_td", "td", "td_pattern"]
+    assert clf.features["td_pattern"]["validation"] == "windows"
+    pattern = clf.features["td_pattern"]["features"]
+    assert isinstance(pattern, FeatureUnion)
+    assert isinstance(dict(pattern.transformer_list)["pattern"], SpatialPattern)
+    assert node.features.dwt_td == auto.features.dwt_td and node.features.td == auto.features.td
+    candidates = feature_candidates(clf.features)
+    assert list(entered_candidates(candidates, None)) == ["dwt_td", "td", "td_pattern"]
+    assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td"]

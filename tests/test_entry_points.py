@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -83,7 +84,7 @@ def test_ctrl_c_ends_an_entry_point_with_one_line(monkeypatch, capsys):
     monkeypatch.setattr(sys, "argv", ["evaluate.py"])
     monkeypatch.delenv("HYDRA_FULL_ERROR", raising=False)
     with pytest.raises(SystemExit) as exit_:
-        errors.entry_point(interrupted)()
+        errors.entry_point(interrupted, "evaluate")()
     assert exit_.value.code == 130
     assert capsys.readouterr().err.strip().startswith("interrupted: every file already written "
                                                       "is whole")
@@ -143,3 +144,43 @@ def test_options_of_the_users_own_config_folders_and_flag_values_pass(capsys):
     assert [o.key_or_group for o in errors.parsed_overrides(["-cd", "/tmp/a=b", "seed=1"])] == [
         "seed"]
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("config, override, message", [
+    ("evaluate", "protocol.n_folds=ten", "Value 'ten' of type 'str' could not be converted"),
+    ("evaluate", "protocol.n_folds=2.5", "could not be converted to Integer"),
+    ("evaluate", "nonexistent_key=1", "Key 'nonexistent_key' is not in struct"),
+    ("evaluate", "model.val_split=auto",
+     "evaluate.py has no model key; a network's settings are networks.<name>.<key>, "
+     "e.g. networks.ctxnet.val_split=auto"),
+    ("train", "model.nope=1", "Key 'nope' is not in struct"),
+])
+def test_overrides_that_do_not_compose_end_in_one_line(config, override, message, capsys):
+    # Hydra itself printed five lines and exited with status 1 (docs/errors.md).
+    from ctxnet.conf import __file__ as conf_init
+    from ctxnet.jobs import errors
+
+    conf = Path(conf_init).parent
+    overrides = errors.parsed_overrides([override])
+    with pytest.raises(SystemExit) as exit_:
+        errors.check_composes(overrides, conf, config, [override])
+    assert exit_.value.code == errors.EXIT_USER_ERROR
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error: ") and message in err
+
+
+def test_composition_check_leaves_sweeps_help_and_valid_overrides_alone(capsys):
+    from ctxnet.conf import __file__ as conf_init
+    from ctxnet.jobs import errors
+
+    conf = Path(conf_init).parent
+    for argv in (["data=synthetic", "protocol.n_folds=3", "hydra.run.dir=/tmp/x"],
+                 ["-m", "protocol.n_folds=ten"],           # each job composes its own
+                 ["protocol.n_folds=3,ten"],               # a sweep
+                 ["--help", "protocol.n_folds=ten"],
+                 ["-cn", "other", "protocol.n_folds=ten"]):
+        errors.check_composes(errors.parsed_overrides(argv), conf, "evaluate", argv)
+    assert capsys.readouterr().err == ""
+    with pytest.raises(SystemExit):  # and the check does compose: the same value refused alone
+        errors.check_composes(errors.parsed_overrides(["protocol.n_folds=ten"]), conf,
+                              "evaluate", ["protocol.n_folds=ten"])

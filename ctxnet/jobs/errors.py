@@ -216,12 +216,55 @@ def check_out_dir(argv, overrides=None) -> None:
             user_error(f"out_dir={value}: {problem}; choose another out_dir")
 
 
-def entry_point(hydra_main):
+#: Flags that choose another config (or config folder): what it composes is not ctxnet's alone.
+OTHER_CONFIG_FLAGS = SEARCH_PATH_FLAGS | {"-cn", "--config-name"}
+#: Flags under which Hydra composes nothing to run (help) or runs one job per sweep value.
+NO_SINGLE_RUN_FLAGS = frozenset({"-h", "--help", "--hydra-help", "-m", "--multirun"})
+
+
+def check_composes(overrides, conf_dir, config_name: str, argv=()) -> None:
+    """One line (:func:`error_message`) where the overrides do not compose with
+    ``config_name``: a value of the wrong type (``protocol.n_folds=ten``) or a key that does
+    not exist (``nonexistent_key=1``), which Hydra would report in five lines with status 1.
+
+    Composed here with Hydra's compose API, without the ``hydra.*`` overrides (Hydra's own
+    settings, checked by Hydra). Skipped for sweeps and multiruns (each job composes its
+    own values), ``--help``, and where ``argv`` chooses another config or config folder.
+    """
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if any(arg.split("=", 1)[0] in OTHER_CONFIG_FLAGS | NO_SINGLE_RUN_FLAGS for arg in argv):
+        return
+    if any(o.is_sweep_override() for o in overrides):
+        return
+    ours = [o.input_line for o in overrides
+            if not o.key_or_group.lstrip("+~").startswith("hydra")]
+    if GlobalHydra.instance().is_initialized():  # inside a running Hydra app: not ours to check
+        return
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir), version_base="1.3"):
+            compose(config_name, overrides=ours)
+    except HYDRA_ERRORS as exc:
+        message = " ".join(error_message(exc).split("\n"))
+        culprit = next((o for o in overrides if o.input_line in message
+                        or f"'{o.key_or_group}'" in message), None)
+        if (config_name == "evaluate" and culprit is not None
+                and culprit.key_or_group.startswith("model.")):
+            rest = culprit.input_line.split(".", 1)[1]
+            message = (f"{culprit.input_line}: evaluate.py has no model key; a network's "
+                       f"settings are networks.<name>.<key>, e.g. networks.ctxnet.{rest}")
+        user_error(message)
+
+
+def entry_point(hydra_main, config_name: str):
     """``hydra_main`` (a ``@hydra.main`` function) after the command-line checks that Hydra
     itself would fail on before the task starts, each in one line: an override it cannot
     parse (:func:`parsed_overrides`), a missing launcher plugin (:func:`check_launcher`),
-    a config group option that does not exist (:func:`check_groups`) and an ``out_dir``
-    that cannot be written (:func:`check_out_dir`). Ctrl-C ends it with one line too.
+    a config group option that does not exist (:func:`check_groups`), an ``out_dir``
+    that cannot be written (:func:`check_out_dir`) and overrides that do not compose with
+    ``config_name`` (the ``@hydra.main`` one; :func:`check_composes`). Ctrl-C ends it with
+    one line too.
     """
     from importlib.resources import files
 
@@ -230,8 +273,10 @@ def entry_point(hydra_main):
         argv = sys.argv[1:]
         overrides = parsed_overrides(argv)
         check_launcher(overrides)
-        check_groups(overrides, Path(str(files("ctxnet.conf"))), argv)
+        conf = Path(str(files("ctxnet.conf")))
+        check_groups(overrides, conf, argv)
         check_out_dir(argv, overrides)
+        check_composes(overrides, conf, config_name, argv)
         try:
             return hydra_main()
         except BrokenPipeError:  # `--help | head`: the reader left, say nothing more

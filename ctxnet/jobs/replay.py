@@ -361,7 +361,7 @@ def hydra_main(cfg: DictConfig) -> None:
           "summary.csv, summary.md, thresholds.csv, timeline.png, structure.png")
 
 
-main = entry_point(hydra_main)  # the console script (pyproject) and python -m
+main = entry_point(hydra_main, "replay")  # the console script (pyproject) and python -m
 
 if __name__ == "__main__":
     main()

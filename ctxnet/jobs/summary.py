@@ -61,7 +61,7 @@ def hydra_main(cfg: DictConfig) -> None:
     print(format_summary(source.name, source.fs, list(rows[0]["counts"]), rows))
 
 
-main = entry_point(hydra_main)  # the console script (pyproject) and python -m
+main = entry_point(hydra_main, "summary")  # the console script (pyproject) and python -m
 
 if __name__ == "__main__":
     main()
