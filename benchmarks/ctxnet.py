@@ -9,13 +9,16 @@ side by side, Khushaba's TD-PSD set, alone and beside the time-domain set, and t
 time-domain set beside the spatial pattern; by default every option of ``conf/features/``,
 :func:`offered_feature_sets`): the best (classifier, features) pair by its mean SqCov over
 the setting's cells (``--baselines-only``: that ranking alone, no CtxNet cells). CtxNet runs
-with a shipped configuration: ``--model`` (default ``ctxnet_auto``,
-``conf/model/ctxnet_auto.yaml``: ``ctxnet_inputs``, CtxNet's input set, DWT + time-domain
-features or the time-domain set alone, chosen in every fit by OCtx's inner validation, dense
-training windows, three fixed-schedule final networks averaged with the selection networks,
-with early stopping on ``val_acc`` where the split holds out repetitions; ``ctxnet_inputs``:
-the default until session 18, the same fits under window CV; ``ctxnet_ensemble``: the fused
-set only, about 1.5x faster), ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
+with a shipped configuration: ``--model`` (default since session 30
+``ctxnet_auto_pattern_windows``: ``ctxnet_auto`` with Hudgins' set beside the spatial pattern
+as a third input candidate under window CV only, so its repetition-wise fits are
+``ctxnet_auto``'s; ``ctxnet_auto``, ``conf/model/ctxnet_auto.yaml``, the default of sessions
+19-29: ``ctxnet_inputs``, CtxNet's input set, DWT + time-domain features or the time-domain
+set alone, chosen in every fit by OCtx's inner validation, dense training windows, three
+fixed-schedule final networks averaged with the selection networks, with early stopping on
+``val_acc`` where the split holds out repetitions; ``ctxnet_inputs``: the default until
+session 18, the same fits under window CV; ``ctxnet_ensemble``: the fused set only, about
+1.5x faster), ``conf/encoder/mlp.yaml``, ``conf/trainer/default.yaml``;
 ``--override`` takes Hydra overrides of ``conf/evaluate.yaml``, e.g.
 ``networks.ctxnet.final_epochs=selected``, or ``pretrain=loso`` (with one input set,
 ``--model ctxnet_td``: every subject's encoder pretrained on the other subjects,
@@ -299,7 +302,7 @@ def main() -> None:
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
     parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
-    parser.add_argument("--model", default="ctxnet_auto",
+    parser.add_argument("--model", default="ctxnet_auto_pattern_windows",
                         help="CtxNet's option of the model group (conf/model/)")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")
