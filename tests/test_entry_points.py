@@ -178,7 +178,10 @@ def test_composition_check_leaves_sweeps_help_and_valid_overrides_alone(capsys):
                  ["-m", "protocol.n_folds=ten"],           # each job composes its own
                  ["protocol.n_folds=3,ten"],               # a sweep
                  ["--help", "protocol.n_folds=ten"],
-                 ["-cn", "other", "protocol.n_folds=ten"]):
+                 ["-cn", "other", "protocol.n_folds=ten"],
+                 # the user's own dataset option: refused as "Could not find 'data/mydata'"
+                 ["hydra.searchpath=[file:///tmp/myconf]", "data=mydata"],
+                 ["--config-dir", "/tmp/myconf", "data=mydata"]):
         errors.check_composes(errors.parsed_overrides(argv), conf, "evaluate", argv)
     assert capsys.readouterr().err == ""
     with pytest.raises(SystemExit):  # and the check does compose: the same value refused alone

@@ -168,6 +168,13 @@ def override_values(override) -> list:
     return [override.value()]
 
 
+def adds_config_folders(overrides, argv) -> bool:
+    """Whether the command adds config folders of its own (``--config-dir``, ``-cp``, a
+    ``hydra.searchpath`` override), whose options and keys ctxnet's checks cannot know."""
+    return any(arg.split("=", 1)[0] in SEARCH_PATH_FLAGS for arg in argv) or any(
+        o.key_or_group.lstrip("+") == "hydra.searchpath" for o in overrides)
+
+
 def check_groups(overrides, conf_dir, argv=()) -> None:
     """One line, with the choices, for a config group option that does not exist
     (``data=nope``, ``model@networks.ctxnet=nope``); Hydra prints some 30 lines.
@@ -175,8 +182,7 @@ def check_groups(overrides, conf_dir, argv=()) -> None:
     Skipped where ``argv`` adds config folders (``--config-dir``, ``-cp``, a
     ``hydra.searchpath`` override): their options are the user's, and Hydra names them.
     """
-    if any(arg.split("=", 1)[0] in SEARCH_PATH_FLAGS for arg in argv) or any(
-            o.key_or_group.lstrip("+") == "hydra.searchpath" for o in overrides):
+    if adds_config_folders(overrides, argv):
         return
     for override in overrides:
         group = override.key_or_group
@@ -216,10 +222,10 @@ def check_out_dir(argv, overrides=None) -> None:
             user_error(f"out_dir={value}: {problem}; choose another out_dir")
 
 
-#: Flags that choose another config (or config folder): what it composes is not ctxnet's alone.
-OTHER_CONFIG_FLAGS = SEARCH_PATH_FLAGS | {"-cn", "--config-name"}
-#: Flags under which Hydra composes nothing to run (help) or runs one job per sweep value.
-NO_SINGLE_RUN_FLAGS = frozenset({"-h", "--help", "--hydra-help", "-m", "--multirun"})
+#: Flags under which there is no single config of ctxnet's to check: another config's name,
+#: help (nothing is run) and a multirun (each job composes its own values).
+NOT_ONE_CONFIG_FLAGS = frozenset({"-cn", "--config-name", "-h", "--help", "--hydra-help",
+                                  "-m", "--multirun"})
 
 
 def check_composes(overrides, conf_dir, config_name: str, argv=()) -> None:
@@ -229,19 +235,18 @@ def check_composes(overrides, conf_dir, config_name: str, argv=()) -> None:
 
     Composed here with Hydra's compose API, without the ``hydra.*`` overrides (Hydra's own
     settings, checked by Hydra). Skipped for sweeps and multiruns (each job composes its
-    own values), ``--help``, and where ``argv`` chooses another config or config folder.
+    own values), ``--help``, inside a running Hydra app, and where the command chooses
+    another config or adds config folders (:func:`adds_config_folders`).
     """
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    if any(arg.split("=", 1)[0] in OTHER_CONFIG_FLAGS | NO_SINGLE_RUN_FLAGS for arg in argv):
-        return
-    if any(o.is_sweep_override() for o in overrides):
+    if (any(arg.split("=", 1)[0] in NOT_ONE_CONFIG_FLAGS for arg in argv)
+            or any(o.is_sweep_override() for o in overrides)
+            or adds_config_folders(overrides, argv) or GlobalHydra.instance().is_initialized()):
         return
     ours = [o.input_line for o in overrides
             if not o.key_or_group.lstrip("+~").startswith("hydra")]
-    if GlobalHydra.instance().is_initialized():  # inside a running Hydra app: not ours to check
-        return
     try:
         with initialize_config_dir(config_dir=str(conf_dir), version_base="1.3"):
             compose(config_name, overrides=ours)
