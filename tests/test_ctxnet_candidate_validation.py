@@ -144,3 +144,42 @@ def test_the_auto_pattern_windows_option_adds_td_pattern_under_window_cv_only():
     candidates = feature_candidates(clf.features)
     assert list(entered_candidates(candidates, None)) == ["dwt_td", "td", "td_pattern"]
     assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td"]
+
+
+def test_the_auto_pattern_td_option_leaves_dwt_td_to_repetition_wise_fits():
+    """Session 31's Y: ctxnet_auto_pattern_windows without the DWT + time-domain candidate
+    under window CV (a cheaper fit); its repetition-wise fits enter ctxnet_auto's two
+    candidates, with ctxnet_auto's settings, so they are ctxnet_auto's."""
+    from ctxnet.models.inputs import feature_candidates
+
+    auto, _ = composed_ctxnet("ctxnet_auto")
+    windows_option, _ = composed_ctxnet("ctxnet_auto_pattern_windows")
+    node, clf = composed_ctxnet("ctxnet_auto_pattern_td")
+    assert {k for k in node if node[k] != auto[k]} == {"features"}
+    assert node.features.dwt_td.features == auto.features.dwt_td
+    assert node.features.td.features == auto.features.td
+    assert node.features.td_pattern == windows_option.features.td_pattern
+    assert clf.monitor == "auto" and list(clf.features) == ["dwt_td", "td", "td_pattern"]
+    candidates = feature_candidates(clf.features)
+    assert list(entered_candidates(candidates, None)) == ["td", "td_pattern"]
+    by_repetitions = entered_candidates(candidates, [0])
+    assert list(by_repetitions) == ["dwt_td", "td"]
+    # entered as ctxnet_auto's: the same extractors, no settings of their own
+    assert all(c.settings == {} and c.encoder_params == {} and c.prune
+               and c.pretrained_encoder is None for c in by_repetitions.values())
+
+
+def test_the_auto_pattern_only_option_reads_td_pattern_alone_under_window_cv():
+    """Session 31's Z: one candidate under window CV (td_pattern), ctxnet_auto's two under
+    repetition-wise CV; nothing else differs from ctxnet_auto_pattern_td."""
+    from ctxnet.models.inputs import feature_candidates
+
+    lean, _ = composed_ctxnet("ctxnet_auto_pattern_td")
+    node, clf = composed_ctxnet("ctxnet_auto_pattern_only")
+    assert {k for k in node if node[k] != lean[k]} == {"features"}
+    assert {k: v for k, v in node.features.td.items() if k != "validation"} == lean.features.td
+    assert node.features.dwt_td == lean.features.dwt_td
+    assert node.features.td_pattern == lean.features.td_pattern
+    candidates = feature_candidates(clf.features)
+    assert list(entered_candidates(candidates, None)) == ["td_pattern"]
+    assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td"]
