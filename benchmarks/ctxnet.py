@@ -9,10 +9,11 @@ side by side, Khushaba's TD-PSD set, alone and beside the time-domain set, and t
 time-domain set beside the spatial pattern; by default every option of ``conf/features/``,
 :func:`offered_feature_sets`): the best (classifier, features) pair by its mean SqCov over
 the setting's cells (``--baselines-only``: that ranking alone, no CtxNet cells). CtxNet runs
-with a shipped configuration: ``--model`` (default since session 30
-``ctxnet_auto_pattern_windows``: ``ctxnet_auto`` with Hudgins' set beside the spatial pattern
-as a third input candidate under window CV only, so its repetition-wise fits are
-``ctxnet_auto``'s; ``ctxnet_auto``, ``conf/model/ctxnet_auto.yaml``, the default of sessions
+with a shipped configuration: ``--model`` (default since session 31
+``ctxnet_auto_pattern_only``: under window CV Hudgins' set beside the spatial pattern alone,
+under repetition-wise CV ``ctxnet_auto``'s fits; ``ctxnet_auto_pattern_windows``, the default
+of session 30: the spatial pattern as a third input candidate under window CV only, at
+about 1.2x the fit time; ``ctxnet_auto``, ``conf/model/ctxnet_auto.yaml``, the default of sessions
 19-29: ``ctxnet_inputs``, CtxNet's input set, DWT + time-domain features or the time-domain
 set alone, chosen in every fit by OCtx's inner validation, dense training windows, three
 fixed-schedule final networks averaged with the selection networks, with early stopping on
@@ -302,7 +303,7 @@ def main() -> None:
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
     parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
-    parser.add_argument("--model", default="ctxnet_auto_pattern_windows",
+    parser.add_argument("--model", default="ctxnet_auto_pattern_only",
                         help="CtxNet's option of the model group (conf/model/)")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")
