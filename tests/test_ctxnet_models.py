@@ -484,23 +484,28 @@ def test_the_wide_and_deep_mlp_hands_the_features_to_the_heads(structure, data):
     assert clf.predict(part["features"]).shape == part["y"].shape
 
 
-def test_the_default_multi_tensor_adamw_gives_the_weights_of_the_per_parameter_loop(
+def test_the_default_fused_adamw_gives_the_weights_of_the_per_parameter_loop_to_rounding(
         structure, data):
-    """DEFAULT_OPTIMIZER (foreach) is a speed-up only: bit-identical to AdamW's loop on CPU."""
+    """DEFAULT_OPTIMIZER (fused) is a speed-up only: AdamW's per-parameter loop to float32
+    rounding, and the same weights again for the same seed."""
     from ctxnet.models.lightning import DEFAULT_OPTIMIZER
 
     part = one_subject(data)
     assert DEFAULT_OPTIMIZER.func is torch.optim.AdamW
+    assert DEFAULT_OPTIMIZER.keywords == {"fused": True}
     assert CtxNetClassifier().optimizer is DEFAULT_OPTIMIZER
     fits = [small(structure=structure, binding="random", patience=None,
                   optimizer=optimizer).fit(part["features"], part["y"])
-            for optimizer in (DEFAULT_OPTIMIZER, partial(torch.optim.AdamW, foreach=False))]
+            for optimizer in (DEFAULT_OPTIMIZER, partial(torch.optim.AdamW, foreach=False),
+                              DEFAULT_OPTIMIZER)]
     states = [fit.network_.state_dict() for fit in fits]
     assert states[0].keys() == states[1].keys()
-    assert all(torch.equal(states[0][k], states[1][k]) for k in states[0])
+    assert all(torch.equal(states[0][k], states[2][k]) for k in states[0])
+    assert all(torch.allclose(states[0][k], states[1][k], atol=1e-4) for k in states[0])
     other = small(structure=structure, binding="random", patience=None, lr=0.01).fit(
         part["features"], part["y"]).network_.state_dict()
-    assert not torch.equal(other["encoder.net.1.weight"], states[0]["encoder.net.1.weight"])
+    assert not torch.allclose(other["encoder.net.1.weight"], states[0]["encoder.net.1.weight"],
+                              atol=1e-4)
 
 
 def test_the_validation_split_is_scored_with_the_epochs_weights_in_eval_mode(structure, data):

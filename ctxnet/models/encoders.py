@@ -36,6 +36,8 @@ from functools import partial
 import torch
 from torch import nn
 
+from ctxnet.models.layers import Dropout
+
 INPUT_KINDS = ("features", "windows")
 #: The argument an encoder takes to be given the fit's window shape (``hybrid``).
 WINDOW_SHAPE = "window_shape"
@@ -224,10 +226,10 @@ class MLPEncoder(nn.Module):
     def __init__(self, input_shape, hidden=(256, 256), dropout=0.2, input_dropout=0.1,
                  skip=False):
         super().__init__()
-        layers: list[nn.Module] = [nn.Dropout(input_dropout)] if input_dropout else []
+        layers: list[nn.Module] = [Dropout(input_dropout)] if input_dropout else []
         width = input_shape[0]
         for h in hidden:
-            layers += [nn.Linear(width, h), nn.LayerNorm(h), nn.GELU(), nn.Dropout(dropout)]
+            layers += [nn.Linear(width, h), nn.LayerNorm(h), nn.GELU(), Dropout(dropout)]
             width = h
         self.net = nn.Sequential(*layers)
         self.skip = bool(skip) and bool(hidden)  # without hidden layers it is linear already
@@ -308,7 +310,7 @@ class CNN1DEncoder(nn.Module):
             blocks += [nn.Conv1d(c_in, c_out, kernel, stride=2, padding=kernel // 2),
                        nn.BatchNorm1d(c_out), nn.GELU()]
         self.blocks = nn.Sequential(*blocks)
-        self.proj = nn.Sequential(nn.Dropout(dropout), nn.Linear(2 * channels[-1] + 1, out_dim),
+        self.proj = nn.Sequential(Dropout(dropout), nn.Linear(2 * channels[-1] + 1, out_dim),
                                   nn.GELU())
         self.out_dim = out_dim
 
@@ -325,7 +327,7 @@ class TemporalBlock(nn.Module):
         pad = dilation * (kernel - 1) // 2
         self.net = nn.Sequential(
             nn.Conv1d(width, width, kernel, padding=pad, dilation=dilation),
-            nn.BatchNorm1d(width), nn.GELU(), nn.Dropout(dropout),
+            nn.BatchNorm1d(width), nn.GELU(), Dropout(dropout),
             nn.Conv1d(width, width, kernel, padding=pad, dilation=dilation),
             nn.BatchNorm1d(width),
         )
@@ -367,7 +369,7 @@ class TCNEncoder(nn.Module):
         self.front = WindowFrontEnd(n_channels, width, 2 * stem_stride + 1, stem_stride, rms_norm)
         self.blocks = nn.Sequential(*(TemporalBlock(width, kernel, 2 ** i, dropout)
                                       for i in range(levels)))
-        self.proj = nn.Sequential(nn.Dropout(dropout), nn.Linear(2 * width + 1, out_dim), nn.GELU())
+        self.proj = nn.Sequential(Dropout(dropout), nn.Linear(2 * width + 1, out_dim), nn.GELU())
         self.out_dim = out_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

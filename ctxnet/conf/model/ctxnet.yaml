@@ -12,7 +12,8 @@ weight_decay: 0.01
 optimizer:               # called as optimizer(parameters, lr=..., weight_decay=...)
   _target_: torch.optim.AdamW
   _partial_: true
-  foreach: true          # one multi-tensor update: the same weights as the loop, faster
+  fused: true            # torch's fused AdamW kernel: the loop's update to rounding, faster
+                         # (foreach: true instead: the loop's update bit for bit, slower)
 scheduler: null          # null: cosine annealing over max_epochs; or a partial taking the
                          # optimizer, e.g. {_target_: torch.optim.lr_scheduler.StepLR,
                          # _partial_: true, step_size: 50}
