@@ -12,8 +12,8 @@ from ctxnet.models.heads import joint_loss
 from ctxnet.models.network import CtxNetwork
 
 #: AdamW with torch's fused kernel (``fused``: one pass over each parameter, on CPU and
-#: CUDA; torch >= 2.4): AdamW's update to float32 rounding (~1e-7 a step from the
-#: per-parameter loop, tested), a third of the multi-tensor ``foreach`` step's time on a
+#: CUDA; torch >= 2.4): AdamW's update to float32 rounding (tested against the
+#: per-parameter loop), a third of the multi-tensor ``foreach`` step's time on a
 #: CtxNet MLP (0.16 against 0.48 ms, session 32). Until session 31 the default was
 #: ``foreach=True``, bit-identical to the loop on CPU.
 DEFAULT_OPTIMIZER = functools.partial(torch.optim.AdamW, fused=True)
