@@ -1,15 +1,12 @@
-"""ctxnet.models.layers.Dropout: torch's dropout, with its mask drawn by ``rand``."""
+"""ctxnet.models.layers.Dropout: torch's dropout, with its mask drawn by ``rand`` (that every
+encoder uses it: tests/test_ctxnet_models.py, test_every_encoder_maps_its_input_to_an_embedding)."""
 
 from __future__ import annotations
 
-import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from torch import nn
 
-from ctxnet.models import ENCODERS, build_encoder
-from ctxnet.models.encoders import COLUMN_CHANNELS, WINDOW_SHAPE, data_arguments
 from ctxnet.models.layers import Dropout
 
 
@@ -43,18 +40,3 @@ def test_dropout_gradient_is_its_mask_and_the_same_seed_draws_the_same_mask():
     torch.manual_seed(3)
     assert torch.equal(Dropout(0.25).train()(x), out)
 
-
-@pytest.mark.parametrize("name", sorted(ENCODERS))
-def test_every_encoder_drops_out_with_the_project_dropout(name):
-    kind = ENCODERS[name].input_kind
-    shape = (64,) if kind == "features" else (250, 8)
-    given_args = {}
-    if WINDOW_SHAPE in data_arguments(name):
-        shape, given_args["window_shape"] = (64 + 250 * 8,), (250, 8)
-    if COLUMN_CHANNELS in data_arguments(name):
-        given_args["column_channels"] = torch.eye(8, dtype=torch.bool).repeat_interleave(
-            8, dim=1).numpy()
-    encoder = build_encoder(name, shape, **given_args)
-    dropouts = [m for m in encoder.modules() if isinstance(m, nn.Dropout)]
-    assert dropouts, f"{name} has no dropout layer"
-    assert all(type(m) is Dropout for m in dropouts)

@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sklearn.base import clone
 from sklearn.pipeline import FeatureUnion
+from torch import nn
 
 from ctxnet.boxes import BoxStructure
 from ctxnet.criteria import inner_draws
@@ -26,6 +27,7 @@ from ctxnet.models import ENCODERS, CtxNetClassifier, box_masks, build_encoder, 
 from ctxnet.models.datamodule import Standardizer, WindowDataModule
 from ctxnet.models.encoders import COLUMN_CHANNELS, WINDOW_SHAPE, MLPEncoder, data_arguments
 from ctxnet.models.heads import mask_logits, masked_argmax
+from ctxnet.models.layers import Dropout
 from ctxnet.models.lightning import CtxNetModule
 from ctxnet.models.network import InputScaler, remask
 from ctxnet.models.octx import best_reachable, choose_binding_masked, inner_splits
@@ -79,8 +81,12 @@ def test_every_encoder_maps_its_input_to_an_embedding(name, length):
     assert out.shape == (5, encoder.out_dim)
     assert CtxNetClassifier(encoder=name).input_kind == kind
     # Default sizes too (the configs of conf/encoder/).
-    assert build_encoder(name, shape, None, window, channels).eval()(
-        torch.randn(2, *shape)).shape[0] == 2
+    default = build_encoder(name, shape, None, window, channels)
+    assert default.eval()(torch.randn(2, *shape)).shape[0] == 2
+    # Every dropout layer is the project's (ctxnet.models.layers.Dropout, faster on CPU).
+    dropouts = [m for m in default.modules() if isinstance(m, nn.Dropout)]
+    assert dropouts, f"{name} has no dropout layer"
+    assert all(type(m) is Dropout for m in dropouts)
 
 
 @pytest.mark.parametrize("head", ["per_box", "shared"])
