@@ -35,8 +35,9 @@ class InputRun(NamedTuple):
 class OCtxSelectionMixin:
     """Selection trainings, the masked binding search and the input choice of a fit."""
 
-    def _choose_inputs(self, candidates, structure, inputs, seed, n_folds):
-        """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`)."""
+    def _choose_inputs(self, candidates, structure, inputs, stream, n_folds):
+        """OCtx's selection on every candidate feature set (:mod:`ctxnet.models.inputs`);
+        each candidate starts from the random state ``stream`` seeds (the fit's)."""
         X, y, groups = inputs[:3]
         runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
 
@@ -53,7 +54,7 @@ class OCtxSelectionMixin:
                 return None
             return choice.score, dict(vars(self))
 
-        choice, state = choose_inputs(candidates, select, seed)
+        choice, state = choose_inputs(candidates, select, stream)
         vars(self).update(state)  # the winner's data and its selection trainings so far
         self.input_choice_ = choice
         # A candidate stopped before its first training has no network to join the ensemble.

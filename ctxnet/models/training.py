@@ -104,6 +104,29 @@ def reproducible(seed: int, quiet: bool = True):
             logging.getLogger(name).setLevel(level)
 
 
+def network_stream(random_state, network_seed) -> int:
+    """The seed of a fit's own random stream: ``network_seed``, or ``random_state`` if None.
+
+    The stream is what :func:`reproducible` seeds: torch's (weight initialisation, dropout,
+    mixup shares) and NumPy's and Python's global generators. The splits, the inner and
+    selection folds, the shuffling, dense windows, augmentation and the RCtx draw have
+    their own seeds, derived from ``random_state`` alone, so another ``network_seed`` under
+    the same protocol seed measures what the training's randomness alone moves.
+
+    Raises
+    ------
+    ValueError
+        If ``network_seed`` is neither None nor an integer in [0, 2**32).
+    """
+    if network_seed is None:
+        return int(random_state)
+    if (isinstance(network_seed, bool) or not isinstance(network_seed, (int, np.integer))
+            or not 0 <= network_seed < 2**32):
+        raise ValueError(f"network_seed={network_seed!r}: give an integer seed from 0 to "
+                         "2**32 - 1, or null to use the protocol's seed (random_state)")
+    return int(network_seed)
+
+
 #: Lightning Trainer arguments of a CtxNet training unless ``trainer_params`` says otherwise
 #: (``conf/trainer/default.yaml`` holds the same, tested).
 TRAINER_DEFAULTS = {"accelerator": "cpu", "devices": 1, "precision": "32-true",

@@ -38,7 +38,7 @@ from ctxnet.models.prediction import BoxPredictionMixin
 from ctxnet.models.selection import OCtxSelectionMixin
 from ctxnet.models.settings import TrainSettings
 from ctxnet.models.stages import TrainingStagesMixin
-from ctxnet.models.training import reproducible
+from ctxnet.models.training import network_stream, reproducible
 from ctxnet.recognizers import BINDING_MODES, BoxRecognizerMixin, as_structure, check_class_range
 
 _DEFAULTS = TrainSettings()  # the one set of training defaults
@@ -160,6 +160,11 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         a string is put before every line (e.g. the subject).
     random_state : int
         Seeds splits, initialisation, shuffling and the RCtx draw.
+    network_seed : int or None
+        Seeds the training's own random stream alone (weight initialisation, dropout, mixup
+        shares): the splits, folds, shuffling and draws still follow ``random_state``, so
+        the same protocol with another ``network_seed`` shows the seed noise of the
+        networks (:func:`ctxnet.models.training.network_stream`). None: ``random_state``.
 
     Attributes
     ----------
@@ -212,7 +217,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
                  inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
-                 verbose=False, random_state=0):
+                 verbose=False, random_state=0, network_seed=None):
         self.structure = structure
         self.encoder = encoder
         self.encoder_params = encoder_params
@@ -261,6 +266,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         self.log_dir = log_dir
         self.verbose = verbose
         self.random_state = random_state
+        self.network_seed = network_seed
 
     @property
     def input_kind(self) -> str:
@@ -283,6 +289,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
+        network_stream(0, self.network_seed)
         check_final_epochs(self.final_epochs)
         check_n_members(self.n_members)
         check_head(self.head)
@@ -327,14 +334,16 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         self.structure_, self.classes_ = structure, np.arange(n_classes)
         self._all_classes = box_masks([range(n_classes)], n_classes)
         seed = int(self.random_state)
+        stream = network_stream(seed, self.network_seed)
         inputs, self.input_choice_ = (X, y, groups, positions, augment), None
         self._other_inputs, self.member_columns_ = {}, None
-        with reproducible(seed):  # Lightning's banners quiet: verbose prints our lines
+        with reproducible(stream):  # Lightning's banners quiet: verbose prints our lines
             if candidates is None:
                 self._prepare(inputs, Candidate(self.features))
                 binding = self._resolve_binding(structure, X, y, groups=groups)
             else:
-                binding = self._choose_inputs(candidates, structure, inputs, seed, input_folds)
+                binding = self._choose_inputs(candidates, structure, inputs, stream,
+                                              input_folds)
             self._bind(structure, binding)
             masks = (self._all_classes if self.bound_ is None
                      else box_masks(self.bound_.box_classes, n_classes))
