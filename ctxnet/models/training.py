@@ -123,7 +123,8 @@ def network_stream(random_state, network_seed) -> int:
     if (isinstance(network_seed, bool) or not isinstance(network_seed, (int, np.integer))
             or not 0 <= network_seed < 2**32):
         raise ValueError(f"network_seed={network_seed!r}: give an integer seed from 0 to "
-                         "2**32 - 1, or null to use the protocol's seed (random_state)")
+                         "2**32 - 1, or null for the run's seed (seed=, the estimator's "
+                         "random_state)")
     return int(network_seed)
 
 
