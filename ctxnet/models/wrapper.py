@@ -159,10 +159,12 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         Print one line per training stage (selection k/n, final...: epochs, best, seconds);
         a string is put before every line (e.g. the subject).
     random_state : int
-        Seeds splits, initialisation, shuffling and the RCtx draw.
+        Seeds splits, folds, shuffling and the RCtx draw, and (where ``network_seed`` is
+        None) the training's own random stream: initialisation, dropout, on-the-fly draws.
     network_seed : int or None
-        Seeds the training's own random stream alone (weight initialisation, dropout, mixup
-        shares): the splits, folds, shuffling and draws still follow ``random_state``, so
+        Seeds the training's own random stream alone (weight initialisation, dropout, the
+        draws of mixup, ``noise``, ``gain`` and ``channel_dropout``): the splits, folds,
+        shuffling, dense windows, augmented copies and RCtx draw follow ``random_state``, so
         the same protocol with another ``network_seed`` shows the seed noise of the
         networks (:func:`ctxnet.models.training.network_stream`). None: ``random_state``.
 

@@ -64,6 +64,7 @@ final_epochs: null       # null: the final network stops early on val_fraction; 
 inner_folds: null        # OCtx selection trainings; null: the protocol's inner_folds
 reuse_selection: true    # OCtx: the selection networks join the final ensemble (no extra cost)
 n_members: 1             # final networks trained and averaged (more: n x the final training)
-network_seed: null       # the training's own random stream (initialisation, dropout, mixup) alone;
+network_seed: null       # the training's own random stream alone (initialisation, dropout, mixup,
+                         # noise, gain and channel_dropout draws);
                          # null: the protocol's seed. Splits, folds and draws keep that seed, so
                          # another value under one protocol seed shows the networks' seed noise
