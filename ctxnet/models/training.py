@@ -109,10 +109,10 @@ def network_stream(random_state, network_seed) -> int:
 
     The stream is what :func:`reproducible` seeds: torch's (weight initialisation, dropout,
     the on-the-fly draws of mixup, input noise, gain and dropped electrodes) and NumPy's and
-    Python's global generators. The splits, the inner and
-    selection folds, the shuffling, dense windows, augmentation and the RCtx draw have
-    their own seeds, derived from ``random_state`` alone, so another ``network_seed`` under
-    the same protocol seed measures what the training's randomness alone moves.
+    Python's global generators. The splits, the inner and selection folds, the shuffling,
+    dense windows, augmentation and the RCtx draw have their own seeds, derived from
+    ``random_state`` alone, so another ``network_seed`` under the same protocol seed
+    measures what the training's randomness alone moves.
 
     Raises
     ------
