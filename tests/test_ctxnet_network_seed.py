@@ -41,22 +41,23 @@ def fit(part, monkeypatch, **params):
     return clf, seeds
 
 
-def weights(clf) -> list[torch.Tensor]:
-    return list(clf.network_.state_dict().values())
+def same_weights(first, second) -> bool:
+    pairs = zip(first.network_.state_dict().values(), second.network_.state_dict().values(),
+                strict=True)
+    return all(torch.equal(a, b) for a, b in pairs)
 
 
 def test_network_seed_moves_the_weights_only_and_none_is_the_protocol_seed(part, monkeypatch):
     default, default_splits = fit(part, monkeypatch)
     same, _ = fit(part, monkeypatch, network_seed=3)
     other, other_splits = fit(part, monkeypatch, network_seed=11)
-    assert all(torch.equal(a, b) for a, b in zip(weights(default), weights(same), strict=True))
-    assert not all(torch.equal(a, b)
-                   for a, b in zip(weights(default), weights(other), strict=True))
+    assert same_weights(default, same)
+    assert not same_weights(default, other)
     # The protocol's part stays: the RCtx draw and every split's seed.
     assert other.binding_ == default.binding_
     assert default_splits and other_splits == default_splits
     again, _ = fit(part, monkeypatch, network_seed=11)  # and the same seed, the same weights
-    assert all(torch.equal(a, b) for a, b in zip(weights(other), weights(again), strict=True))
+    assert same_weights(other, again)
 
 
 @pytest.mark.parametrize("bad", [-1, 2**32, 1.5, True, "3"])

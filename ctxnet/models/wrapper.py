@@ -291,7 +291,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         settings = self._settings(self.random_state if isinstance(self.random_state, int) else 0)
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
-        network_stream(0, self.network_seed)
+        network_stream(0, self.network_seed)  # refuses a bad network_seed (the 0 is unused)
         check_final_epochs(self.final_epochs)
         check_n_members(self.n_members)
         check_head(self.head)
