@@ -43,6 +43,13 @@ default) in both. Why: where neighbouring windows of one recording sit on both s
 the inner folds, their SqCov cannot see what a regulariser such as mixup costs on the test
 fold (docs/ctxnet-benchmark.md, "A margin for the mixup candidate"); without it the fit is
 exactly the one of the other candidates alone (:func:`entered_candidates`).
+
+What ranks the candidates (``input_criterion``, :data:`INPUT_CRITERIA`): ``"sqcov"`` (the
+default) the best binding's mean inner SqCov, as above; ``"nll"`` the held-out windows'
+log-loss over every class set that can decide them
+(:func:`ctxnet.models.octx.held_out_log_loss`; ``InputChoice.scores`` holds its negative),
+a proper scoring rule over every window, smoother than the best of hundreds of bindings
+over a few inner sequences. The binding stays SqCov's; nothing stops early under ``"nll"``.
 """
 
 from __future__ import annotations
@@ -67,6 +74,11 @@ LOSO = "loso"
 #: ``ensemble_inputs`` that lets OCtx's inner validation decide whether the other
 #: candidates' selection networks join the winner's ensemble.
 INNER = "inner"
+
+
+#: What ranks candidate input sets: the best binding's inner SqCov, or the held-out
+#: windows' negative log-likelihood.
+INPUT_CRITERIA = ("sqcov", "nll")
 
 
 #: Keys of a candidate mapping beside its training settings.
@@ -100,7 +112,8 @@ class InputChoice:
     name : str
     scores : dict of str to float
         Mean inner SqCov of each candidate's best binding, in the order given; for a
-        stopped candidate the score it had to beat (it could not exceed it).
+        stopped candidate the score it had to beat (it could not exceed it). Under
+        ``input_criterion="nll"`` the negative held-out log-loss (higher is better).
     stopped : tuple of str
         Candidates stopped before all their selection folds, as they could not win.
     joint : tuple of str
@@ -286,6 +299,18 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
     return int(input_folds)
 
 
+def check_input_criterion(input_criterion, features) -> str:
+    """``input_criterion`` checked: one of :data:`INPUT_CRITERIA`; other than the default
+    only with candidate feature sets (``features`` a mapping), which it ranks."""
+    if input_criterion not in INPUT_CRITERIA:
+        raise ValueError(f"input_criterion must be one of {list(INPUT_CRITERIA)}, "
+                         f"not {input_criterion!r}")
+    if input_criterion != INPUT_CRITERIA[0] and not isinstance(features, Mapping):
+        raise ValueError(f"input_criterion={input_criterion!r} ranks candidate feature sets, "
+                         "but features is not a mapping of them: set input_criterion=sqcov")
+    return input_criterion
+
+
 def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None,
                           reuse_selection: bool = True) -> None:
     """``ensemble_inputs`` checked: false, true or :data:`INNER`; not false only with
@@ -320,7 +345,8 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None,
 
 def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
     """A fit's input settings checked before training: its candidate ``features``
-    (:func:`check_candidates`), ``input_folds`` and ``ensemble_inputs`` over all of them,
+    (:func:`check_candidates`), ``input_folds``, ``input_criterion`` and
+    ``ensemble_inputs`` over all of them,
     then the candidates entered under the fit's validation (:func:`entered_candidates`).
 
     ``estimator`` is the :class:`ctxnet.models.CtxNetClassifier` (its parameters are read),
@@ -336,6 +362,7 @@ def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
                                   pretrained_encoder=estimator.pretrained_encoder,
                                   validation=fit_validation(groups))
     input_folds = check_input_folds(estimator.input_folds, candidates, n_select)
+    check_input_criterion(estimator.input_criterion, estimator.features)
     check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds,
                           bool(estimator.reuse_selection))
     return entered_candidates(candidates, groups), input_folds

@@ -120,6 +120,29 @@ def set_predictions(logits: torch.Tensor, masks: torch.Tensor) -> np.ndarray:
     return masked_argmax(logits[:, None, :], masks).numpy()
 
 
+def held_out_log_loss(structure, y, held_out) -> float:
+    """The mean negative log-likelihood of the true class on the selection's held-out
+    objects: over every inner fold's validation objects and over every class set of the
+    feasible bindings that holds the object's class, the masked log-softmax of the shared
+    head's logits (how surely any box that can decide the object decides it right).
+
+    A proper scoring rule over every held-out window, not the best binding's SqCov over a
+    few inner sequences: the smooth ``input_criterion="nll"`` of
+    :mod:`ctxnet.models.inputs`. ``held_out``: ``(val, logits)`` per fold, ``val`` an
+    index array into ``y``, ``logits`` the ``(n_val, C)`` all-class logits on it.
+    """
+    class_sets = sorted(structure.class_sets())
+    masks = box_masks(class_sets, structure.n_classes)
+    losses = []
+    for val, logits in held_out:
+        true = torch.as_tensor(np.asarray(y)[val])
+        logp = masked_log_softmax(torch.as_tensor(np.asarray(logits))[:, None, :], masks)
+        holds = masks[:, true].T  # (n_val, n_sets): the sets that can decide the object
+        picked = logp[torch.arange(len(true)), :, true]  # the true class in every set
+        losses.append(float(-picked[holds].mean()))
+    return float(np.mean(losses))
+
+
 #: Added to every bound: float rounding of a mean of n SqCov values stays far below it.
 _ROUNDING = 1e-9
 

@@ -54,7 +54,8 @@ def standardize_per_subject(X: np.ndarray, subjects: np.ndarray, log_scale: bool
 #: fine-tune's encoder rate and warm start, and ``channel_dropout`` (it needs the electrodes
 #: of the pool's columns).
 FINE_TUNE_ONLY = ("structure", "binding", "n_members", "reuse_selection", "dense_step",
-                  "augment", "n_copies", "final_epochs", "input_folds", "ensemble_inputs",
+                  "augment", "n_copies", "final_epochs", "input_folds", "input_criterion",
+                  "ensemble_inputs",
                   "encoder_lr_scale", "encoder_shrink", "encoder_perturb", "channel_dropout")
 
 

@@ -18,7 +18,7 @@ import torch
 
 from ctxnet.models.inputs import INNER, choose_inputs
 from ctxnet.models.network import batched_logits
-from ctxnet.models.octx import choose_binding_masked
+from ctxnet.models.octx import choose_binding_masked, held_out_log_loss
 from ctxnet.models.training import epochs_run
 
 
@@ -40,11 +40,15 @@ class OCtxSelectionMixin:
         each candidate starts from the random state ``stream`` seeds (the fit's)."""
         X, y, groups = inputs[:3]
         runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
+        by_log_loss = self.input_criterion == "nll"
 
         def select(name, candidate, to_beat):
             self._prepare(inputs, candidate, name)
+            held_out = [] if by_log_loss else None
+            prune = candidate.prune and not by_log_loss  # the bound is one of SqCov
             choice = self._choose_binding(structure, X, y, groups, n_folds=n_folds,
-                                          stop_below=to_beat if candidate.prune else None)
+                                          stop_below=to_beat if prune else None,
+                                          held_out=held_out)
             if self.ensemble_inputs:  # else the losers' networks and objects are let go
                 runs[name] = InputRun(self.features_, self._selection_networks,
                                       self._data.objects, candidate.encoder_params)
@@ -52,6 +56,11 @@ class OCtxSelectionMixin:
                 self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
                           f"training(s), it cannot beat {to_beat:.4f}")
                 return None
+            if by_log_loss:
+                loss = held_out_log_loss(structure, y, held_out)
+                self._say(f" {name}: held-out log-loss {loss:.4f} (inner SqCov "
+                          f"{choice.score:.4f})")
+                return -loss, dict(vars(self))
             return choice.score, dict(vars(self))
 
         choice, state = choose_inputs(candidates, select, stream)
@@ -103,9 +112,10 @@ class OCtxSelectionMixin:
         """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
         return 3 if self.inner_folds is None else int(self.inner_folds)
 
-    def _choose_binding(self, structure, X, y, groups=None, n_folds=None, stop_below=None):
+    def _choose_binding(self, structure, X, y, groups=None, n_folds=None, stop_below=None,
+                        held_out=None):
         return choose_binding_masked(
-            structure, y, self._selection_logits(int(self.random_state)),
+            structure, y, self._selection_logits(int(self.random_state), held_out),
             n_folds=n_folds, stop_below=stop_below, **self._search(groups))
 
     def _search(self, groups) -> dict:
@@ -115,9 +125,10 @@ class OCtxSelectionMixin:
                 "max_exhaustive": int(self.max_exhaustive),
                 "search_params": self.search_params, "groups": groups}
 
-    def _selection_logits(self, seed):
+    def _selection_logits(self, seed, held_out=None):
         """``train_logits`` of :func:`choose_binding_masked`: a plain network per inner fold,
-        trained once per fit (the input choice's winner keeps the folds it has trained)."""
+        trained once per fit (the input choice's winner keeps the folds it has trained);
+        each fold's ``(val, logits)`` appended to the list ``held_out`` where one is given."""
         def train_logits(train, val, fold):
             if fold == len(self._selection_networks):
                 result = self._train(self._all_classes, torch.ones(1), True, f"select{fold}",
@@ -125,5 +136,8 @@ class OCtxSelectionMixin:
                 self._selection_networks.append(result.network)
                 self._selection_epochs.append(epochs_run(result))
             network = self._selection_networks[fold]
-            return batched_logits(network, self._data.objects[val], masked=False)[:, 0, :]
+            logits = batched_logits(network, self._data.objects[val], masked=False)[:, 0, :]
+            if held_out is not None:
+                held_out.append((val, logits))
+            return logits
         return train_logits

@@ -30,7 +30,7 @@ from ctxnet.models.encoders import (
 )
 from ctxnet.models.expansion import check_expansion, check_labels, check_objects
 from ctxnet.models.heads import box_masks, check_head
-from ctxnet.models.inputs import Candidate, check_window_last, checked_inputs
+from ctxnet.models.inputs import Candidate, check_input_criterion, check_window_last, checked_inputs
 from ctxnet.models.members import FinalMembersMixin, check_final_epochs, check_n_members
 from ctxnet.models.network import box_weights, check_loss_weighting
 from ctxnet.models.persistence import load_classifier, save_classifier
@@ -117,6 +117,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
         selection is the one it has alone (1 of 3: 4 selection trainings, not 6).
+    input_criterion : {"sqcov", "nll"}
+        With candidate ``features``: what ranks them, the best binding's mean inner SqCov
+        or the negative log-likelihood of the true class on the selection's held-out
+        windows (smoother; :mod:`ctxnet.models.inputs`).
     ensemble_inputs : bool or "inner"
         With candidate ``features``: the other candidates' selection networks join the final
         ensemble (re-masked, each reading its own features; no extra training); ``"inner"``:
@@ -214,7 +218,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
                  ema_epochs=_DEFAULTS.ema_epochs, label_smoothing=_DEFAULTS.label_smoothing,
                  smooth_val_loss=_DEFAULTS.smooth_val_loss,
                  channel_dropout=_DEFAULTS.channel_dropout, features=None, dense_step=None,
-                 augment=None, n_copies=0, input_folds=None,
+                 augment=None, n_copies=0, input_folds=None, input_criterion="sqcov",
                  ensemble_inputs=False, final_epochs=None, pretrained_encoder=None,
                  inner_folds=None, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
@@ -255,6 +259,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         self.augment = augment
         self.n_copies = n_copies
         self.input_folds = input_folds
+        self.input_criterion = input_criterion
         self.ensemble_inputs = ensemble_inputs
         self.final_epochs = final_epochs
         self.pretrained_encoder = pretrained_encoder
@@ -293,6 +298,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
             raise ValueError(CHANNELS_UNKNOWN)
         network_stream(0, self.network_seed)  # refuses a bad network_seed (the 0 is unused)
         check_final_epochs(self.final_epochs)
+        check_input_criterion(self.input_criterion, self.features)
         check_n_members(self.n_members)
         check_head(self.head)
         check_loss_weighting(self.loss_weighting)

@@ -55,6 +55,8 @@ augment: null            # signal-domain augmentation of training windows (ctxne
 n_copies: 0              # augmented copies per training window
 input_folds: null        # with candidate features ({name: extractor}, conf/model/ctxnet_inputs.yaml):
                          # compare them on the first k OCtx selection folds only; null: all
+input_criterion: sqcov   # with candidate features: what ranks them, sqcov (the best binding's inner
+                         # SqCov) or nll (the held-out windows' log-loss, smoother; ctxnet.models.inputs)
 ensemble_inputs: false   # with candidate features: the other candidates' selection networks
                          # join the final ensemble, each reading its own features (no extra cost);
                          # inner: only if the joint ensemble's inner SqCov is higher
