@@ -11,7 +11,7 @@ import torch
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.models import CtxNetClassifier, selection
-from ctxnet.models.octx import held_out_log_loss
+from ctxnet.models.octx import fewest_training_repetitions, held_out_log_loss
 from ctxnet.recognizers import as_structure
 from tests.test_ctxnet_inputs import same_weights
 from tests.test_ctxnet_training_data import STRUCTURE as STRUCTURE_FILE
@@ -81,7 +81,7 @@ def test_the_default_criterion_is_the_inner_sqcov(windows):
 
 @pytest.mark.parametrize("params, message", [
     ({"features": {"td": TimeDomainFeatures()}, "input_criterion": "loss"},
-     r"input_criterion must be one of \['sqcov', 'nll'\], not 'loss'"),
+     r"input_criterion must be one of \['sqcov', 'nll', 'auto'\], not 'loss'"),
     ({"features": TimeDomainFeatures(), "input_criterion": "nll"},
      r"input_criterion='nll' ranks candidate feature sets, but features is not a mapping"),
 ])
@@ -92,3 +92,24 @@ def test_a_bad_criterion_is_refused_by_the_estimator_and_by_the_jobs(params, mes
         tiny(**params).check_settings()
     with pytest.raises(ValueError, match="networks.ctxnet: " + message):
         check_network_methods({"ctxnet": params}, ["octx"])
+
+
+def test_auto_ranks_by_log_loss_where_an_inner_fold_trains_on_two_repetitions(windows):
+    extractors = {"dwt": DWTFeatures(), "td": TimeDomainFeatures()}
+    reps = np.arange(len(windows.y)) % 4  # four repetitions: each of 2 inner folds trains on 2
+    many = np.arange(len(windows.y)) % 6  # six: each trains on three
+    assert fewest_training_repetitions(windows.y, reps, 2, 0.2, 0) == 2
+    assert fewest_training_repetitions(windows.y, many, 2, 0.2, 0) == 3
+    assert fewest_training_repetitions(windows.y, reps, 1, 0.2, 0) == 3  # one split: 1 of 4 out
+    assert fewest_training_repetitions(windows.y, None, 2, 0.2, 0) is None
+    fits = {}
+    for name, groups in (("reps", reps), ("many", many), ("windows", None)):
+        fits[name] = {c: tiny(features=dict(extractors), input_criterion=c).fit(
+            windows.X, windows.y, groups=groups) for c in ("auto", "nll", "sqcov")}
+    for name, resolved in (("reps", "nll"), ("many", "sqcov"), ("windows", "sqcov")):
+        auto, same = fits[name]["auto"], fits[name][resolved]
+        assert auto.input_criterion_ == resolved == same.input_criterion_
+        assert auto.input_choice_.scores == same.input_choice_.scores
+        assert same_weights(auto, same)  # the very fit of the criterion it resolves to
+    one = tiny(features=TimeDomainFeatures()).fit(windows.X, windows.y)
+    assert one.input_criterion_ is None  # one input set, nothing to rank

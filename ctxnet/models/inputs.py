@@ -45,11 +45,11 @@ fold (docs/ctxnet-benchmark.md, "A margin for the mixup candidate"); without it 
 exactly the one of the other candidates alone (:func:`entered_candidates`).
 
 What ranks the candidates (``input_criterion``, :data:`INPUT_CRITERIA`): ``"sqcov"`` (the
-default) the best binding's mean inner SqCov, as above; ``"nll"`` the held-out windows'
-log-loss over every class set that can decide them
-(:func:`ctxnet.models.octx.held_out_log_loss`; ``InputChoice.scores`` holds its negative),
-a proper scoring rule over every window, smoother than the best of hundreds of bindings
-over a few inner sequences. The binding stays SqCov's; nothing stops early under ``"nll"``.
+default) as above; ``"nll"`` the held-out windows' log-loss over every class set that can
+decide them (:func:`ctxnet.models.octx.held_out_log_loss`; ``InputChoice.scores`` holds
+its negative; the binding stays SqCov's, nothing stops early), smoother than the best of
+hundreds of bindings over a few inner sequences; ``"auto"`` ``"nll"`` where an inner fold
+trains on fewer than three whole repetitions, else ``"sqcov"`` (``input_criterion_``).
 """
 
 from __future__ import annotations
@@ -76,9 +76,10 @@ LOSO = "loso"
 INNER = "inner"
 
 
-#: What ranks candidate input sets: the best binding's inner SqCov, or the held-out
-#: windows' negative log-likelihood.
-INPUT_CRITERIA = ("sqcov", "nll")
+#: What ranks candidate input sets: the best binding's inner SqCov, the held-out windows'
+#: negative log-likelihood, or ``auto`` (:mod:`ctxnet.models.selection`: nll where an inner
+#: fold trains on fewer than ``MIN_SPLIT_REPETITIONS`` repetitions).
+INPUT_CRITERIA = ("sqcov", "nll", "auto")
 
 
 #: Keys of a candidate mapping beside its training settings.

@@ -57,6 +57,17 @@ def inner_splits(y: np.ndarray, inner_folds: int, val_fraction: float, seed: int
     return kfold_splits(y, inner_folds, seed, "CtxNet OCtx inner cross-validation", groups)
 
 
+def fewest_training_repetitions(y, groups, inner_folds: int, val_fraction: float,
+                                seed: int) -> int | None:
+    """The fewest repetitions any inner fold of the selection trains on (:func:`inner_splits`
+    with the fit's settings); None without ``groups`` (splits of windows)."""
+    if groups is None:
+        return None
+    groups = np.asarray(groups)
+    return min(np.unique(groups[train]).size
+               for train, _ in inner_splits(y, inner_folds, val_fraction, seed, groups))
+
+
 def choose_binding_masked(structure, y, train_logits: Callable, *, inner_folds=1,
                           val_fraction=0.2, n_repeats=20, random_state=0, max_exhaustive=5000,
                           search_params=None, groups=None, n_folds=None,

@@ -18,7 +18,8 @@ import torch
 
 from ctxnet.models.inputs import INNER, choose_inputs
 from ctxnet.models.network import batched_logits
-from ctxnet.models.octx import choose_binding_masked, held_out_log_loss
+from ctxnet.models.octx import choose_binding_masked, fewest_training_repetitions, held_out_log_loss
+from ctxnet.models.settings import MIN_SPLIT_REPETITIONS
 from ctxnet.models.training import epochs_run
 
 
@@ -40,7 +41,8 @@ class OCtxSelectionMixin:
         each candidate starts from the random state ``stream`` seeds (the fit's)."""
         X, y, groups = inputs[:3]
         runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
-        by_log_loss = self.input_criterion == "nll"
+        self.input_criterion_ = self._resolve_input_criterion(y, groups)
+        by_log_loss = self.input_criterion_ == "nll"
 
         def select(name, candidate, to_beat):
             self._prepare(inputs, candidate, name)
@@ -77,6 +79,17 @@ class OCtxSelectionMixin:
             self.input_choice_ = replace(choice, joint=(choice.name, *self._other_inputs),
                                          joined=True)
         return binding
+
+    def _resolve_input_criterion(self, y, groups) -> str:
+        """``input_criterion`` for this fit: ``"auto"`` is ``"nll"`` where an inner fold
+        trains on fewer than :data:`~ctxnet.models.settings.MIN_SPLIT_REPETITIONS` whole
+        repetitions (its SqCov then rests on a network of two repetitions or fewer, scored on
+        the few sequences of one held-out repetition), else ``"sqcov"``."""
+        if self.input_criterion != "auto":
+            return self.input_criterion
+        fewest = fewest_training_repetitions(y, groups, self._inner_folds(),
+                                             float(self.val_fraction), int(self.random_state))
+        return "nll" if fewest is not None and fewest < MIN_SPLIT_REPETITIONS else "sqcov"
 
     def _choose_joint(self, structure, y, groups, binding):
         """``ensemble_inputs="inner"``: the winner's selection networks and those of every

@@ -117,10 +117,11 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
         selection is the one it has alone (1 of 3: 4 selection trainings, not 6).
-    input_criterion : {"sqcov", "nll"}
+    input_criterion : {"sqcov", "nll", "auto"}
         With candidate ``features``: what ranks them, the best binding's mean inner SqCov
         or the negative log-likelihood of the true class on the selection's held-out
-        windows (smoother; :mod:`ctxnet.models.inputs`).
+        windows (smoother; :mod:`ctxnet.models.inputs`); ``"auto"``: ``"nll"`` where an
+        inner fold trains on fewer than three whole repetitions (``input_criterion_``).
     ensemble_inputs : bool or "inner"
         With candidate ``features``: the other candidates' selection networks join the final
         ensemble (re-masked, each reading its own features; no extra training); ``"inner"``:
@@ -197,6 +198,9 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         (:func:`ctxnet.features.column_channels` of ``features_``), kept for the checkpoint.
     input_choice_ : InputChoice or None
         With candidate ``features``: the chosen name and every candidate's inner SqCov.
+    input_criterion_ : str or None
+        With candidate ``features``: what ranked them, ``"sqcov"`` or ``"nll"`` (``"auto"``
+        resolved for the fit).
     state_ : list of open boxes (the state machine), initial box first
     """
 
@@ -344,6 +348,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         seed = int(self.random_state)
         stream = network_stream(seed, self.network_seed)
         inputs, self.input_choice_ = (X, y, groups, positions, augment), None
+        self.input_criterion_ = None  # with candidates: the criterion that ranked them
         self._other_inputs, self.member_columns_ = {}, None
         with reproducible(stream):  # Lightning's banners quiet: verbose prints our lines
             if candidates is None:

@@ -56,7 +56,8 @@ n_copies: 0              # augmented copies per training window
 input_folds: null        # with candidate features ({name: extractor}, conf/model/ctxnet_inputs.yaml):
                          # compare them on the first k OCtx selection folds only; null: all
 input_criterion: sqcov   # with candidate features: what ranks them, sqcov (the best binding's inner
-                         # SqCov) or nll (the held-out windows' log-loss, smoother; ctxnet.models.inputs)
+                         # SqCov), nll (the held-out windows' log-loss, smoother; ctxnet.models.inputs)
+                         # or auto (nll where an inner fold trains on fewer than 3 repetitions)
 ensemble_inputs: false   # with candidate features: the other candidates' selection networks
                          # join the final ensemble, each reading its own features (no extra cost);
                          # inner: only if the joint ensemble's inner SqCov is higher
