@@ -239,7 +239,8 @@ def timed_params(params: dict) -> dict:
     if candidates is None:
         return params
     first = next(iter(candidates.values()))
-    return {**params, **first.settings, "features": first.extractor, "input_folds": None}
+    return {**params, **first.settings, "features": first.extractor, "input_folds": None,
+            "input_criterion": "sqcov", "ensemble_inputs": False}
 
 
 def timing(args) -> float:

@@ -53,8 +53,10 @@ def test_the_timed_training_of_candidate_inputs_is_one_network_on_the_first_cand
     from ctxnet.features import DWTFeatures, TimeDomainFeatures
 
     first, second = DWTFeatures(), TimeDomainFeatures()
-    params = {"features": {"dwt": first, "td": second}, "input_folds": 2, "lr": 0.01}
-    assert timed_params(params) == {"features": first, "input_folds": None, "lr": 0.01}
+    params = {"features": {"dwt": first, "td": second}, "input_folds": 2, "lr": 0.01,
+              "input_criterion": "nll", "ensemble_inputs": True}
+    assert timed_params(params) == {"features": first, "input_folds": None, "lr": 0.01,
+                                    "input_criterion": "sqcov", "ensemble_inputs": False}
     assert timed_params({"features": second, "lr": 0.01}) == {"features": second, "lr": 0.01}
 
 

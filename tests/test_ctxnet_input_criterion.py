@@ -7,11 +7,14 @@ import math
 import numpy as np
 import pytest
 import torch
+from sklearn.base import clone
 
 from ctxnet.data import SyntheticEMG
 from ctxnet.features import DWTFeatures, TimeDomainFeatures
 from ctxnet.models import CtxNetClassifier, selection
-from ctxnet.models.octx import fewest_training_repetitions, held_out_log_loss
+from ctxnet.models.network import batched_logits
+from ctxnet.models.octx import fewest_training_repetitions, held_out_log_loss, inner_splits
+from ctxnet.protocol.cells import choice_columns
 from ctxnet.recognizers import as_structure
 from tests.test_ctxnet_inputs import same_weights
 from tests.test_ctxnet_training_data import STRUCTURE as STRUCTURE_FILE
@@ -113,3 +116,26 @@ def test_auto_ranks_by_log_loss_where_an_inner_fold_trains_on_two_repetitions(wi
         assert same_weights(auto, same)  # the very fit of the criterion it resolves to
     one = tiny(features=TimeDomainFeatures()).fit(windows.X, windows.y)
     assert one.input_criterion_ is None  # one input set, nothing to rank
+
+
+def test_the_nll_score_is_the_log_loss_of_the_winners_own_selection_networks(windows, tmp_path):
+    extractors = {"dwt": DWTFeatures(), "td": TimeDomainFeatures()}
+    clf = tiny(features=extractors, input_criterion="nll").fit(windows.X, windows.y)
+    choice = clf.input_choice_
+    selection_networks = [m for m, head in zip(clf.network_.members, clf.member_heads_,
+                                               strict=True) if head == "shared"]
+    objects = clf.features_.transform(windows.X).astype(np.float32)
+    splits = inner_splits(windows.y, 2, clf.val_fraction, 0)  # tiny: 2 inner folds, seed 0
+    held_out = [(val, batched_logits(net, objects[val], masked=False)[:, 0, :])
+                for net, (_, val) in zip(selection_networks, splits, strict=True)]
+    assert choice.scores[choice.name] == pytest.approx(
+        -held_out_log_loss(clf.structure_, windows.y, held_out), abs=1e-5)
+    assert choice_columns(clf)["input_criterion"] == "nll"
+    assert choice_columns(tiny(features=TimeDomainFeatures()).fit(
+        windows.X, windows.y))["input_criterion"] == ""
+    # the file holds the winner alone: it loads, and a clone of it refits as one extractor
+    reloaded = CtxNetClassifier.load(clf.save(tmp_path / "nll.ckpt"))
+    assert reloaded.input_criterion == "sqcov"
+    assert np.array_equal(reloaded.box_proba(windows.X), clf.box_proba(windows.X))
+    refit = clone(reloaded).fit(windows.X, windows.y)
+    assert refit.input_choice_ is None and refit.input_criterion_ is None

@@ -153,7 +153,8 @@ def test_a_cell_written_before_the_later_columns_reads_as_no_choice(tmp_path):
     (tmp_path / "A1" / "cell.json").write_text(json.dumps(row))
     assert CellStore.read(tmp_path / "A1" / "cell.json") == {**row, "inputs": "",
                                                               "inner_sqcov": None,
-                                                              "input_scores": ""}
+                                                              "input_scores": "",
+                                                              "input_criterion": ""}
 
 
 def test_a_record_without_any_cell_yields_to_the_corrected_settings(tmp_path):

@@ -133,9 +133,10 @@ def set_predictions(logits: torch.Tensor, masks: torch.Tensor) -> np.ndarray:
 
 def held_out_log_loss(structure, y, held_out) -> float:
     """The mean negative log-likelihood of the true class on the selection's held-out
-    objects: over every inner fold's validation objects and over every class set of the
-    feasible bindings that holds the object's class, the masked log-softmax of the shared
-    head's logits (how surely any box that can decide the object decides it right).
+    objects: per inner fold, the mean over its validation objects and every class set of
+    the feasible bindings that holds the object's class of the masked log-softmax of the
+    shared head's logits (how surely any box that can decide the object decides it right);
+    then the mean over the folds, each counting once, as the inner SqCov's folds do.
 
     A proper scoring rule over every held-out window, not the best binding's SqCov over a
     few inner sequences: the smooth ``input_criterion="nll"`` of

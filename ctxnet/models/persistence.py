@@ -88,6 +88,8 @@ def save_classifier(clf, path) -> Path:
     chosen = getattr(clf, "input_choice_", None)
     winner = None if chosen is None else feature_candidates(clf.features)[chosen.name]
     params.update({} if winner is None else winner.settings)
+    if winner is not None:  # one extractor now: nothing left to rank or to compare on folds
+        params["input_criterion"], params["input_folds"] = "sqcov", None
     # The weights a warm start shaped are in the state dict too: a clone fits as without it.
     params["encoder_shrink"], params["encoder_perturb"] = 1.0, 0.0
     columns = getattr(clf, "member_columns_", None)

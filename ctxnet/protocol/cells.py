@@ -73,7 +73,9 @@ def choice_columns(recognizer) -> dict:
     choice rests on, beside the outer fold's; None without a search) and ``input_scores``
     (every entered candidate's, ``"dwt_td=0.991234;td=0.993210"``, a stopped one's the score
     it could not beat; "" without candidates; with ``ensemble_inputs`` the joint ensemble's
-    too, ``"td+dwt_td=..."``, and ``inputs`` names all its candidates when they joined)."""
+    too, ``"td+dwt_td=..."``, and ``inputs`` names all its candidates when they joined) and
+    ``input_criterion`` (what ranked the candidates: ``"sqcov"``, or ``"nll"``, whose scores
+    are negative log-losses; "" without candidates)."""
     choice = getattr(recognizer, "choice_", None)
     inputs = getattr(recognizer, "input_choice_", None)
     return {"n_evaluations": choice.n_evaluations if choice is not None else 0,
@@ -81,7 +83,8 @@ def choice_columns(recognizer) -> dict:
                 inputs.joint if inputs.joined else (inputs.name,)),
             "inner_sqcov": float(choice.score) if choice is not None else None,
             "input_scores": "" if inputs is None else ";".join(
-                f"{name}={score:.6f}" for name, score in joint_scores(inputs))}
+                f"{name}={score:.6f}" for name, score in joint_scores(inputs)),
+            "input_criterion": getattr(recognizer, "input_criterion_", None) or ""}
 
 
 def joint_scores(inputs):

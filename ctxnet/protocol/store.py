@@ -44,13 +44,14 @@ except ImportError:  # pragma: no cover (Windows: no flock; concurrent runs are 
     fcntl = None
 
 COLUMNS = ["dataset", "subject", "classifier", "method", "fold", "sqcov", "zo", "seed",
-           "binding", "fit_seconds", "n_evaluations", "inputs", "inner_sqcov", "input_scores"]
+           "binding", "fit_seconds", "n_evaluations", "inputs", "inner_sqcov", "input_scores",
+           "input_criterion"]
 # Columns added since the first release, with the value of cells written before them
 # ("inputs": the candidate feature set a CtxNet with candidates chose; "" for all others;
 # "inner_sqcov": OCtx's inner-validation SqCov of its binding, empty where none was scored;
 # "input_scores": every candidate's, "name=score;...", a pruned one's the score it could not
-# beat, "" without candidates).
-LATER_COLUMNS = {"inputs": "", "inner_sqcov": None, "input_scores": ""}
+# beat, "" without candidates; "input_criterion": what ranked them, "sqcov" or "nll", "" without).
+LATER_COLUMNS = {"inputs": "", "inner_sqcov": None, "input_scores": "", "input_criterion": ""}
 #: results.csv: the cells' columns with the validation (``protocol.cv``) after the dataset.
 RESULT_COLUMNS = [COLUMNS[0], "cv", *COLUMNS[1:]]
 VERSION_KEY = "ctxnet_version"
