@@ -346,8 +346,7 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None,
 
 def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
     """A fit's input settings checked before training: its candidate ``features``
-    (:func:`check_candidates`), ``input_folds``, ``input_criterion`` and
-    ``ensemble_inputs`` over all of them,
+    (:func:`check_candidates`), ``input_folds`` and ``ensemble_inputs`` over all of them,
     then the candidates entered under the fit's validation (:func:`entered_candidates`).
 
     ``estimator`` is the :class:`ctxnet.models.CtxNetClassifier` (its parameters are read),
@@ -363,7 +362,6 @@ def checked_inputs(estimator, settings: TrainSettings, n_select: int, groups):
                                   pretrained_encoder=estimator.pretrained_encoder,
                                   validation=fit_validation(groups))
     input_folds = check_input_folds(estimator.input_folds, candidates, n_select)
-    check_input_criterion(estimator.input_criterion, estimator.features)
     check_ensemble_inputs(estimator.ensemble_inputs, candidates, input_folds,
                           bool(estimator.reuse_selection))
     return entered_candidates(candidates, groups), input_folds
