@@ -370,9 +370,9 @@ def test_an_ensemble_is_scored_per_class_set_as_it_decides():
 
 
 def test_the_inner_joint_ensemble_needs_the_selection_networks_it_scores():
-    from ctxnet.models.inputs import check_ensemble_inputs
+    from ctxnet.models.inputs import Candidate, check_ensemble_inputs
 
-    candidates = {"td": object(), "dwt": object()}
+    candidates = {"td": Candidate(object()), "dwt": Candidate(object())}
     with pytest.raises(ValueError, match="reuse_selection=false leaves out of it"):
         check_ensemble_inputs("inner", candidates, None, reuse_selection=False)
     check_ensemble_inputs(True, candidates, None, reuse_selection=False)

@@ -50,6 +50,11 @@ decide them (:func:`ctxnet.models.octx.held_out_log_loss`; ``InputChoice.scores`
 its negative; the binding stays SqCov's, nothing stops early), smoother than the best of
 hundreds of bindings over a few inner sequences; ``"auto"`` ``"nll"`` where an inner fold
 trains on fewer than three whole repetitions, else ``"sqcov"`` (``input_criterion_``).
+
+A candidate may be a partner (``"partner": True``): never ranked nor chosen, it trains its
+selection networks on every inner fold (before the others, from the same random state, so
+their fits are unchanged) and they join every final ensemble, each reading its own
+features, as ``ensemble_inputs`` joins the losers' (a linear model beside the MLPs).
 """
 
 from __future__ import annotations
@@ -83,7 +88,8 @@ INPUT_CRITERIA = ("sqcov", "nll", "auto")
 
 
 #: Keys of a candidate mapping beside its training settings.
-CANDIDATE_KEYS = ("features", "pretrained_encoder", "encoder_params", "prune", "validation")
+CANDIDATE_KEYS = ("features", "pretrained_encoder", "encoder_params", "prune", "validation",
+                  "partner")
 #: ``validation`` of a candidate: entered in every fit, only where the splits hold out whole
 #: repetitions (``groups`` given), or only where they are splits of windows.
 VALIDATIONS = ("any", "repetitions", "windows")
@@ -93,8 +99,9 @@ VALIDATIONS = ("any", "repetitions", "windows")
 class Candidate:
     """One candidate input set: its feature extractor, the training settings it changes,
     the encoder weights it starts from (None: the estimator's ``pretrained_encoder``), the
-    encoder arguments it changes, whether it may stop once it cannot win and the
-    validation it is entered under (one of :data:`VALIDATIONS`)."""
+    encoder arguments it changes, whether it may stop once it cannot win, the
+    validation it is entered under (one of :data:`VALIDATIONS`) and whether it is a partner
+    (its selection networks join every ensemble; never chosen)."""
 
     extractor: object
     settings: dict = field(default_factory=dict)
@@ -102,6 +109,7 @@ class Candidate:
     encoder_params: dict = field(default_factory=dict)
     prune: bool = True
     validation: str = "any"
+    partner: bool = False
 
 
 @dataclass
@@ -186,15 +194,16 @@ def _candidate(name, value) -> Candidate:
     if not isinstance(encoder_params, Mapping):
         raise ValueError(f"features.{name}.encoder_params must be a mapping of encoder "
                          f"arguments (e.g. {{hidden: []}}), not {encoder_params!r}")
-    prune = value.get("prune", True)
-    if not isinstance(prune, bool):
-        raise ValueError(f"features.{name}.prune must be true or false, not {prune!r}")
+    prune, partner = value.get("prune", True), value.get("partner", False)
+    for key, flag in (("prune", prune), ("partner", partner)):
+        if not isinstance(flag, bool):
+            raise ValueError(f"features.{name}.{key} must be true or false, not {flag!r}")
     validation = value.get("validation", "any")
     if validation not in VALIDATIONS:
         raise ValueError(f"features.{name}.validation={validation!r}: must be one of "
                          f"{list(VALIDATIONS)}")
     return Candidate(value["features"], settings, value.get("pretrained_encoder"),
-                     dict(encoder_params), prune, validation)
+                     dict(encoder_params), prune, validation, partner)
 
 
 def fit_validation(groups) -> str:
@@ -218,11 +227,11 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
         return None
     kind = fit_validation(groups)
     entered = {name: c for name, c in candidates.items() if enters(c, kind)}
-    if not entered:
+    if all(c.partner for c in entered.values()):
         raise ValueError(f"features: no candidate is entered under {kind} validation (groups "
                          f"{'not ' if groups is None else ''}given): "
-                         f"{ {n: c.validation for n, c in candidates.items()} }; give one "
-                         "candidate validation: any")
+                         f"{ {n: c.validation for n, c in candidates.items()} }, or only "
+                         "partners; give one candidate that is no partner validation: any")
     return entered
 
 
@@ -322,7 +331,11 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None,
     if not (isinstance(ensemble_inputs, bool) or ensemble_inputs == INNER):
         raise ValueError(f"ensemble_inputs must be true, false or {INNER!r}, "
                          f"not {ensemble_inputs!r}")
-    if ensemble_inputs is False:
+    partners = [name for name, c in (candidates or {}).items() if c.partner]
+    if partners and ensemble_inputs == INNER:
+        raise ValueError(f"features: partner(s) {partners} always join the ensemble, which "
+                         f"ensemble_inputs={INNER!r} weighs: set ensemble_inputs to true or false")
+    if ensemble_inputs is False and not partners:
         return
     if candidates is None:
         raise ValueError(f"ensemble_inputs={ensemble_inputs} joins the candidate input sets' "
@@ -339,8 +352,8 @@ def check_ensemble_inputs(ensemble_inputs, candidates, input_folds=None,
     reserved = set(FeatureUnion([]).get_params(deep=False))
     for name in candidates:
         if "__" in name or name in reserved:
-            raise ValueError(f"features.{name}: with ensemble_inputs={ensemble_inputs} a "
-                             "candidate name names a FeatureUnion part: no '__', none of "
+            raise ValueError(f"features.{name}: with ensemble_inputs={ensemble_inputs} or a "
+                             "partner a candidate name names a FeatureUnion part: no '__', none of "
                              f"{sorted(reserved)}")
 
 

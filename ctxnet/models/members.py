@@ -78,7 +78,7 @@ class FinalMembersMixin:
             members += [remask(net, masks) for net in self._selection_networks]
             self.member_heads_ += ["shared"] * len(self._selection_networks)
         self.member_encoder_params_ = [dict(self._encoder_overrides)] * len(members)
-        if self.ensemble_inputs and self._other_inputs:
+        if self._other_inputs:  # ensemble_inputs' and the partners' networks
             members, self.member_heads_, self.member_columns_ = self._join_other_inputs(
                 members, self.member_heads_, masks)
         if not any(self.member_encoder_params_):  # every member the estimator's encoder

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import NamedTuple
 
+import lightning as L
 import torch
 
 from ctxnet.models.inputs import INNER, choose_inputs
@@ -65,20 +66,39 @@ class OCtxSelectionMixin:
                 return -loss, dict(vars(self))
             return choice.score, dict(vars(self))
 
-        choice, state = choose_inputs(candidates, select, stream)
+        partners = self._partner_runs(candidates, structure, inputs, stream)
+        choice, state = choose_inputs({name: c for name, c in candidates.items()
+                                       if not c.partner}, select, stream)
         vars(self).update(state)  # the winner's data and its selection trainings so far
         self.input_choice_ = choice
         # A candidate stopped before its first training has no network to join the ensemble.
         self._other_inputs = {name: run for name, run in runs.items()
                               if name != choice.name and run.networks}
+        self._other_inputs.update(partners)
         binding = self._resolve_binding(structure, X, y, groups=groups)  # + its other folds
         self._log_group = None  # the final networks log at the top, as without candidates
         if self.ensemble_inputs == INNER:
             return self._choose_joint(structure, y, groups, binding)
-        if self.ensemble_inputs and self._other_inputs:
+        if self._other_inputs:  # the losers' (ensemble_inputs) and the partners' networks
             self.input_choice_ = replace(choice, joint=(choice.name, *self._other_inputs),
                                          joined=True)
         return binding
+
+    def _partner_runs(self, candidates, structure, inputs, stream) -> dict:
+        """The partner candidates' selection networks, every inner fold trained, each
+        partner from the random state ``stream`` seeds, as every candidate starts."""
+        X, y, groups = inputs[:3]
+        runs = {}
+        for name, candidate in candidates.items():
+            if not candidate.partner:
+                continue
+            L.seed_everything(stream, workers=True, verbose=False)
+            self._prepare(inputs, candidate, name)
+            choice = self._choose_binding(structure, X, y, groups)
+            self._say(f" {name} (partner): inner SqCov {choice.score:.4f}")
+            runs[name] = InputRun(self.features_, self._selection_networks,
+                                  self._data.objects, candidate.encoder_params)
+        return runs
 
     def _resolve_input_criterion(self, y, groups) -> str:
         """``input_criterion`` for this fit: ``"auto"`` is ``"nll"`` where an inner fold
