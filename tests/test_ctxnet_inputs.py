@@ -370,7 +370,8 @@ def test_an_ensemble_is_scored_per_class_set_as_it_decides():
 
 
 def test_the_inner_joint_ensemble_needs_the_selection_networks_it_scores():
-    from ctxnet.models.inputs import Candidate, check_ensemble_inputs
+    from ctxnet.models.input_settings import check_ensemble_inputs
+    from ctxnet.models.inputs import Candidate
 
     candidates = {"td": Candidate(object()), "dwt": Candidate(object())}
     with pytest.raises(ValueError, match="reuse_selection=false leaves out of it"):

@@ -30,7 +30,8 @@ from ctxnet.models.encoders import (
 )
 from ctxnet.models.expansion import check_expansion, check_labels, check_objects
 from ctxnet.models.heads import box_masks, check_head
-from ctxnet.models.inputs import Candidate, check_input_criterion, check_window_last, checked_inputs
+from ctxnet.models.input_settings import check_input_criterion, checked_inputs
+from ctxnet.models.inputs import Candidate, check_window_last
 from ctxnet.models.members import FinalMembersMixin, check_final_epochs, check_n_members
 from ctxnet.models.network import box_weights, check_loss_weighting
 from ctxnet.models.persistence import load_classifier, save_classifier
