@@ -9,9 +9,12 @@ side by side, Khushaba's TD-PSD set, alone and beside the time-domain set, and t
 time-domain set beside the spatial pattern; by default every option of ``conf/features/``,
 :func:`offered_feature_sets`): the best (classifier, features) pair by its mean SqCov over
 the setting's cells (``--baselines-only``: that ranking alone, no CtxNet cells). CtxNet runs
-with a shipped configuration: ``--model`` (default since session 31
-``ctxnet_auto_pattern_only``: under window CV Hudgins' set beside the spatial pattern alone,
-under repetition-wise CV ``ctxnet_auto``'s fits; ``ctxnet_auto_pattern_windows``, the default
+with a shipped configuration: ``--model`` (default since session 35
+``ctxnet_auto_pattern_min3``: ``ctxnet_auto_pattern_only``, the default of sessions 31-34,
+with the DWT + time-domain candidate entered only where every inner fold trains on three or
+more whole repetitions, else the time-domain set alone; ``ctxnet_auto_pattern_only``: under
+window CV Hudgins' set beside the spatial pattern alone, under repetition-wise CV
+``ctxnet_auto``'s fits; ``ctxnet_auto_pattern_windows``, the default
 of session 30: the spatial pattern as a third input candidate under window CV only, at
 about 1.2x the fit time; ``ctxnet_auto``, ``conf/model/ctxnet_auto.yaml``, the default of sessions
 19-29: ``ctxnet_inputs``, CtxNet's input set, DWT + time-domain features or the time-domain
@@ -304,7 +307,7 @@ def main() -> None:
     parser.add_argument("--subjects", default="",
                         help="only these subjects (comma-separated; e.g. development subjects)")
     parser.add_argument("--folds", type=int, default=None, help="first N outer folds only")
-    parser.add_argument("--model", default="ctxnet_auto_pattern_only",
+    parser.add_argument("--model", default="ctxnet_auto_pattern_min3",
                         help="CtxNet's option of the model group (conf/model/)")
     parser.add_argument("--override", action="append", default=[],
                         help="Hydra override of conf/evaluate.yaml (repeatable)")

@@ -183,3 +183,54 @@ def test_the_auto_pattern_only_option_reads_td_pattern_alone_under_window_cv():
     candidates = feature_candidates(clf.features)
     assert list(entered_candidates(candidates, None)) == ["td_pattern"]
     assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td"]
+
+
+@pytest.mark.parametrize("least, entered", [(1, True), (3, False)])
+def test_a_candidate_needing_more_repetitions_than_the_inner_folds_train_on_is_left_out(
+        windows, least, entered):
+    """``min_repetitions``: three repetitions in two inner folds train on one or two each,
+    so min_repetitions 3 leaves the candidate out (the fit of the other alone) and 1 keeps
+    it (the fit without the key); splits of windows always enter it."""
+    from ctxnet.models.octx import fewest_training_repetitions
+
+    groups = windows.repetition
+    assert fewest_training_repetitions(windows.y, groups, 2, 0.2, 0) == 1
+    needing = {"dwt": DWTFeatures(),
+               "mix": {"features": TimeDomainFeatures(), "mixup": 0.4, "min_repetitions": least}}
+    chosen = fit(needing, windows, groups)
+    reference = fit(candidates("any") if entered else {"dwt": DWTFeatures()}, windows, groups)
+    assert set(chosen.input_choice_.scores) == ({"dwt", "mix"} if entered else {"dwt"})
+    assert chosen.input_choice_ == reference.input_choice_
+    assert same_weights(chosen, reference) and chosen.binding_ == reference.binding_
+    by_windows = fit(needing, windows)
+    assert set(by_windows.input_choice_.scores) == {"dwt", "mix"}
+
+
+def test_a_bad_min_repetitions_and_no_candidate_left_are_refused(windows):
+    bad = {"dwt": DWTFeatures(), "mix": {"features": TimeDomainFeatures(), "min_repetitions": 0}}
+    with pytest.raises(ValueError, match=r"features.mix.min_repetitions must be null or a "
+                                         r"whole number >= 1.*not 0"):
+        fit(bad, windows)
+    both = {name: {"features": e, "min_repetitions": 2}
+            for name, e in (("dwt", DWTFeatures()), ("td", TimeDomainFeatures()))}
+    with pytest.raises(ValueError, match=r"an inner fold trains on only 1 repetition\(s\), "
+                                         r"fewer than min_repetitions"):
+        fit(both, windows, windows.repetition)
+
+
+def test_the_auto_pattern_min3_option_leaves_dwt_td_to_inner_folds_of_three_repetitions():
+    """Session 35's L_auto: ctxnet_auto_pattern_only with dwt_td entered only where every
+    inner fold trains on three or more whole repetitions; nothing else differs."""
+    from ctxnet.models.inputs import feature_candidates, with_enough_repetitions
+
+    only, _ = composed_ctxnet("ctxnet_auto_pattern_only")
+    node, clf = composed_ctxnet("ctxnet_auto_pattern_min3")
+    assert {k for k in node if node[k] != only[k]} == {"features"}
+    assert {k: v for k, v in node.features.dwt_td.items() if k != "min_repetitions"} == (
+        only.features.dwt_td)
+    assert node.features.td == only.features.td
+    assert node.features.td_pattern == only.features.td_pattern
+    candidates = entered_candidates(feature_candidates(clf.features), [0])
+    assert list(with_enough_repetitions(candidates, 2)) == ["td"]
+    assert list(with_enough_repetitions(candidates, 3)) == ["dwt_td", "td"]
+    assert list(with_enough_repetitions(candidates, None)) == ["dwt_td", "td"]

@@ -51,6 +51,12 @@ its negative; the binding stays SqCov's, nothing stops early), smoother than the
 hundreds of bindings over a few inner sequences; ``"auto"`` ``"nll"`` where an inner fold
 trains on fewer than three whole repetitions, else ``"sqcov"`` (``input_criterion_``).
 
+A candidate may need repetitions (``"min_repetitions": k``): it is entered only where every
+OCtx inner fold of the fit trains on at least k whole repetitions
+(:func:`ctxnet.models.octx.fewest_training_repetitions`; splits of windows: entered), so
+that where an inner fold's SqCov rests on too few repetitions to tell the sets apart, the
+fit is exactly that of the other candidates (:func:`with_enough_repetitions`).
+
 A candidate may be a partner (``"partner": True``): never ranked nor chosen, it trains its
 selection networks on every inner fold (before the others, from the same random state, so
 their fits are unchanged) and they join every final ensemble, each reading its own
@@ -88,7 +94,7 @@ INPUT_CRITERIA = ("sqcov", "nll", "auto")
 
 #: Keys of a candidate mapping beside its training settings.
 CANDIDATE_KEYS = ("features", "pretrained_encoder", "encoder_params", "prune", "validation",
-                  "partner")
+                  "partner", "min_repetitions")
 #: ``validation`` of a candidate: entered in every fit, only where the splits hold out whole
 #: repetitions (``groups`` given), or only where they are splits of windows.
 VALIDATIONS = ("any", "repetitions", "windows")
@@ -99,8 +105,9 @@ class Candidate:
     """One candidate input set: its feature extractor, the training settings it changes,
     the encoder weights it starts from (None: the estimator's ``pretrained_encoder``), the
     encoder arguments it changes, whether it may stop once it cannot win, the
-    validation it is entered under (one of :data:`VALIDATIONS`) and whether it is a partner
-    (its selection networks join every ensemble; never chosen)."""
+    validation it is entered under (one of :data:`VALIDATIONS`), whether it is a partner
+    (its selection networks join every ensemble; never chosen) and the whole repetitions
+    every inner fold must train on for it to be entered (None: any)."""
 
     extractor: object
     settings: dict = field(default_factory=dict)
@@ -109,6 +116,7 @@ class Candidate:
     prune: bool = True
     validation: str = "any"
     partner: bool = False
+    min_repetitions: int | None = None
 
 
 @dataclass
@@ -201,8 +209,13 @@ def _candidate(name, value) -> Candidate:
     if validation not in VALIDATIONS:
         raise ValueError(f"features.{name}.validation={validation!r}: must be one of "
                          f"{list(VALIDATIONS)}")
+    least = value.get("min_repetitions")
+    if least is not None and (isinstance(least, bool) or not isinstance(least, int)
+                              or least < 1):
+        raise ValueError(f"features.{name}.min_repetitions must be null or a whole number "
+                         f">= 1 (of repetitions each inner fold trains on), not {least!r}")
     return Candidate(value["features"], settings, value.get("pretrained_encoder"),
-                     dict(encoder_params), prune, validation, partner)
+                     dict(encoder_params), prune, validation, partner, least)
 
 
 def fit_validation(groups) -> str:
@@ -232,6 +245,22 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
                          f"{ {n: c.validation for n, c in candidates.items()} }, or only "
                          "partners; give one candidate that is no partner validation: any")
     return entered
+
+
+def with_enough_repetitions(candidates: dict[str, Candidate], fewest: int | None) -> dict:
+    """The candidates whose ``min_repetitions`` a fit meets whose inner folds each train on
+    at least ``fewest`` whole repetitions (None: splits of windows, all are), in order.
+
+    Raises a ValueError naming them if no candidate but partners is left.
+    """
+    kept = {name: c for name, c in candidates.items()
+            if fewest is None or c.min_repetitions is None or fewest >= c.min_repetitions}
+    if all(c.partner for c in kept.values()):
+        raise ValueError(f"features: an inner fold trains on only {fewest} repetition(s), "
+                         "fewer than min_repetitions of every candidate that is no partner "
+                         f"({ {n: c.min_repetitions for n, c in candidates.items()} }): give "
+                         "one candidate min_repetitions: null")
+    return kept
 
 
 def warm_start_error(where: str, settings: TrainSettings) -> str:

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import lightning as L
 import torch
 
-from ctxnet.models.inputs import INNER, choose_inputs
+from ctxnet.models.inputs import INNER, choose_inputs, with_enough_repetitions
 from ctxnet.models.network import batched_logits
 from ctxnet.models.octx import choose_binding_masked, fewest_training_repetitions, held_out_log_loss
 from ctxnet.models.settings import MIN_SPLIT_REPETITIONS
@@ -42,6 +42,8 @@ class OCtxSelectionMixin:
         each candidate starts from the random state ``stream`` seeds (the fit's)."""
         X, y, groups = inputs[:3]
         runs = {}  # every candidate's extractor and selection networks, for ensemble_inputs
+        if any(c.min_repetitions for c in candidates.values()):
+            candidates = with_enough_repetitions(candidates, self._fewest_repetitions(y, groups))
         self.input_criterion_ = self._resolve_input_criterion(y, groups)
         by_log_loss = self.input_criterion_ == "nll"
 
@@ -107,9 +109,14 @@ class OCtxSelectionMixin:
         the few sequences of one held-out repetition), else ``"sqcov"``."""
         if self.input_criterion != "auto":
             return self.input_criterion
-        fewest = fewest_training_repetitions(y, groups, self._inner_folds(),
-                                             float(self.val_fraction), int(self.random_state))
+        fewest = self._fewest_repetitions(y, groups)
         return "nll" if fewest is not None and fewest < MIN_SPLIT_REPETITIONS else "sqcov"
+
+    def _fewest_repetitions(self, y, groups) -> int | None:
+        """The fewest whole repetitions an inner fold of the selection trains on (None:
+        splits of windows)."""
+        return fewest_training_repetitions(y, groups, self._inner_folds(),
+                                           float(self.val_fraction), int(self.random_state))
 
     def _choose_joint(self, structure, y, groups, binding):
         """``ensemble_inputs="inner"``: the winner's selection networks and those of every

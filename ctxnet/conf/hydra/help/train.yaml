@@ -23,7 +23,7 @@ template: |-
   data: authors_csv, contraction_intensity, folder, signalset3, synthetic, synthetic_signalset1, synthetic_signalset2, threedc
   structure: signalset1, signalset2, signalset3, twelve_class
   features: dwt, dwt_td, td, td_pattern, td_tdpsd, tdpsd
-  model: ctxnet, ctxnet_auto, ctxnet_auto_linear, ctxnet_auto_mixup, ctxnet_auto_pattern, ctxnet_auto_pattern_only, ctxnet_auto_pattern_td, ctxnet_auto_pattern_windows, ctxnet_auto_smooth, ctxnet_auto_sp, ctxnet_auto_split, ctxnet_channelwise, ctxnet_compact, ctxnet_dense, ctxnet_ensemble, ctxnet_hybrid, ctxnet_inputs, ctxnet_inputs_mixup, ctxnet_joint, ctxnet_linear, ctxnet_loso, ctxnet_td, nb, nn, rf, svl, svr
+  model: ctxnet, ctxnet_auto, ctxnet_auto_linear, ctxnet_auto_mixup, ctxnet_auto_partner, ctxnet_auto_pattern, ctxnet_auto_pattern_min3, ctxnet_auto_pattern_only, ctxnet_auto_pattern_td, ctxnet_auto_pattern_windows, ctxnet_auto_smooth, ctxnet_auto_sp, ctxnet_auto_split, ctxnet_channelwise, ctxnet_compact, ctxnet_dense, ctxnet_ensemble, ctxnet_hybrid, ctxnet_inputs, ctxnet_inputs_mixup, ctxnet_joint, ctxnet_linear, ctxnet_loso, ctxnet_td, nb, nn, rf, svl, svr
   encoder: channelwise, cnn1d, hybrid, mlp, mlp_compact, tcn
   trainer: default, gpu
   pretrain: loso, none
