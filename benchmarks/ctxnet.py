@@ -44,6 +44,7 @@ folds of every subject (the same for every model).
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import os
@@ -122,15 +123,30 @@ def setting_folder(setting: str, cfg, data) -> str:
     return setting if tag == context_tag(compose_setting(setting, [], data)) else f"{setting}@{tag}"
 
 
-def ctxnet_cache_tag(cfg, params: dict, pretrain: dict | None, first_features: str) -> str:
-    """The tag of CtxNet's cache files: its network, encoder and trainer configs, the
-    pretraining where on, and the feature set it reads where it reads the features
-    computed by the benchmark (``model.features: null``: the first ``--feature-sets``).
+@functools.cache
+def network_defaults() -> dict:
+    """``conf/model/ctxnet.yaml`` composed: every network key at the estimator's default."""
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        node = compose("evaluate", ["model@networks.ctxnet=ctxnet"]).networks.ctxnet
+    return OmegaConf.to_container(node, resolve=True)
 
-    A network that computes its own features reads the windows, the same for every set,
-    and its tag stays what it was before the feature set counted (earlier caches hold)."""
+
+def ctxnet_cache_tag(cfg, params: dict, pretrain: dict | None, first_features: str) -> str:
+    """The tag of CtxNet's cache files: its network's keys that differ from
+    :func:`network_defaults`, its encoder and trainer configs, the pretraining where on,
+    and the feature set it reads where it reads the features computed by the benchmark
+    (``model.features: null``: the first ``--feature-sets``).
+
+    A key at its default does not count, so a key added to ``conf/model/ctxnet.yaml``
+    keeps every cache (a default changed is a code change that moves results: clear the
+    cache, as :func:`context_tag` says). A network that computes its own features reads
+    the windows, the same for every set, and its tag does not name a set."""
     reads_features = CtxNetClassifier(**params).input_kind == "features"
-    return tag_of([OmegaConf.to_container(cfg.networks.ctxnet, resolve=True),
+    defaults = network_defaults()
+    network = {key: value for key, value
+               in OmegaConf.to_container(cfg.networks.ctxnet, resolve=True).items()
+               if key not in defaults or defaults[key] != value}
+    return tag_of([network,
                    OmegaConf.to_container(cfg.encoder, resolve=True),
                    OmegaConf.to_container(cfg.trainer, resolve=True)]
                   + ([] if pretrain is None else [pretrain])  # earlier tags unchanged

@@ -169,6 +169,29 @@ def test_a_network_reading_the_benchmarks_features_is_cached_by_their_set():
     assert len(tags("ctxnet_auto")) == 1
 
 
+def test_a_network_key_at_its_default_does_not_change_the_cache_tag():
+    """Only the keys that differ from conf/model/ctxnet.yaml count, so a key added there
+    later (at the estimator's default) keeps every cache; another value is another tag."""
+    from omegaconf import OmegaConf, open_dict
+
+    from benchmarks.ctxnet import compose_setting, ctxnet_cache_tag
+    from ctxnet.jobs import network_params
+
+    def tag(overrides, drop=None):
+        cfg = compose_setting("synthetic", ["model@networks.ctxnet=ctxnet_auto", *overrides])
+        if drop is not None:  # as if the key did not exist yet
+            with open_dict(cfg):
+                OmegaConf.to_container(cfg)  # resolvable before the key goes
+                del cfg.networks.ctxnet[drop]
+        params = network_params(cfg.networks.ctxnet, cfg.encoder, cfg.trainer)
+        return ctxnet_cache_tag(cfg, params, None, "dwt")
+
+    base = tag([])
+    assert tag([], drop="input_criterion") == base == tag(["networks.ctxnet.patience=25"])
+    assert tag(["networks.ctxnet.patience=30"]) != base
+    assert tag([], drop="dense_step") != base  # ctxnet_auto's own value: it counts
+
+
 def test_the_ctxnet_benchmark_refuses_zero_folds(monkeypatch, capsys):
     status, _, err = ctxnet_benchmark(monkeypatch, capsys, "--settings", "synthetic",
                                       "--folds", "0", "--skip-timing")
