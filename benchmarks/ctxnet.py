@@ -253,11 +253,11 @@ def summarise(cells: pd.DataFrame) -> dict:
 def timed_params(params: dict) -> dict:
     """The CtxNet parameters of (a): with candidate input sets (``ctxnet_inputs``), which
     only OCtx's inner validation chooses among, the first candidate a window CV enters
-    (one MLP training)."""
+    that is no partner (one MLP training)."""
     candidates = entered_candidates(feature_candidates(params.get("features")), None)
     if candidates is None:
         return params
-    first = next(iter(candidates.values()))
+    first = next(c for c in candidates.values() if not c.partner)  # a partner never fits alone
     return {**params, **first.settings, "features": first.extractor, "input_folds": None,
             "input_criterion": "sqcov", "ensemble_inputs": False}
 

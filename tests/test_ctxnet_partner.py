@@ -70,7 +70,7 @@ def test_a_partner_under_repetitions_leaves_a_window_cv_fit_unchanged(windows):
 @pytest.mark.parametrize("features, params, message", [
     ({"dwt": DWTFeatures(), "linear": {**LINEAR, "partner": "yes"}}, {},
      r"features.linear.partner must be true or false, not 'yes'"),
-    ({"linear": dict(LINEAR)}, {}, r"or only partners; give one candidate that is no partner"),
+    ({"linear": dict(LINEAR)}, {}, r"only partner\(s\) \['linear'\] are entered under windows"),
     ({"dwt": DWTFeatures(), "linear": dict(LINEAR)}, {"ensemble_inputs": "inner"},
      r"partner\(s\) \['linear'\] always join the ensemble"),
 ])
@@ -95,3 +95,43 @@ def test_the_partner_option_adds_a_linear_partner_under_repetitions_only():
     assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td", "linear"]
     encoder = build_encoder(clf.encoder, (32,), {**(clf.encoder_params or {}), "hidden": []})
     assert not any(isinstance(m, torch.nn.Linear) for m in encoder.modules())
+
+
+def test_a_repetition_wise_partner_beside_the_losers_leaves_the_winners_members(windows):
+    """With groups (the shipped option's only use) and ``ensemble_inputs=True``: the
+    winner's members are those of the fit without the partner, weight for weight, then the
+    loser's selection networks, then the partner's (one block of columns each)."""
+    groups = windows.repetition
+    params = {"ensemble_inputs": True}
+    without = tiny(features=contenders(), **params).fit(windows.X, windows.y, groups=groups)
+    partner = {**LINEAR, "validation": "repetitions"}
+    with_partner = tiny(features={**contenders(), "linear": partner}, **params).fit(
+        windows.X, windows.y, groups=groups)
+    assert with_partner.input_choice_.joint == (*without.input_choice_.joint, "linear")
+    n = len(without.member_heads_)
+    assert with_partner.member_columns_[:n] == without.member_columns_
+    first = with_partner.network_.members[:n]
+    for ours, theirs in zip(first, without.network_.members, strict=True):
+        a, b = ours.state_dict(), theirs.state_dict()
+        assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    start = without.member_columns_[-1][1]
+    assert all(c[0] == start for c in with_partner.member_columns_[n:])
+    assert len(with_partner.member_columns_) > n
+
+
+def test_the_jobs_refuse_a_partner_with_the_inner_joint_ensemble_before_any_data():
+    from ctxnet.jobs.factory import check_network_methods
+
+    network = {"features": {"dwt": DWTFeatures(), "linear": dict(LINEAR)},
+               "ensemble_inputs": "inner"}
+    with pytest.raises(ValueError, match=r"networks.ctxnet: features: partner\(s\) "
+                                         r"\['linear'\] always join the ensemble"):
+        check_network_methods({"ctxnet": network}, ["octx"])
+
+
+def test_the_benchmarks_one_fold_timing_never_times_a_partner():
+    from benchmarks.ctxnet import timed_params
+
+    td = TimeDomainFeatures()
+    params = timed_params({"features": {"linear": dict(LINEAR), "td": td}})
+    assert params["features"] is td

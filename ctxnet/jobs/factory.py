@@ -82,7 +82,8 @@ class RecognizerFactory:
 def check_network_methods(networks: dict[str, dict], methods, group: str = "networks.",
                           pretraining: bool = False, cv: str | None = None) -> dict:
     """Refuse candidate feature sets (:mod:`ctxnet.models.inputs`) for methods but OCtx,
-    training settings (a candidate's too) and encoder arguments that a fit would refuse,
+    training settings (a candidate's too), encoder arguments and ``ensemble_inputs`` (with
+    partners) that a fit would refuse,
     and with ``cv`` (``protocol.cv``) candidates none of which that validation enters;
     each network's validated :class:`ctxnet.models.settings.TrainSettings` by name.
 
@@ -96,6 +97,7 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
         return {}  # nothing to check, and no torch import for a scikit-learn-only run
     from ctxnet.models import CtxNetClassifier
     from ctxnet.models.encoders import check_encoder
+    from ctxnet.models.input_settings import check_ensemble_inputs
     from ctxnet.models.inputs import check_candidates, entered_candidates, feature_candidates
 
     others, checked = [m for m in methods if m != "octx"], {}
@@ -109,8 +111,10 @@ def check_network_methods(networks: dict[str, dict], methods, group: str = "netw
             clf = CtxNetClassifier(**params)  # its defaults for the keys params leaves out
             checked[name] = clf.check_settings()
             check_encoder(clf.encoder, clf.encoder_params)
-            check_candidates(clf.features, "optimised", checked[name], pretraining,
-                             clf.encoder, clf.pretrained_encoder)
+            given = check_candidates(clf.features, "optimised", checked[name], pretraining,
+                                     clf.encoder, clf.pretrained_encoder)
+            check_ensemble_inputs(clf.ensemble_inputs, given, clf.input_folds,
+                                  bool(clf.reuse_selection))
             if cv is not None:
                 entered_candidates(candidates, [0] if cv == "repetitions" else None)
         except ValueError as err:

@@ -133,8 +133,8 @@ class InputChoice:
     stopped : tuple of str
         Candidates stopped before all their selection folds, as they could not win.
     joint : tuple of str
-        ``ensemble_inputs``: the candidates whose selection networks form the joint
-        ensemble, the winner first (``()``: none).
+        ``ensemble_inputs`` or partners: the candidates whose selection networks form the
+        joint ensemble, the winner first (``()``: none).
     joint_score : float or None
         ``ensemble_inputs="inner"``: the joint ensemble's mean inner SqCov (best binding).
     joined : bool
@@ -239,11 +239,15 @@ def entered_candidates(candidates: dict[str, Candidate] | None, groups) -> dict 
         return None
     kind = fit_validation(groups)
     entered = {name: c for name, c in candidates.items() if enters(c, kind)}
-    if all(c.partner for c in entered.values()):
+    if not entered:
         raise ValueError(f"features: no candidate is entered under {kind} validation (groups "
                          f"{'not ' if groups is None else ''}given): "
-                         f"{ {n: c.validation for n, c in candidates.items()} }, or only "
-                         "partners; give one candidate that is no partner validation: any")
+                         f"{ {n: c.validation for n, c in candidates.items()} }; give one "
+                         "candidate validation: any")
+    if all(c.partner for c in entered.values()):
+        raise ValueError(f"features: only partner(s) {list(entered)} are entered under {kind} "
+                         "validation, and a partner is never chosen: add a candidate that is "
+                         "no partner")
     return entered
 
 

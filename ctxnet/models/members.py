@@ -4,7 +4,7 @@ A mixin of :class:`ctxnet.models.CtxNetClassifier`: ``n_members`` final networks
 stopped, or a fixed schedule on all training objects, ``final_epochs``), then, at no extra
 training, OCtx's selection networks re-masked for the winning binding (``reuse_selection``)
 and the other candidate input sets' selection networks, each reading its own features
-(``ensemble_inputs``). It uses ``_train`` and ``_settings``
+(``ensemble_inputs``, and the partners' always). It uses ``_train`` and ``_settings``
 (:class:`ctxnet.models.stages.TrainingStagesMixin`) and the fit's state
 (``_selection_networks``, ``_selection_epochs``, ``_other_inputs``, ``_data``,
 ``_encoder_overrides``). Members built with a candidate's own ``encoder_params`` are
@@ -88,7 +88,8 @@ class FinalMembersMixin:
         self.fit_seconds_ = sum(r.seconds for r in results)
 
     def _join_other_inputs(self, members, heads, masks):
-        """``ensemble_inputs``: the other candidates' selection networks, re-masked for the
+        """``ensemble_inputs`` and partners: the other candidates' selection networks (the
+        losers' with ``ensemble_inputs``, the partners' always), re-masked for the
         winning binding, join ``members`` (the winner's); every member reads its own block
         of the candidates' features side by side (winner first, then the others in order).
 

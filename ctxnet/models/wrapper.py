@@ -113,7 +113,10 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         ``{"features": extractor, "mixup": 0.2}`` also changes training settings,
         ``{"features": extractor, "encoder_params": {"hidden": []}, "prune": False}`` the
         encoder (here a linear model) and trains all its selection folds;
-        ``"validation": "repetitions"`` enters a candidate only where ``groups`` are given.
+        ``"validation": "repetitions"`` enters a candidate only where ``groups`` are given,
+        ``"min_repetitions": 3`` only where every inner fold trains on three or more whole
+        repetitions; ``"partner": True`` is never chosen, and its selection networks join
+        every final ensemble.
     input_folds : int or None
         With candidate ``features``: compare them on the first ``input_folds`` of OCtx's
         selection folds only (None: all); the winner then trains its other folds, so its
@@ -184,7 +187,8 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
     member_heads_ : list of str
         Head kind of every member (``per_box``/``shared``; selection members ``shared``).
     member_columns_ : list of (int, int) or None
-        With ``ensemble_inputs``: every member's block of feature columns (None: all).
+        With ``ensemble_inputs`` or a partner: every member's block of feature columns
+        (None: all).
     member_encoder_params_ : list of dict or None
         With a candidate's own ``encoder_params``: the encoder arguments each member
         changes over ``encoder_params`` (None: every member the estimator's encoder).
