@@ -185,11 +185,11 @@ def test_the_auto_pattern_only_option_reads_td_pattern_alone_under_window_cv():
     assert list(entered_candidates(candidates, [0])) == ["dwt_td", "td"]
 
 
-@pytest.mark.parametrize("least, entered", [(1, True), (3, False)])
+@pytest.mark.parametrize("least, entered", [(1, True), (2, False), (3, False)])
 def test_a_candidate_needing_more_repetitions_than_the_inner_folds_train_on_is_left_out(
         windows, least, entered):
     """``min_repetitions``: three repetitions in two inner folds train on one or two each,
-    so min_repetitions 3 leaves the candidate out (the fit of the other alone) and 1 keeps
+    so min_repetitions 2 or 3 leaves the candidate out (the fit of the other alone) and 1 keeps
     it (the fit without the key); splits of windows always enter it."""
     from ctxnet.models.octx import fewest_training_repetitions
 

@@ -74,7 +74,14 @@ def test_a_partner_under_repetitions_leaves_a_window_cv_fit_unchanged(windows):
     ({"dwt": DWTFeatures(), "linear": dict(LINEAR)}, {"ensemble_inputs": "inner"},
      r"partner\(s\) \['linear'\] always join the ensemble"),
 ])
-def test_bad_partners_are_refused_before_training(windows, features, params, message):
+def test_bad_partners_are_refused_before_training(windows, features, params, message,
+                                                  monkeypatch):
+    from ctxnet.models import stages
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("a network trained before the refusal")
+
+    monkeypatch.setattr(stages, "train_network", no_training)
     with pytest.raises(ValueError, match=message):
         tiny(features=features, **params).fit(windows.X, windows.y)
 
