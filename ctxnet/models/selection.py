@@ -19,7 +19,12 @@ import torch
 
 from ctxnet.models.inputs import INNER, choose_inputs, with_enough_repetitions
 from ctxnet.models.network import batched_logits
-from ctxnet.models.octx import choose_binding_masked, fewest_training_repetitions, held_out_log_loss
+from ctxnet.models.octx import (
+    choose_binding_masked,
+    fewest_training_repetitions,
+    held_out_log_loss,
+    inner_splits,
+)
 from ctxnet.models.settings import MIN_SPLIT_REPETITIONS
 from ctxnet.models.training import epochs_run
 
@@ -55,8 +60,7 @@ class OCtxSelectionMixin:
                                           stop_below=to_beat if prune else None,
                                           held_out=held_out)
             if self.ensemble_inputs:  # else the losers' networks and objects are let go
-                runs[name] = InputRun(self.features_, self._selection_networks,
-                                      self._data.objects, candidate.encoder_params)
+                runs[name] = self._input_run(candidate)
             if choice is None:
                 self._say(f" {name}: stopped after {len(self._selection_networks)} selection "
                           f"training(s), it cannot beat {to_beat:.4f}")
@@ -68,7 +72,7 @@ class OCtxSelectionMixin:
                 return -loss, dict(vars(self))
             return choice.score, dict(vars(self))
 
-        partners = self._partner_runs(candidates, structure, inputs, stream)
+        partners = self._partner_runs(candidates, inputs, stream)
         choice, state = choose_inputs({name: c for name, c in candidates.items()
                                        if not c.partner}, select, stream)
         vars(self).update(state)  # the winner's data and its selection trainings so far
@@ -86,21 +90,30 @@ class OCtxSelectionMixin:
                                          joined=True)
         return binding
 
-    def _partner_runs(self, candidates, structure, inputs, stream) -> dict:
-        """The partner candidates' selection networks, every inner fold trained, each
+    def _partner_runs(self, candidates, inputs, stream) -> dict:
+        """The partner candidates' selection networks, every inner fold trained (as a
+        binding search would train them; no search: a partner is never ranked), each
         partner from the random state ``stream`` seeds, as every candidate starts."""
-        X, y, groups = inputs[:3]
+        y, groups = inputs[1:3]
+        splits = inner_splits(y, self._inner_folds(), float(self.val_fraction),
+                              int(self.random_state), groups)
         runs = {}
         for name, candidate in candidates.items():
             if not candidate.partner:
                 continue
             L.seed_everything(stream, workers=True, verbose=False)
             self._prepare(inputs, candidate, name)
-            choice = self._choose_binding(structure, X, y, groups)
-            self._say(f" {name} (partner): inner SqCov {choice.score:.4f}")
-            runs[name] = InputRun(self.features_, self._selection_networks,
-                                  self._data.objects, candidate.encoder_params)
+            train_logits = self._selection_logits(int(self.random_state))
+            for fold, (train, val) in enumerate(splits):
+                train_logits(train, val, fold)
+            self._say(f" {name} (partner): {len(splits)} selection training(s)")
+            runs[name] = self._input_run(candidate)
         return runs
+
+    def _input_run(self, candidate) -> InputRun:
+        """The :class:`InputRun` of the candidate just selected (the fit's current state)."""
+        return InputRun(self.features_, self._selection_networks, self._data.objects,
+                        candidate.encoder_params)
 
     def _resolve_input_criterion(self, y, groups) -> str:
         """``input_criterion`` for this fit: ``"auto"`` is ``"nll"`` where an inner fold
