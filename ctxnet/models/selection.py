@@ -15,6 +15,7 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import lightning as L
+import numpy as np
 import torch
 
 from ctxnet.models.inputs import INNER, choose_inputs, with_enough_repetitions
@@ -31,7 +32,8 @@ from ctxnet.models.training import epochs_run
 
 class InputRun(NamedTuple):
     """A candidate input set's selection: its fitted extractor, selection networks (one per
-    trained fold), training objects and the ``encoder_params`` its networks were built with."""
+    trained fold), training objects (a partner's: none, only their width) and the
+    ``encoder_params`` its networks were built with."""
 
     features: object
     networks: list
@@ -107,7 +109,10 @@ class OCtxSelectionMixin:
             for fold, (train, val) in enumerate(splits):
                 train_logits(train, val, fold)
             self._say(f" {name} (partner): {len(splits)} selection training(s)")
-            runs[name] = self._input_run(candidate)
+            # Only the width of a partner's objects is read (its block of columns): the
+            # training objects themselves are let go.
+            width = self._data.objects.shape[1]
+            runs[name] = self._input_run(candidate)._replace(objects=torch.empty((0, width)))
         return runs
 
     def _input_run(self, candidate) -> InputRun:
@@ -162,7 +167,19 @@ class OCtxSelectionMixin:
         return joint.binding
 
     def _inner_folds(self) -> int:
-        """OCtx's selection folds: ``inner_folds``, or the paper's 3 (``<= 1``: one split)."""
+        """OCtx's selection folds of this fit (``inner_folds_``, set first by ``fit``)."""
+        return self.inner_folds_
+
+    def _resolve_inner_folds(self, y, groups) -> int:
+        """``inner_folds``, or the paper's 3 (``<= 1``: one split); with
+        ``inner_per_repetition`` and ``groups``, one fold per training repetition: as many
+        folds as the class with the fewest repetitions has (a repetition that lacks a class
+        then shares a fold with another, so every fold validates every class)."""
+        if not isinstance(self.inner_per_repetition, (bool, np.bool_)):
+            raise ValueError(f"model.inner_per_repetition={self.inner_per_repetition!r}: use "
+                             "true (one OCtx inner fold per training repetition) or false")
+        if self.inner_per_repetition and groups is not None:
+            return min(np.unique(groups[y == c]).size for c in np.unique(y))
         return 3 if self.inner_folds is None else int(self.inner_folds)
 
     def _choose_binding(self, structure, X, y, groups=None, n_folds=None, stop_below=None,

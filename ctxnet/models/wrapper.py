@@ -151,6 +151,12 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
     inner_folds : int or None
         OCtx selection: ``<= 1`` one validation split, ``k`` k-fold (k selection
         trainings); ``None``: the paper's 3 (the protocol passes its own).
+    inner_per_repetition : bool
+        OCtx selection where ``fit`` gets ``groups`` (repetition-wise splits): one inner
+        fold per training repetition (leave-one-repetition-out; as many folds as the
+        class with the fewest repetitions has) instead of ``inner_folds``; without
+        groups (window CV) ``inner_folds`` as given. The folds used are ``inner_folds_``
+        after the fit.
     n_repeats, max_exhaustive, search_params : OCtx's protocol and search settings.
     n_members : int
         Final networks trained (each with its own seed and validation split) and averaged
@@ -229,7 +235,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
                  channel_dropout=_DEFAULTS.channel_dropout, features=None, dense_step=None,
                  augment=None, n_copies=0, input_folds=None, input_criterion="sqcov",
                  ensemble_inputs=False, final_epochs=None, pretrained_encoder=None,
-                 inner_folds=None, n_repeats=20,
+                 inner_folds=None, inner_per_repetition=False, n_repeats=20,
                  max_exhaustive=5000, search_params=None, n_members=1, reuse_selection=True,
                  trainer_params=_DEFAULTS.trainer_params, log_dir=_DEFAULTS.log_dir,
                  verbose=False, random_state=0, network_seed=None):
@@ -273,6 +279,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         self.final_epochs = final_epochs
         self.pretrained_encoder = pretrained_encoder
         self.inner_folds = inner_folds
+        self.inner_per_repetition = inner_per_repetition
         self.n_repeats = n_repeats
         self.max_exhaustive = max_exhaustive
         self.search_params = search_params
@@ -306,6 +313,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         if settings.channel_dropout and self.input_kind == "features":
             raise ValueError(CHANNELS_UNKNOWN)
         network_stream(0, self.network_seed)  # refuses a bad network_seed (the 0 is unused)
+        self._resolve_inner_folds(None, None)  # refuses an inner_per_repetition that is no bool
         check_final_epochs(self.final_epochs)
         check_input_criterion(self.input_criterion, self.features)
         check_n_members(self.n_members)
@@ -335,6 +343,7 @@ class CtxNetClassifier(OCtxSelectionMixin, FinalMembersMixin, TrainingStagesMixi
         groups = None if groups is None else column_or_1d(groups)
         self._check_binding_mode()  # before the structure, which "plain" may lack
         check_encoder(self.encoder, self.encoder_params)
+        self.inner_folds_ = self._resolve_inner_folds(y, groups)
         candidates, input_folds = checked_inputs(self, self.check_settings(),
                                                  max(1, self._inner_folds()), groups)
         if COLUMN_CHANNELS in data_arguments(self.encoder):

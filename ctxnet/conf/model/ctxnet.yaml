@@ -65,6 +65,9 @@ final_epochs: null       # null: the final network stops early on val_fraction; 
                          # training windows, fixed cosine schedule, the median best epoch of the
                          # selection trainings; or an int: that many epochs on all windows
 inner_folds: null        # OCtx selection trainings; null: the protocol's inner_folds
+inner_per_repetition: false  # OCtx selection where the splits hold out repetitions: one inner
+                         # fold per training repetition (leave-one-repetition-out); window CV:
+                         # inner_folds as given
 reuse_selection: true    # OCtx: the selection networks join the final ensemble (no extra cost)
 n_members: 1             # final networks trained and averaged (more: n x the final training)
 network_seed: null       # the training's own random stream alone (initialisation, dropout, mixup,
