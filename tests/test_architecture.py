@@ -1,6 +1,7 @@
 """The layering of the package, checked on the source with ``ast`` so it stays true.
 
-Layers only look down: data, features, boxes -> criteria -> recognizers -> models ->
+Layers only look down: checks (the number predicates every layer's validation shares) ->
+data, features, boxes -> criteria -> recognizers -> models ->
 protocol, online -> jobs -> entry points (``train.py``, ``evaluate.py``, benchmarks).
 No import circle between files (imports under ``if TYPE_CHECKING:`` do not count), no
 private name (``_x``, or a module ``_x``) imported from another package.
@@ -18,8 +19,8 @@ from tests.conftest import REPO
 PACKAGE = REPO / "ctxnet"
 #: Rank of every top-level package of ctxnet: a module may import only lower ranks (or
 #: its own package).
-LAYERS = {"conf": 0, "data": 0, "features": 0, "boxes": 0, "criteria": 1, "recognizers": 2,
-          "models": 3, "protocol": 4, "online": 4, "jobs": 5}
+LAYERS = {"checks": -1, "conf": 0, "data": 0, "features": 0, "boxes": 0, "criteria": 1,
+          "recognizers": 2, "models": 3, "protocol": 4, "online": 4, "jobs": 5}
 ENTRY_POINTS = [REPO / "train.py", REPO / "evaluate.py",
                 *sorted((REPO / "benchmarks").glob("*.py"))]
 

@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ctxnet.checks import is_integer
+
 from .operators import CROSSOVERS, MUTATIONS
 from .repair import KendallRepair
 
@@ -79,10 +81,9 @@ class EAParams:
         if self.offspring is not None:
             positive["offspring"] = self.offspring
         for name, value in positive.items():
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if not is_integer(value) or value < 1:
                 raise ValueError(f"EA parameter {name!r} must be a positive integer, got {value!r}")
-        if isinstance(self.generations, bool) or not isinstance(self.generations, int) \
-                or self.generations < 0:
+        if not is_integer(self.generations) or self.generations < 0:
             raise ValueError(f"EA parameter 'generations' must be >= 0, got {self.generations!r}")
         for name in ("crossover_rate", "mutation_rate"):
             if not 0.0 <= getattr(self, name) <= 1.0:

@@ -14,6 +14,8 @@ from typing import Any
 
 import yaml
 
+from ctxnet.checks import is_integer
+
 from .errors import StructureError
 
 INITIAL = "initial"
@@ -153,7 +155,7 @@ def parse_structure(data: Any, default_name: str = "structure") -> StructureSpec
     if not isinstance(description, str):
         raise StructureError(f"{where}: field 'description' must be a string")
     problem = data.get("problem", 2)
-    if isinstance(problem, bool) or not isinstance(problem, int) or problem not in (1, 2):
+    if not is_integer(problem) or problem not in (1, 2):
         raise StructureError(
             f"{where}: field 'problem' must be the integer 1 or 2, got {problem!r}"
         )

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ctxnet.checks import is_real, is_whole_number
 from ctxnet.data.errors import DataError
 from ctxnet.data.recording import Recording, Windows, ms_to_samples, window_recordings
 
@@ -106,12 +107,12 @@ class Source:
         if nonfinite not in NONFINITE_POLICIES:
             raise DataError(f"data.nonfinite must be one of {NONFINITE_POLICIES}, "
                             f"not {nonfinite!r}")
-        if n_channels is not None and (isinstance(n_channels, bool) or int(n_channels) != n_channels
-                                       or int(n_channels) < 1):  # 2.7 is no channel count
+        if n_channels is not None and (not is_whole_number(n_channels)  # 2.7 is no channel count
+                                       or n_channels < 1):
             raise DataError(f"data.n_channels must be a positive int or null, not {n_channels!r}")
         for key, value in (("window_ms", window_ms), ("step_ms", step_ms)):
             # 0 or a negative length would silently mean "the default" further down.
-            if value is not None and (isinstance(value, bool) or not float(value) > 0):
+            if value is not None and (not is_real(value) or not value > 0):
                 raise DataError(f"data.{key}={value!r}: must be > 0 milliseconds"
                                 + (" (null: non-overlapping windows)" if key == "step_ms" else ""))
         if subjects is not None and (isinstance(subjects, str) or not len(subjects)):

@@ -6,7 +6,6 @@ The features themselves are computed by the compiled kernels of
 
 from __future__ import annotations
 
-import numbers
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -14,6 +13,8 @@ from joblib import effective_n_jobs
 from scipy import sparse
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
+
+from ctxnet.checks import is_integer, is_real
 
 # Series (window x channel pairs) per kernel call: enough to make the call
 # overhead negligible and to give threads (n_jobs) a few chunks each.
@@ -97,15 +98,14 @@ def check_finite_windows(X, name="X"):
 
 def check_int(value, name, minimum):
     """Return ``value`` as int if it is an integer >= ``minimum``, else raise."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+    if not is_integer(value) or value < minimum:
         raise ValueError(f"{name} must be an integer >= {minimum}; got {value!r}")
     return int(value)
 
 
 def check_number(value, name, *, positive=False):
     """Refuse anything but a finite real number >= 0 (> 0 with ``positive``), bools too."""
-    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
-            or not np.isfinite(value) or value < 0 or (positive and value == 0)):
+    if not is_real(value) or not np.isfinite(value) or value < 0 or (positive and value == 0):
         raise ValueError(f"{name} must be a finite number {'> 0' if positive else '>= 0'}; "
                          f"got {value!r}")
 
@@ -119,9 +119,7 @@ def check_min_samples(n_samples, minimum, owner):
 
 def check_n_jobs(n_jobs):
     """Raise unless ``n_jobs`` is None or a non-zero integer (joblib's convention)."""
-    if n_jobs is not None and (
-        isinstance(n_jobs, bool) or not isinstance(n_jobs, numbers.Integral) or n_jobs == 0
-    ):
+    if n_jobs is not None and (not is_integer(n_jobs) or n_jobs == 0):
         raise ValueError(f"n_jobs must be None or a non-zero integer; got {n_jobs!r}")
 
 

@@ -10,6 +10,7 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
 from ctxnet.boxes import BoxStructure
+from ctxnet.checks import is_integer
 from ctxnet.jobs.factory import (
     RecognizerFactory,
     check_network_methods,
@@ -44,8 +45,7 @@ def check_job_settings(cfg) -> None:
     if not isinstance(report_only, bool):
         raise ValueError(f"report_only={report_only!r}: must be true or false")
     n_jobs = cfg.get("n_jobs", 1)
-    if n_jobs is not None and (isinstance(n_jobs, bool) or not isinstance(n_jobs, int)
-                               or n_jobs == 0):
+    if n_jobs is not None and (not is_integer(n_jobs) or n_jobs == 0):
         raise ValueError(f"n_jobs={n_jobs!r}: give a number of workers (1, 2, ...; -1 for "
                          "every core)")
 

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ctxnet.boxes import BoxStructure
+from ctxnet.checks import is_real
 from ctxnet.criteria import SequenceDraws, movement_sequences
 from ctxnet.data import atomic_path, atomic_write, natural_key, stratified_split
 from ctxnet.jobs.evaluate import (
@@ -282,8 +283,7 @@ def run_training(cfg, out_dir, model_choice: str = "ctxnet", tag: str = "") -> p
 
     check_method(cfg.method)  # before any data is read
     fraction = cfg.test_fraction
-    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not (
-            0 < fraction < 1):
+    if not is_real(fraction) or not 0 < fraction < 1:
         raise ValueError(f"test_fraction={fraction!r}: must be in (0, 1), the share "
                          "of every class held out")
     spec = model_spec(cfg, model_choice)

@@ -22,6 +22,7 @@ from sklearn.utils.validation import (
     validate_data,
 )
 
+from ctxnet.checks import is_whole_number
 from ctxnet.data import SignalAugment, check_disjoint, dense_windows
 from ctxnet.features import column_channels
 
@@ -40,10 +41,9 @@ def check_expansion(dense_step, augment, n_copies, input_kind: str) -> SignalAug
     if augment is not None and not isinstance(augment, SignalAugment):
         raise ValueError(f"augment must be a SignalAugment, a dict of its settings or None, "
                          f"got {type(augment).__name__}")
-    if isinstance(n_copies, bool) or int(n_copies) != n_copies or n_copies < 0:
+    if not is_whole_number(n_copies) or n_copies < 0:
         raise ValueError(f"n_copies must be an integer >= 0, got {n_copies!r}")
-    if dense_step is not None and (isinstance(dense_step, bool) or int(dense_step) != dense_step
-                                   or dense_step < 1):
+    if dense_step is not None and (not is_whole_number(dense_step) or dense_step < 1):
         raise ValueError(f"dense_step must be a positive number of samples or None, got "
                          f"{dense_step!r}")
     active = augment is not None and augment.active

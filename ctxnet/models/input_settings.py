@@ -9,6 +9,7 @@ from collections.abc import Mapping
 
 from sklearn.pipeline import FeatureUnion
 
+from ctxnet.checks import is_integer
 from ctxnet.models.inputs import (
     INNER,
     INPUT_CRITERIA,
@@ -26,8 +27,7 @@ def check_input_folds(input_folds, candidates, n_select: int) -> int | None:
     if candidates is None:
         raise ValueError(f"input_folds={input_folds!r} compares candidate feature sets, but "
                          "features is not a mapping of them: set input_folds=null")
-    if isinstance(input_folds, bool) or not isinstance(input_folds, int) or not (
-            1 <= input_folds <= n_select):
+    if not is_integer(input_folds) or not 1 <= input_folds <= n_select:
         raise ValueError(f"input_folds must be null or an integer from 1 to OCtx's {n_select} "
                          f"selection fold(s), not {input_folds!r}")
     return int(input_folds)

@@ -70,6 +70,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import lightning as L
 
+from ctxnet.checks import is_integer
 from ctxnet.features import RawWindow
 from ctxnet.models.encoders import check_encoder_params
 from ctxnet.models.settings import SettingError, TrainSettings, read_setting
@@ -210,8 +211,7 @@ def _candidate(name, value) -> Candidate:
         raise ValueError(f"features.{name}.validation={validation!r}: must be one of "
                          f"{list(VALIDATIONS)}")
     least = value.get("min_repetitions")
-    if least is not None and (isinstance(least, bool) or not isinstance(least, int)
-                              or least < 1):
+    if least is not None and (not is_integer(least) or least < 1):
         raise ValueError(f"features.{name}.min_repetitions must be null or a whole number "
                          f">= 1 (of repetitions each inner fold trains on), not {least!r}")
     return Candidate(value["features"], settings, value.get("pretrained_encoder"),

@@ -33,6 +33,7 @@ import numpy as np
 import torch
 from lightning.pytorch.callbacks import ModelCheckpoint
 
+from ctxnet.checks import is_integer
 from ctxnet.models.callbacks import MONITORS, BestWeights, History, Patience, resolved_monitor
 from ctxnet.models.datamodule import WindowDataModule
 from ctxnet.models.lightning import CtxNetModule
@@ -121,8 +122,7 @@ def network_stream(random_state, network_seed) -> int:
     """
     if network_seed is None:
         return int(random_state)
-    if (isinstance(network_seed, bool) or not isinstance(network_seed, (int, np.integer))
-            or not 0 <= network_seed < 2**32):
+    if not is_integer(network_seed) or not 0 <= network_seed < 2**32:
         raise ValueError(f"network_seed={network_seed!r}: give an integer seed from 0 to "
                          "2**32 - 1, or null for the run's seed (seed=, the estimator's "
                          "random_state)")

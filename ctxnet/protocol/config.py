@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from ctxnet.boxes import EAParams
+from ctxnet.checks import is_integer
 from ctxnet.data import CV_MODES, repetition_folds
 
 METHODS = ("plain", "rctx", "octx")
@@ -60,7 +61,7 @@ class ProtocolConfig:
                   "inner_folds": (2, "at least 2"), "max_exhaustive": (0, ">= 0")}
         for key, (low, words) in limits.items():
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            if not is_integer(value) or value < low:
                 raise ValueError(f"protocol.{key}={value!r}: must be an integer, {words}")
         if not 0 < self.selection_ratio <= 1:
             raise ValueError(f"protocol.selection_ratio={self.selection_ratio!r}: must be in "

@@ -17,6 +17,8 @@ import pandas as pd
 from scipy.stats import rankdata, wilcoxon
 from statsmodels.stats.multitest import multipletests
 
+from ctxnet.checks import is_real
+
 #: Decimals the paired values are rounded to before testing and ranking: scores such as ZO
 #: are multiples of 1/K, whose floating-point differences and means would otherwise
 #: break their ties (and count a zero difference) by the last bit.
@@ -37,7 +39,7 @@ def check_statistics(correction, alpha) -> None:
     ...
     ValueError: alpha=2: the significance level must be in (0, 1), e.g. 0.05
     """
-    if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not 0 < alpha < 1:
+    if not is_real(alpha) or not 0 < alpha < 1:
         raise ValueError(f"alpha={alpha!r}: the significance level must be in (0, 1), e.g. 0.05")
     if correction not in CORRECTIONS:
         raise ValueError(f"correction={correction!r}: not a multiple-testing correction; "

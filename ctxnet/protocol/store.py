@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ctxnet import __version__
+from ctxnet.checks import is_real
 from ctxnet.data import atomic_write
 
 try:
@@ -72,8 +73,7 @@ def flatten(tree, prefix: str = "") -> dict:
 
 def is_score(value) -> bool:
     """Whether a cell's ``sqcov`` or ``zo`` is a number in [0, 1] (not null, NaN or text)."""
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and 0 <= value <= 1)
+    return is_real(value) and 0 <= value <= 1
 
 
 def is_neutral(key: str) -> bool:

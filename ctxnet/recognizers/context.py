@@ -14,6 +14,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ctxnet.checks import is_integer, is_real
 from ctxnet.recognizers.bank import ClassifierBank, PrefixCache
 from ctxnet.recognizers.base import BoxRecognizerMixin, as_structure, check_class_range
 from ctxnet.recognizers.octx import choose_binding
@@ -66,12 +67,11 @@ class PlainRecognizer(ClassifierMixin, BaseEstimator):
         """Refuse, before any fit, what the protocol's config refuses for it (the estimator
         used directly has no such config in front of it)."""
         ratio = self.selection_ratio
-        if (isinstance(ratio, bool) or not isinstance(ratio, (int, float, np.number))
-                or not 0 < ratio <= 1):
+        if not is_real(ratio) or not 0 < ratio <= 1:
             raise ValueError(f"selection_ratio={ratio!r}: must be in (0, 1], the share of "
                              "features kept (1: no selection)")
         seed = self.random_state
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        if not is_integer(seed):
             raise ValueError(f"random_state={seed!r}: give an integer seed (the same seed, "
                              "the same fits and binding)")
 
@@ -157,8 +157,7 @@ class ContextRecognizer(BoxRecognizerMixin, PlainRecognizer):
         if self.binding == "optimised":  # the settings of OCtx's inner validation
             for key, low in (("n_repeats", 1), ("inner_folds", 1)):
                 value = getattr(self, key)
-                if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-                        or value < low:
+                if not is_integer(value) or value < low:
                     raise ValueError(f"{key}={value!r}: must be an integer >= {low}")
 
     def _choose_binding(self, structure, X, y, prefix_cache=None, groups=None):

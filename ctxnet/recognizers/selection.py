@@ -10,7 +10,6 @@ dimension every neighbour query reduces to sorted columns, windows and searches.
 from __future__ import annotations
 
 import math
-from numbers import Integral, Real
 
 import numpy as np
 from scipy.special import digamma
@@ -20,6 +19,8 @@ from sklearn.preprocessing import scale
 from sklearn.utils import check_random_state
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, check_X_y, validate_data
+
+from ctxnet.checks import is_integer, is_real
 
 __all__ = ["MutualInfoSelector", "mutual_info_classif_fast"]
 
@@ -129,7 +130,7 @@ def mutual_info_classif_fast(X, y, n_neighbors: int = 3, random_state=None) -> n
     ValueError
         If ``n_neighbors`` is not a positive integer, or no class has two samples.
     """
-    if isinstance(n_neighbors, bool) or not isinstance(n_neighbors, Integral) or n_neighbors < 1:
+    if not is_integer(n_neighbors) or n_neighbors < 1:
         raise ValueError(f"n_neighbors must be an integer >= 1, got {n_neighbors!r}")
     check_classification_targets(y)
     X, y = check_X_y(X, y)
@@ -239,7 +240,7 @@ class MutualInfoSelector(SelectorMixin, BaseEstimator):
             ``X`` is not a finite 2-D array (see also :func:`mutual_info_classif_fast`).
         """
         ratio = self.ratio
-        if isinstance(ratio, bool) or not isinstance(ratio, Real) or not 0 < ratio <= 1:
+        if not is_real(ratio) or not 0 < ratio <= 1:
             raise ValueError(f"ratio must be a number in (0, 1], got {ratio!r}")
         X, y = validate_data(self, X, y)
         self.scores_ = mutual_info_classif_fast(
